@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Runs every benchmark and prints their results. Usage: bench/run.sh BUILD_DIR
+set -euo pipefail
+BUILD="${1:?usage: bench/run.sh BUILD_DIR}"
+echo "== closed loop (in process) ==" >&2
+"$BUILD/bench/bench_closed_loop" --benchmark_counters_tabular=true
+for b in "$BUILD"/bench/dds/bench_*; do
+  [ -x "$b" ] || continue
+  echo "== $(basename "$b") ==" >&2
+  "$b"
+done

@@ -1,0 +1,90 @@
+#pragma once
+/// The scenario: one YAML file describes the whole system. Strict: unknown keys, missing keys,
+/// wrong types and out-of-range values are all reported together, each as
+///   FILE:LINE:COL: key.path: message
+/// (or "--set key=value: key.path: message" for a command-line override).
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "quadsmc/controller/amsmc.hpp"
+#include "quadsmc/disturbance/disturbance.hpp"
+#include "quadsmc/guidance/guidance.hpp"
+#include "quadsmc/monitor/monitor.hpp"
+#include "quadsmc/plant/plant.hpp"
+
+namespace quadsmc::app {
+
+enum class RunMode { kLockstep, kRealtime };
+
+struct ScenarioBlock {
+  std::string name{"paper"};
+  std::uint64_t random_seed{1};
+  std::int64_t tick_ns{1000000};  // base period h [ns]
+  double duration_s{30.0};        // simulated window [s]
+  std::int32_t vehicle_id{1};
+  RunMode mode{RunMode::kLockstep};
+  double speed_factor{1.0};       // realtime mode: simulated seconds per wall second
+  template <class A>
+  void Visit(A& a) {
+    static constexpr EnumName<RunMode> kModes[] = {{"lockstep", RunMode::kLockstep},
+                                                   {"realtime", RunMode::kRealtime}};
+    a("name", name);
+    a("random_seed", random_seed);
+    a("tick_ns", tick_ns);
+    a("duration_s", duration_s);
+    a("vehicle_id", vehicle_id);
+    a.Enum("mode", mode, kModes);
+    a("speed_factor", speed_factor);
+  }
+};
+
+/// Initial condition in the paper's terms (Section V): p(0), theta(0), psi(0) and the chained
+/// x1(0), x2(0); the world velocity follows from the reference at t0 (E24).
+struct InitialBlock {
+  std::array<double, 3> position{{2.5, 0.0, 6.0}};  // [m]
+  double theta{0.2617993877991494};                 // [rad]
+  double psi{-0.7853981633974483};                  // [rad]
+  double x1{0.5};                                   // [m/s]
+  double x2{0.5};                                   // [m/s]
+  double vz{0.0};                                   // [m/s]
+  double theta_rate{0.0};                           // [rad/s]
+  double psi_rate{0.0};                             // [rad/s] (Level D)
+  template <class A>
+  void Visit(A& a) {
+    a("position", position);
+    a("theta", theta);
+    a("psi", psi);
+    a("x1", x1);
+    a("x2", x2);
+    a("vz", vz);
+    a("theta_rate", theta_rate);
+    a("psi_rate", psi_rate);
+  }
+};
+
+struct Scenario {
+  std::string source;        // file path
+  std::string config_hash;   // FNV-1a 64 of the effective YAML (after --set), hex
+  std::string effective_yaml;
+  ScenarioBlock scenario;
+  plant::PlantParams plant;
+  InitialBlock initial;
+  guidance::GuidanceParams guidance;
+  disturbance::DisturbanceParams disturbance;
+  controller::AmsmcParams controller;
+  monitor::MonitorParams monitor;
+
+  [[nodiscard]] double dt() const { return static_cast<double>(scenario.tick_ns) * 1e-9; }
+  [[nodiscard]] Tick last_tick() const;  // steps 0..last_tick are logged
+  [[nodiscard]] double TimeOf(Tick k) const { return quadsmc::TimeOf(k, scenario.tick_ns); }
+  [[nodiscard]] controller::VehicleConstants vehicle() const;
+  [[nodiscard]] PlantState InitialPlantState() const;
+};
+
+/// Loads, applies "key.path=value" overrides, decodes strictly and validates.
+/// Throws ConfigError whose what() holds every problem, one per line.
+Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+}  // namespace quadsmc::app

@@ -1,0 +1,99 @@
+// quadsmc: the one user command. Exit codes:
+//   0 the run's verdict passes (or the command succeeded)
+//   1 the run finished but its verdict fails
+//   2 bad input: command line or configuration (every problem listed, nothing run)
+//   3 runtime failure (I/O, figures, a process or DDS error)
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "quadsmc/app/runner.hpp"
+#include "quadsmc/app/scenario.hpp"
+
+namespace {
+using quadsmc::app::Scenario;
+
+struct SimArgs {
+  std::string config;
+  std::string out;
+  std::vector<std::string> sets;
+  bool no_figures{false};
+  bool print_config{false};
+};
+
+int RunSim(const SimArgs& a) {
+  Scenario sc = quadsmc::app::LoadScenario(a.config, a.sets);
+  if (a.print_config) {
+    std::cout << sc.effective_yaml << '\n';
+    return 0;
+  }
+  quadsmc::app::MakeDirs(a.out);
+  std::fprintf(stderr, "sim: %s (config %s, hash %s), %lld steps of %g s\n",
+               sc.scenario.name.c_str(), a.config.c_str(), sc.config_hash.c_str(),
+               static_cast<long long>(sc.last_tick()), sc.dt());
+  const std::string csv = a.out + "/telemetry.csv";
+  quadsmc::app::RunResult res;
+  {
+    quadsmc::monitor::TelemetryWriter writer(csv);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto last_print = t0;
+    res = quadsmc::app::RunInProcess(sc, &writer, [&](quadsmc::Tick k, quadsmc::Tick n) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_print > std::chrono::seconds(1)) {
+        last_print = now;
+        std::fprintf(stderr, "sim: step %lld/%lld (%.0f%%)\n", static_cast<long long>(k),
+                     static_cast<long long>(n), 100.0 * static_cast<double>(k) / static_cast<double>(n));
+      }
+    });
+    writer.Flush();
+  }
+  quadsmc::app::WriteSummary(a.out + "/summary.json", sc, res, "in-process");
+  std::vector<std::string> figs;
+  if (!a.no_figures) figs = quadsmc::app::RenderFigures(a.out);
+  std::printf("verdict: %s (%lld steps, %.3f s wall)\n", res.verdict.pass ? "PASS" : "FAIL",
+              static_cast<long long>(res.monitor.m.steps), res.wall_s);
+  for (const std::string& f : res.verdict.failures) std::printf("  failed: %s\n", f.c_str());
+  std::printf("telemetry: %s\nsummary: %s/summary.json\n", csv.c_str(), a.out.c_str());
+  for (const std::string& f : figs) std::printf("figure: %s\n", f.c_str());
+  return res.verdict.pass ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"quadsmc: adaptive multiple-surface SMC guidance of a quadrotor, simulated"};
+  app.require_subcommand(1);
+  app.footer("Exit codes: 0 pass/ok, 1 verdict failed, 2 bad input, 3 runtime failure.");
+
+  SimArgs sim;
+  CLI::App* sim_cmd = app.add_subcommand("sim", "Run a scenario in one process");
+  sim_cmd->add_option("config", sim.config, "scenario YAML")->required();
+  sim_cmd->add_option("--out", sim.out, "output directory (telemetry.csv, summary.json, figures)");
+  sim_cmd->add_option("--set", sim.sets, "override a config value: key.path=value (repeatable)");
+  sim_cmd->add_flag("--no-figures", sim.no_figures, "skip rendering fig2..fig5");
+  sim_cmd->add_flag("--print-config", sim.print_config, "print the effective config and exit");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    if (*sim_cmd) {
+      if (sim.out.empty() && !sim.print_config) {
+        std::cerr << "quadsmc sim: --out DIR is required\n";
+        return 2;
+      }
+      return RunSim(sim);
+    }
+  } catch (const quadsmc::ConfigError& e) {
+    std::cerr << e.what();
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "quadsmc: " << e.what() << '\n';
+    return 3;
+  }
+  return 2;
+}

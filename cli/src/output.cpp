@@ -1,0 +1,91 @@
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "quadsmc/app/runner.hpp"
+
+#ifndef QUADSMC_VERSION
+#define QUADSMC_VERSION "0.0.0"
+#endif
+#ifndef QUADSMC_FIGURES_SCRIPT
+#define QUADSMC_FIGURES_SCRIPT "monitor/scripts/figures.py"
+#endif
+
+namespace quadsmc::app {
+
+void MakeDirs(const std::string& dir) {
+  std::string cur;
+  for (std::size_t i = 0; i <= dir.size(); ++i) {
+    if (i == dir.size() || dir[i] == '/') {
+      if (!cur.empty() && ::mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST) {
+        throw std::runtime_error("cannot create directory " + cur + ": " + std::strerror(errno));
+      }
+    }
+    if (i < dir.size()) cur += dir[i];
+  }
+}
+
+void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& r,
+                  const std::string& run_kind) {
+  const monitor::Metrics& m = r.monitor.m;
+  nlohmann::ordered_json j;
+  j["version"] = QUADSMC_VERSION;
+  j["scenario"] = sc.scenario.name;
+  j["config"] = sc.source;
+  j["config_hash"] = sc.config_hash;
+  j["run"] = run_kind;
+  j["dt_s"] = sc.dt();
+  j["steps"] = m.steps;
+  j["wall_time_s"] = r.wall_s;
+  j["verdict"] = {{"pass", r.verdict.pass}, {"failures", r.verdict.failures}};
+  j["metrics"] = {
+      {"t_end_s", m.t_end},
+      {"s2_0", m.s2_0},
+      {"u1_0", m.u1_0},
+      {"s2dot_1", m.s2dot_1},
+      {"x0_at_states_after", m.x0_at_states_after},
+      {"max_abs_x0_after", m.max_abs_x0_after},
+      {"max_abs_x1_after", m.max_abs_x1_after},
+      {"max_abs_x2_after", m.max_abs_x2_after},
+      {"max_abs_x2", m.max_abs_x2},
+      {"reaching_time_s", m.reaching_time_s},
+      {"max_abs_s2_after_reach", m.max_abs_s2_after_reach},
+      {"rms_s2_after", m.rms_s2_after},
+      {"max_du1_after_transient", m.max_du1_after_transient},
+      {"max_abs_u1", m.max_abs_u1},
+      {"terminal_time_s", m.terminal_time_s},
+      {"x_end", m.x_end},
+      {"y_end", m.y_end},
+      {"z_end", m.z_end},
+      {"z_min", m.z_min},
+      {"z_max", m.z_max},
+      {"psi_end", m.psi_end},
+      {"theta_end", m.theta_end},
+      {"all_finite", m.all_finite},
+  };
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  out << j.dump(2) << '\n';
+  if (!out) throw std::runtime_error("write failed: " + path);
+}
+
+std::vector<std::string> RenderFigures(const std::string& out_dir) {
+  const std::string cmd = "/usr/bin/python3 '" + std::string(QUADSMC_FIGURES_SCRIPT) + "' '" +
+                          out_dir + "/telemetry.csv' '" + out_dir + "'";
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    throw std::runtime_error("figure rendering failed (exit " +
+                             std::to_string(WIFEXITED(rc) ? WEXITSTATUS(rc) : rc) + "): " + cmd);
+  }
+  std::vector<std::string> figs;
+  for (int i = 2; i <= 5; ++i) figs.push_back(out_dir + "/fig" + std::to_string(i) + ".png");
+  return figs;
+}
+
+}  // namespace quadsmc::app

@@ -1,0 +1,47 @@
+#include "quadsmc/app/runner.hpp"
+
+#include <chrono>
+
+#include "quadsmc/controller/amsmc.hpp"
+#include "quadsmc/disturbance/disturbance.hpp"
+#include "quadsmc/guidance/guidance.hpp"
+#include "quadsmc/plant/plant.hpp"
+
+namespace quadsmc::app {
+
+RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
+                       const ProgressFn& progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const guidance::Guidance guid(sc.guidance);
+  const controller::AmsmcController ctrl(sc.controller, sc.vehicle());
+  const disturbance::Disturbance dist(sc.disturbance);
+  const plant::Plant plant(sc.plant);
+  const monitor::Monitor mon(sc.monitor);
+
+  const double h = sc.dt();
+  const Tick last = sc.last_tick();
+  PlantState ps = sc.InitialPlantState();
+  guidance::GuidanceState gs;
+  disturbance::DisturbanceState ds = dist.MakeInitialState();
+  RunResult res;
+
+  controller::AmsmcState cs;
+  for (Tick k = 0; k <= last; ++k) {
+    const double t = sc.TimeOf(k);
+    const Reference ref = guid.Step({k, t}, h, &gs);
+    const controller::AmsmcInput cin{ps, ref, t};
+    if (k == 0) cs = ctrl.MakeInitialState(cin);
+    const controller::AmsmcOutput cout = ctrl.Step(cin, h, &cs);
+    const DisturbanceSample dsm = dist.Step({k, t}, h, &ds);
+    const monitor::TelemetryRow row{t, ps, cout.surfaces, cout.command, dsm.start};
+    mon.Step(row, &res.monitor);
+    if (writer != nullptr) writer->Write(row);
+    if (k < last) plant.Step({cout.command, dsm}, h, &ps);
+    if (progress && (k & 1023) == 0) progress(k, last);
+  }
+  res.verdict = mon.Judge(res.monitor);
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
+
+}  // namespace quadsmc::app

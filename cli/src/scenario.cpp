@@ -1,0 +1,355 @@
+#include "quadsmc/app/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <type_traits>
+
+#include "quadsmc/controller/chained.hpp"
+
+namespace quadsmc::app {
+namespace {
+
+/// Where each key path came from, and the problems found so far.
+struct Context {
+  std::string file;
+  std::map<std::string, std::string> overrides;  // path -> "--set path=value"
+  std::map<std::string, std::string> where;      // path -> "file:line:col" or "--set ..."
+  std::vector<std::string> errors;
+
+  std::string Origin(const std::string& path, const YAML::Mark& mark) const {
+    for (const auto& [p, text] : overrides) {
+      if (path == p || path.rfind(p + ".", 0) == 0) return text;
+    }
+    if (mark.is_null()) return file;
+    return file + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+  }
+  void Error(const std::string& path, const YAML::Mark& mark, const std::string& msg) {
+    errors.push_back(Origin(path, mark) + ": " + path + ": " + msg);
+  }
+  /// Location of a validated value: its own entry, else the nearest recorded parent.
+  std::string Locate(std::string path) const {
+    while (true) {
+      auto it = where.find(path);
+      if (it != where.end()) return it->second;
+      const std::size_t dot = path.rfind('.');
+      if (dot == std::string::npos) return file;
+      path.resize(dot);
+    }
+  }
+};
+
+std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+
+template <class T, class = void>
+struct HasVisit : std::false_type {};
+template <class T>
+struct HasVisit<T, std::void_t<decltype(&T::template Visit<struct Probe>)>> : std::true_type {};
+
+template <class T>
+void Decode(const YAML::Node& n, const std::string& path, T& v, Context* ctx);
+template <class T>
+void DecodeSeq(const YAML::Node& n, const std::string& path, std::vector<T>& v, Context* ctx);
+template <class T, std::size_t N>
+void DecodeSeq(const YAML::Node& n, const std::string& path, std::array<T, N>& v, Context* ctx);
+
+/// Strict map reader: every visited key must exist, every existing key must be visited.
+class Reader {
+ public:
+  Reader(const YAML::Node& node, std::string path, Context* ctx)
+      : node_(node), path_(std::move(path)), ctx_(ctx) {}
+
+  template <class T>
+  void operator()(const char* key, T& v) {
+    const YAML::Node child = Child(key);
+    if (child) Decode(child, Join(path_, key), v, ctx_);
+  }
+
+  template <class E, std::size_t N>
+  void Enum(const char* key, E& v, const EnumName<E> (&table)[N]) {
+    const YAML::Node child = Child(key);
+    if (!child) return;
+    const std::string path = Join(path_, key);
+    std::string text;
+    std::string names;
+    if (child.IsScalar()) text = child.Scalar();
+    for (std::size_t i = 0; i < N; ++i) {
+      if (text == table[i].name) {
+        v = table[i].value;
+        return;
+      }
+      names += (i ? ", " : "") + std::string(table[i].name);
+    }
+    ctx_->Error(path, child.Mark(), "must be one of " + names + " (got '" + text + "')");
+  }
+
+  void Finish() {
+    for (auto it = node_.begin(); it != node_.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      if (seen_.count(key) == 0) {
+        ctx_->Error(Join(path_, key), it->first.Mark(), "unknown key");
+      }
+    }
+  }
+
+ private:
+  YAML::Node Child(const char* key) {
+    seen_.insert(key);
+    const std::string path = Join(path_, key);
+    const YAML::Node& cnode = node_;
+    YAML::Node child = cnode[key];
+    if (!child || child.IsNull()) {
+      ctx_->Error(path, node_.Mark(), child ? "value is empty" : "missing key");
+      return YAML::Node(YAML::NodeType::Undefined);
+    }
+    ctx_->where[path] = ctx_->Origin(path, child.Mark());
+    return child;
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  Context* ctx_;
+  std::set<std::string> seen_;
+};
+
+template <class T>
+const char* TypeName() {
+  if constexpr (std::is_same_v<T, bool>) return "true or false";
+  if constexpr (std::is_floating_point_v<T>) return "a number";
+  if constexpr (std::is_integral_v<T>) return "an integer";
+  return "a string";
+}
+
+template <class T>
+void Decode(const YAML::Node& n, const std::string& path, T& v, Context* ctx) {
+  if constexpr (HasVisit<T>::value) {
+    if (!n.IsMap()) {
+      ctx->Error(path, n.Mark(), "expected a mapping");
+      return;
+    }
+    Reader r(n, path, ctx);
+    v.Visit(r);
+    r.Finish();
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    if (!n.IsScalar()) {
+      ctx->Error(path, n.Mark(), "expected a string");
+      return;
+    }
+    v = n.Scalar();
+  } else if constexpr (std::is_arithmetic_v<T>) {
+    T out{};
+    bool ok = n.IsScalar() && YAML::convert<T>::decode(n, out);
+    if constexpr (std::is_floating_point_v<T>) ok = ok && std::isfinite(out);
+    if (!ok) {
+      const std::string got = n.IsScalar() ? "'" + n.Scalar() + "'" : "a collection";
+      ctx->Error(path, n.Mark(), std::string("expected ") + TypeName<T>() + " (got " + got + ")");
+      return;
+    }
+    v = out;
+  } else {
+    DecodeSeq(n, path, v, ctx);
+  }
+}
+
+template <class T>
+void DecodeSeq(const YAML::Node& n, const std::string& path, std::vector<T>& v, Context* ctx) {
+  if (!n.IsSequence()) {
+    ctx->Error(path, n.Mark(), "expected a list (use [] for none)");
+    return;
+  }
+  v.assign(n.size(), T{});
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string p = path + "." + std::to_string(i);
+    ctx->where[p] = ctx->Origin(p, n[i].Mark());
+    Decode(n[i], p, v[i], ctx);
+  }
+}
+
+template <class T, std::size_t N>
+void DecodeSeq(const YAML::Node& n, const std::string& path, std::array<T, N>& v, Context* ctx) {
+  if (!n.IsSequence() || n.size() != N) {
+    ctx->Error(path, n.Mark(), "expected a list of " + std::to_string(N) + " values");
+    return;
+  }
+  for (std::size_t i = 0; i < N; ++i) Decode(n[i], path + "." + std::to_string(i), v[i], ctx);
+}
+
+/// The root document: one block per component.
+struct Root {
+  Scenario* s;
+  template <class A>
+  void Visit(A& a) {
+    a("scenario", s->scenario);
+    a("plant", s->plant);
+    a("initial", s->initial);
+    a("guidance", s->guidance);
+    a("disturbance", s->disturbance);
+    a("controller", s->controller);
+    a("monitor", s->monitor);
+  }
+};
+
+void ApplyOverride(YAML::Node* root, const std::string& text, Context* ctx) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    ctx->errors.push_back("--set " + text + ": expected key.path=value");
+    return;
+  }
+  const std::string path = text.substr(0, eq);
+  const std::string value = text.substr(eq + 1);
+  YAML::Node parsed;
+  try {
+    parsed = YAML::Load(value);
+  } catch (const YAML::Exception& e) {
+    ctx->errors.push_back("--set " + text + ": " + path + ": cannot parse value: " + e.msg);
+    return;
+  }
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  YAML::Node cur;
+  cur.reset(*root);
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node next;
+    if (cur.IsSequence()) {
+      char* end = nullptr;
+      const long idx = std::strtol(parts[i].c_str(), &end, 10);
+      if (*end != '\0' || idx < 0 || static_cast<std::size_t>(idx) >= cur.size()) {
+        ctx->errors.push_back("--set " + text + ": " + path + ": no element '" + parts[i] + "'");
+        return;
+      }
+      next.reset(cur[static_cast<std::size_t>(idx)]);
+    } else {
+      next.reset(cur[parts[i]]);
+    }
+    cur.reset(next);
+  }
+  if (cur.IsSequence()) {
+    char* end = nullptr;
+    const long idx = std::strtol(parts.back().c_str(), &end, 10);
+    if (*end != '\0' || idx < 0 || static_cast<std::size_t>(idx) >= cur.size()) {
+      ctx->errors.push_back("--set " + text + ": " + path + ": no element '" + parts.back() + "'");
+      return;
+    }
+    cur[static_cast<std::size_t>(idx)] = parsed;
+  } else {
+    cur[parts.back()] = parsed;
+  }
+  ctx->overrides[path] = "--set " + text;
+}
+
+std::string Fnv1a64(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+void Validate(const Scenario& s, Context* ctx) {
+  std::vector<FieldError> e;
+  AppendPrefixed(&e, "plant", s.plant.Validate());
+  AppendPrefixed(&e, "guidance", s.guidance.Validate());
+  AppendPrefixed(&e, "disturbance", s.disturbance.Validate());
+  AppendPrefixed(&e, "controller", s.controller.Validate());
+  AppendPrefixed(&e, "monitor", s.monitor.Validate());
+  const ScenarioBlock& b = s.scenario;
+  Require(&e, b.tick_ns > 0, "scenario.tick_ns", "> 0 (the step dt)", b.tick_ns);
+  Require(&e, b.duration_s > 0, "scenario.duration_s", "> 0", b.duration_s);
+  Require(&e, b.speed_factor > 0, "scenario.speed_factor", "> 0", b.speed_factor);
+  Require(&e, b.vehicle_id >= 0, "scenario.vehicle_id", ">= 0", b.vehicle_id);
+  if (b.tick_ns > 0 && b.duration_s > 0) {
+    const double steps = b.duration_s * 1e9 / static_cast<double>(b.tick_ns);
+    Require(&e, std::fabs(steps - std::round(steps)) < 1e-6 && steps <= 1e9, "scenario.duration_s",
+            "a whole number of tick_ns steps (at most 1e9)", b.duration_s);
+  }
+  const double min_cos = s.guidance.MinAbsCosPsi();
+  if (min_cos < s.controller.d2_min) {
+    e.push_back({"guidance", "|cos psi*| reaches " + Num(min_cos) +
+                                 ", below controller.d2_min = " + Num(s.controller.d2_min) +
+                                 " (d2 = cos psi* divides u1_bar in (18))"});
+  }
+  for (const FieldError& fe : e) ctx->errors.push_back(ctx->Locate(fe.path) + ": " + fe.path +
+                                                        ": " + fe.message);
+}
+
+}  // namespace
+
+Tick Scenario::last_tick() const {
+  return static_cast<Tick>(std::llround(scenario.duration_s * 1e9 /
+                                        static_cast<double>(scenario.tick_ns)));
+}
+
+controller::VehicleConstants Scenario::vehicle() const {
+  controller::VehicleConstants v;
+  v.mass = plant.mass;
+  v.iy = plant.iy;
+  v.iz = plant.iz;
+  v.gravity = plant.gravity;
+  v.yaw_through_tau4 = plant.model == plant::PlantModel::kLevelD;
+  return v;
+}
+
+PlantState Scenario::InitialPlantState() const {
+  const guidance::Guidance g(guidance);
+  guidance::GuidanceState gs;
+  const Reference r0 = g.Step({0, TimeOf(0)}, dt(), &gs);
+  PlantState p;
+  p.tick = 0;
+  p.x = initial.position[0];
+  p.y = initial.position[1];
+  p.z = initial.position[2];
+  p.theta = initial.theta;
+  p.theta_rate = initial.theta_rate;
+  p.psi = initial.psi;
+  controller::VelocityFromChained(p.psi, r0, initial.x1, initial.x2, &p.vx, &p.vy);
+  p.vz = initial.vz;
+  // Level K: the yaw rate is the commanded one; start from psi_dot* + u0(0) (E24).
+  p.psi_rate = plant.model == plant::PlantModel::kLevelK
+                   ? r0.psi_rate - controller.k0 * controller::WrapAngle(p.psi - r0.psi)
+                   : initial.psi_rate;
+  return p;
+}
+
+Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  Context ctx;
+  ctx.file = path;
+  YAML::Node root;
+  try {
+    std::ifstream in(path);
+    if (!in) throw ConfigError(path + ": cannot open file");
+    root = YAML::Load(in);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ":" +
+                      std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+  }
+  for (const std::string& o : overrides) ApplyOverride(&root, o, &ctx);
+  Scenario s;
+  s.source = path;
+  if (ctx.errors.empty()) {
+    Root r{&s};
+    Decode(root, "", r, &ctx);
+  }
+  if (ctx.errors.empty()) Validate(s, &ctx);
+  if (!ctx.errors.empty()) {
+    std::string all;
+    for (const std::string& e : ctx.errors) all += e + "\n";
+    throw ConfigError(all);
+  }
+  s.disturbance.seed = s.scenario.random_seed;
+  YAML::Emitter em;
+  em << root;
+  s.effective_yaml = em.c_str();
+  s.config_hash = Fnv1a64(s.effective_yaml);
+  return s;
+}
+
+}  // namespace quadsmc::app

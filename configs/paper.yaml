@@ -1,0 +1,105 @@
+# The paper's Section V scenario. Every value names its source:
+#   [P ...]  the paper (equation, table or section)
+#   [N ...]  ../shared/notes/paper-implementation.md (section or erratum E#), for what the paper omits
+scenario:
+  name: paper
+  random_seed: 1             # [N B4] seeds the disturbance phases when random_phases is on
+  tick_ns: 1000000           # [P V-A] fixed step 1e-3 s; controller at the same rate (ZOH) [N E27]
+  duration_s: 30.0           # [P V-A] simulation window
+  vehicle_id: 1
+  mode: lockstep             # distributed runs: the plant owns the clock
+  speed_factor: 1.0          # realtime mode only
+
+plant:
+  model: level_k             # [N E3, E20] u1 and psi_dot* + u0 applied directly ("Level K")
+  mass: 0.5                  # [P Table I] kg
+  ix: 1.5e-3                 # [P Table I] kg m^2
+  iy: 1.5e-3                 # [P Table I] kg m^2
+  iz: 2.8e-3                 # [P Table I] kg m^2
+  arm_length: 8.84e-2        # [P Table I] m
+  gravity: 9.81              # [N 8] m/s^2, kept in (3) [N E2]
+
+initial:
+  position: [2.5, 0.0, 6.0]  # [P V-A] p(0), m
+  theta: 0.2617993877991494  # [P V-A] pi/12 rad
+  psi: -0.7853981633974483   # [P V-A] -pi/4 rad  (x0(0) = -pi/4 [P V-B])
+  x1: 0.5                    # [P V-B] x1(0), m/s -> x_dot(0) = pi/2, y_dot(0) = -0.7071 [N E24]
+  x2: 0.5                    # [P V-B] x2(0), m/s
+  vz: 0.0                    # [N E24]
+  theta_rate: 0.0            # [N E24]
+  psi_rate: 0.0              # [N E24] (Level D only; Level K starts at psi_dot* + u0(0))
+
+guidance:
+  law: constant              # [P V-A] the paper's constant velocity guidance
+  constant:
+    vx: 1.5707963267948966   # [P V-A] x_dot* = pi/2 m/s
+    vy: 0.0                  # [P V-A] y_dot* = 0
+    psi: 0.0                 # [P V-A] psi* = 0 (so d2 = 1 [P V-A, N E6])
+    theta: 0.0               # [P V-A] theta* = 0
+  sine_heading:              # not used by the paper scenario
+    speed: 1.0
+    psi0: 0.0
+    amplitude: 0.3
+    frequency_hz: 0.05
+
+disturbance:                 # a sin(2 pi f t + phase); constants as f = 0, phase = pi/2
+  tau_d1:                    # [N 8] 0.5 N (about 10 % of m g) at 0.1 Hz along the thrust axis
+    - {amplitude: 0.5, frequency_hz: 0.1, phase: 0.0}
+  tau_d2: []                 # [N 8] roll is held at zero
+  tau_d3:                    # [N 8] 2e-5 N m at 0.1 Hz (R_theta is weak: about +-1.1 deg)
+    - {amplitude: 2.0e-5, frequency_hz: 0.1, phase: 0.0}
+  tau_d4: []                 # [N 8] not applied in Level K (ideal u0)
+  wind_x: []                 # unmatched world force: off in the paper scenario
+  wind_y: []
+  wind_z: []
+  random_phases: false
+
+controller:
+  k0: 5.0                    # [P V-B]
+  k1: 100.0                  # [P V-B]
+  k2: 200.0                  # [P V-B]
+  gamma: 10.0                # [P V-B] SSOSM gain V_M
+  alpha_star: 1.0            # [N 1.2, E18] 1 reproduces (23)
+  d2_min: 0.2                # [N 8, E6] G1: smallest admissible |cos psi*|
+  fourier:
+    harmonics: 5             # [N 2, 8] N = 5: 11 basis functions
+    period_s: 30.0           # [N 2, 8] T_s = the simulation window
+  adaptation:
+    gain1: 100.0             # [N 8] Q1^-1 = 100 I
+    gain2: 100.0             # [N 8] Q2^-1 = 100 I
+    leakage: 0.0             # [N 2] sigma-modification off (faithful)
+  terminal:
+    enabled: true            # [N 3] terminal-phase guard
+    eps0: 1.0e-6             # [N 8] Level K value; engages at t = 2.7 s
+  preliminary:
+    u0: 0.5                  # [N 3, E22] used only if x0(t0) = 0
+    duration_s: 0.2          # [N 3, E22]
+  options:                   # [N 7] all off by default
+    o1_k0z1_compensation: false
+    o2_delta1_dot_compensation: false
+    dsc_tau_s: 0.0
+    u1_tilde_limit: 0.0
+    u1_limit: 0.0
+    detector_deadband: 0.0
+  pitch:                     # [P V-B] R_theta(s) = 0.09 Iy (1 + 10 s)/(1 + 0.1 s) [N E21]
+    gain_over_iy: 0.09
+    zero_s: 10.0
+    pole_s: 0.1
+  altitude:                  # [N 8] tau1 = m (g + a_z)/c_theta, a_z = -4 (z - 6) - 4 z_dot
+    z_ref: 6.0
+    kp: 4.0
+    kd: 4.0
+  yaw_rate_gain: 50.0        # [N E20] k_r of the Level D yaw-rate loop
+
+monitor:                     # verdict criteria (issue 2: the paper's claims as bounds)
+  reach_threshold: 1.0e-3    # |s2| <= this counts as reached
+  max_reaching_time_s: 2.0   # [P Fig. 2] s2 reaches zero in finite time (SSOSM, gamma = 10)
+  s2_bound_after_reach: 1.0e-2
+  states_after_s: 0.5
+  x0_bound: 0.07             # [N E26] x0(0.5) = -0.064
+  x1_bound: 1.0e-3
+  x2_bound: 1.0e-2
+  rms_after_s: 5.0
+  rms_s2_bound: 1.0e-3
+  u1_transient_s: 0.5        # after the reaching transient u1 must be continuous
+  max_du1: 0.1               # m/s^2 per step (nu h = 0.01 plus the k2 s2 ripple)

@@ -1,0 +1,201 @@
+#pragma once
+/// Adaptive multiple-surface sliding mode controller with SSOSM (paper Section IV), plus the
+/// pitch loop R_theta(s) and an altitude hold (which the paper leaves unspecified).
+///
+/// Per step t_k (ZOH, period h):
+///   x0, x1, x2, d2 = cos psi*                           chained coordinates (7a)
+///   u0 = -k0 x0                                          (12)
+///   s1 = z1 = x1 / x0                                    (13a)
+///   alpha1 = (k1 s1 + Delta1_hat) / k0                   (14)
+///   s2 = x2 - alpha1                                     (13b)
+///   u1_bar = -(k2 s2 + Delta2_hat + k1 x2) / d2          (18)
+///   u1 = u1_bar + u1_tilde,  u1_tilde' = nu              (17), SSOSM (21)/(23)
+///   Delta_i_hat = w_i' b(t), w_i' = +q_i b(t) s_i        Fourier FAT estimates (E9, E10)
+/// Phases: preliminary (x0(t0) = 0: u0 = u0* for T_p, A3/E22), normal, terminal (|x0| < eps0 or a
+/// sign change of x0: s1 := 0, alpha1 := 0, w1 frozen, sigma_M re-initialised; notes section 3).
+/// Outputs: Command (yaw rate, u1, tau1, tau3, tau4) and the sliding telemetry. Units SI.
+#include <Eigen/Core>
+#include <vector>
+
+#include "quadsmc/config.hpp"
+#include "quadsmc/controller/ssosm.hpp"
+#include "quadsmc/types.hpp"
+
+namespace quadsmc::controller {
+
+constexpr int kMaxHarmonics = 20;
+constexpr int kMaxBasis = 2 * kMaxHarmonics + 1;
+using BasisVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxBasis, 1>;
+
+struct FourierParams {
+  int harmonics{5};      // N: 2N+1 basis functions (E9)
+  double period_s{30.0}; // T_s [s] (A2)
+  template <class A>
+  void Visit(A& a) {
+    a("harmonics", harmonics);
+    a("period_s", period_s);
+  }
+};
+
+struct AdaptationParams {
+  double gain1{100.0};  // Q1^-1 = gain1 I
+  double gain2{100.0};  // Q2^-1 = gain2 I
+  double leakage{0.0};  // sigma-modification sigma_l (0 = faithful)
+  template <class A>
+  void Visit(A& a) {
+    a("gain1", gain1);
+    a("gain2", gain2);
+    a("leakage", leakage);
+  }
+};
+
+struct TerminalParams {
+  bool enabled{true};
+  double eps0{1e-6};  // |x0| threshold [rad]
+  template <class A>
+  void Visit(A& a) {
+    a("enabled", enabled);
+    a("eps0", eps0);
+  }
+};
+
+struct PreliminaryParams {
+  double u0{0.5};          // u0* [rad/s]
+  double duration_s{0.2};  // T_p [s]
+  template <class A>
+  void Visit(A& a) {
+    a("u0", u0);
+    a("duration_s", duration_s);
+  }
+};
+
+/// Notes section 7 options, all off by default.
+struct OptionParams {
+  bool o1_k0z1_compensation{false};     // alpha1 = ((k1 + k0) s1 + Delta1_hat) / k0 (E7)
+  bool o2_delta1_dot_compensation{false};  // add Delta1_hat_dot / k0 to u1_bar (E14)
+  double dsc_tau_s{0.0};                // O3: dynamic-surface filter on alpha1 (0 = off)
+  double u1_tilde_limit{0.0};           // clamp |u1_tilde| with anti-windup (0 = off)
+  double u1_limit{0.0};                 // saturate |u1| (0 = off; not in the paper)
+  double detector_deadband{0.0};        // SSOSM extremum detector dead band eta (0 = off)
+  template <class A>
+  void Visit(A& a) {
+    a("o1_k0z1_compensation", o1_k0z1_compensation);
+    a("o2_delta1_dot_compensation", o2_delta1_dot_compensation);
+    a("dsc_tau_s", dsc_tau_s);
+    a("u1_tilde_limit", u1_tilde_limit);
+    a("u1_limit", u1_limit);
+    a("detector_deadband", detector_deadband);
+  }
+};
+
+/// R_theta(s) = gain_over_iy * Iy * (1 + zero_s s) / (1 + pole_s s), tau3 = R_theta (theta* - theta).
+struct PitchParams {
+  double gain_over_iy{0.09};
+  double zero_s{10.0};
+  double pole_s{0.1};
+  template <class A>
+  void Visit(A& a) {
+    a("gain_over_iy", gain_over_iy);
+    a("zero_s", zero_s);
+    a("pole_s", pole_s);
+  }
+};
+
+/// tau1 = m (g + a_z) / cos(theta), a_z = -kp (z - z_ref) - kd z_dot.
+struct AltitudeParams {
+  double z_ref{6.0};
+  double kp{4.0};
+  double kd{4.0};
+  template <class A>
+  void Visit(A& a) {
+    a("z_ref", z_ref);
+    a("kp", kp);
+    a("kd", kd);
+  }
+};
+
+struct AmsmcParams {
+  double k0{5.0};      // x0 decay rate [1/s], > 0
+  double k1{100.0};    // s1 gain [1/s], > k0
+  double k2{200.0};    // s2 gain [1/s], > 0
+  double gamma{10.0};  // SSOSM gain [m/s^3], > 2 f_bar
+  double alpha_star{1.0};
+  double d2_min{0.2};  // G1: smallest admissible |d2| = |cos psi*|
+  FourierParams fourier;
+  AdaptationParams adaptation;
+  TerminalParams terminal;
+  PreliminaryParams preliminary;
+  OptionParams options;
+  PitchParams pitch;
+  AltitudeParams altitude;
+  double yaw_rate_gain{50.0};  // k_r of the Level D yaw-rate loop [1/s] (E20)
+
+  template <class A>
+  void Visit(A& a) {
+    a("k0", k0);
+    a("k1", k1);
+    a("k2", k2);
+    a("gamma", gamma);
+    a("alpha_star", alpha_star);
+    a("d2_min", d2_min);
+    a("fourier", fourier);
+    a("adaptation", adaptation);
+    a("terminal", terminal);
+    a("preliminary", preliminary);
+    a("options", options);
+    a("pitch", pitch);
+    a("altitude", altitude);
+    a("yaw_rate_gain", yaw_rate_gain);
+  }
+  [[nodiscard]] std::vector<FieldError> Validate() const;
+};
+
+/// Vehicle constants the controller needs (from the plant block of the scenario).
+struct VehicleConstants {
+  double mass{0.5};
+  double iy{1.5e-3};
+  double iz{2.8e-3};
+  double gravity{9.81};
+  bool yaw_through_tau4{false};  // Level D plant
+};
+
+struct AmsmcInput {
+  PlantState measured;
+  Reference reference;
+  double t{0};  // simulated time of measured.tick [s]
+};
+
+struct AmsmcState {
+  Phase phase{Phase::kNormal};
+  double preliminary_end_t{0};
+  BasisVec w1_hat, w2_hat;
+  SsosmState ssosm;
+  double x0_prev{0};
+  double s2_prev{0};
+  bool has_prev{false};
+  double alpha1_filtered{0};  // O3 state
+  double pitch_q{0};          // R_theta lag state
+};
+
+struct AmsmcOutput {
+  Command command;
+  SlidingTelemetry surfaces;
+};
+
+class AmsmcController {
+ public:
+  AmsmcController(AmsmcParams params, VehicleConstants vehicle);  // throws ConfigError
+  [[nodiscard]] const AmsmcParams& params() const { return params_; }
+  [[nodiscard]] AmsmcState MakeInitialState(const AmsmcInput& first) const;
+  [[nodiscard]] AmsmcOutput Step(const AmsmcInput& in, double dt, AmsmcState* state) const;
+
+  /// Fourier basis b(t) and its time derivative (A2), 2N+1 entries.
+  void Basis(double t, BasisVec* b, BasisVec* b_dot) const;
+
+ private:
+  AmsmcParams params_;
+  VehicleConstants vehicle_;
+  SsosmParams ssosm_;
+};
+
+}  // namespace quadsmc::controller

@@ -1,0 +1,228 @@
+#include "quadsmc/controller/amsmc.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "quadsmc/controller/chained.hpp"
+
+namespace quadsmc::controller {
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+
+struct Surfaces {
+  double z1{0}, s1{0}, alpha1{0};
+};
+
+double Clamp(double v, double limit) { return std::max(-limit, std::min(limit, v)); }
+}  // namespace
+
+std::vector<FieldError> AmsmcParams::Validate() const {
+  std::vector<FieldError> e;
+  Require(&e, k0 > 0, "k0", "> 0", k0);
+  Require(&e, k1 > k0, "k1", "> k0 = " + Num(k0), k1);
+  Require(&e, k2 > 0, "k2", "> 0", k2);
+  Require(&e, gamma > 0, "gamma", "> 0", gamma);
+  Require(&e, alpha_star > 0 && alpha_star <= 1, "alpha_star", "in (0, 1]", alpha_star);
+  Require(&e, d2_min > 0 && d2_min <= 1, "d2_min", "in (0, 1]", d2_min);
+  Require(&e, fourier.harmonics >= 0 && fourier.harmonics <= kMaxHarmonics, "fourier.harmonics",
+          "in [0, " + std::to_string(kMaxHarmonics) + "]", fourier.harmonics);
+  Require(&e, fourier.period_s > 0, "fourier.period_s", "> 0", fourier.period_s);
+  Require(&e, adaptation.gain1 >= 0, "adaptation.gain1", ">= 0", adaptation.gain1);
+  Require(&e, adaptation.gain2 >= 0, "adaptation.gain2", ">= 0", adaptation.gain2);
+  Require(&e, adaptation.leakage >= 0, "adaptation.leakage", ">= 0", adaptation.leakage);
+  Require(&e, terminal.eps0 >= 0, "terminal.eps0", ">= 0", terminal.eps0);
+  Require(&e, preliminary.u0 != 0, "preliminary.u0", "!= 0", preliminary.u0);
+  Require(&e, preliminary.duration_s > 0, "preliminary.duration_s", "> 0",
+          preliminary.duration_s);
+  Require(&e, options.dsc_tau_s >= 0, "options.dsc_tau_s", ">= 0 (0 = off)", options.dsc_tau_s);
+  Require(&e, options.u1_tilde_limit >= 0, "options.u1_tilde_limit", ">= 0 (0 = off)",
+          options.u1_tilde_limit);
+  Require(&e, options.u1_limit >= 0, "options.u1_limit", ">= 0 (0 = off)", options.u1_limit);
+  Require(&e, options.detector_deadband >= 0, "options.detector_deadband", ">= 0",
+          options.detector_deadband);
+  Require(&e, pitch.gain_over_iy > 0, "pitch.gain_over_iy", "> 0", pitch.gain_over_iy);
+  Require(&e, pitch.zero_s >= 0, "pitch.zero_s", ">= 0", pitch.zero_s);
+  Require(&e, pitch.pole_s > 0, "pitch.pole_s", "> 0", pitch.pole_s);
+  Require(&e, altitude.kp >= 0, "altitude.kp", ">= 0", altitude.kp);
+  Require(&e, altitude.kd >= 0, "altitude.kd", ">= 0", altitude.kd);
+  Require(&e, yaw_rate_gain > 0, "yaw_rate_gain", "> 0", yaw_rate_gain);
+  return e;
+}
+
+AmsmcController::AmsmcController(AmsmcParams params, VehicleConstants vehicle)
+    : params_(params), vehicle_(vehicle) {
+  ThrowIfAny(params_.Validate(), "controller");
+  ssosm_.gamma = params_.gamma;
+  ssosm_.alpha_star = params_.alpha_star;
+  ssosm_.deadband = params_.options.detector_deadband;
+}
+
+void AmsmcController::Basis(double t, BasisVec* b, BasisVec* b_dot) const {
+  const int n = params_.fourier.harmonics;
+  const double w = kTwoPi / params_.fourier.period_s;
+  b->resize(2 * n + 1);
+  b_dot->resize(2 * n + 1);
+  (*b)(0) = 1.0;
+  (*b_dot)(0) = 0.0;
+  if (n == 0) return;
+  const double c1 = std::cos(w * t);
+  const double s1 = std::sin(w * t);
+  double ck = c1;
+  double sk = s1;
+  for (int k = 1; k <= n; ++k) {
+    (*b)(2 * k - 1) = ck;
+    (*b)(2 * k) = sk;
+    (*b_dot)(2 * k - 1) = -k * w * sk;
+    (*b_dot)(2 * k) = k * w * ck;
+    const double cn = ck * c1 - sk * s1;  // angle addition: cos((k+1) w t), sin((k+1) w t)
+    sk = sk * c1 + ck * s1;
+    ck = cn;
+  }
+}
+
+namespace {
+Surfaces ComputeSurfaces(const AmsmcParams& p, Phase phase, double x0, double x1,
+                         double delta1_hat) {
+  Surfaces s;
+  s.z1 = (x0 != 0.0) ? x1 / x0 : 0.0;
+  if (phase == Phase::kNormal) {
+    s.s1 = s.z1;
+    const double k1_eff = p.options.o1_k0z1_compensation ? p.k1 + p.k0 : p.k1;
+    s.alpha1 = (k1_eff * s.s1 + delta1_hat) / p.k0;
+  }
+  return s;
+}
+}  // namespace
+
+AmsmcState AmsmcController::MakeInitialState(const AmsmcInput& first) const {
+  AmsmcState st;
+  const Chained c = ToChained(first.measured, first.reference);
+  const int nb = 2 * params_.fourier.harmonics + 1;
+  st.w1_hat = BasisVec::Zero(nb);
+  st.w2_hat = BasisVec::Zero(nb);
+  if (std::fabs(c.x0) <= params_.terminal.eps0) {
+    st.phase = Phase::kPreliminary;  // A3 violated: move x0 away from zero first
+    st.preliminary_end_t = first.t + params_.preliminary.duration_s;
+  }
+  const Surfaces s = ComputeSurfaces(params_, st.phase, c.x0, c.x1, 0.0);
+  st.alpha1_filtered = s.alpha1;
+  st.ssosm = MakeSsosmState(c.x2 - s.alpha1);
+  st.x0_prev = c.x0;
+  return st;
+}
+
+AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* st) const {
+  const AmsmcParams& p = params_;
+  const Reference& r = in.reference;
+  const Chained c = ToChained(in.measured, r);
+
+  bool reinit_detector = false;
+  if (st->phase == Phase::kPreliminary && in.t >= st->preliminary_end_t) {
+    st->phase = Phase::kNormal;
+    st->ssosm.u_tilde = 0.0;
+    st->x0_prev = c.x0;
+    reinit_detector = true;
+  }
+  if (st->phase == Phase::kNormal && p.terminal.enabled &&
+      (std::fabs(c.x0) < p.terminal.eps0 || c.x0 * st->x0_prev <= 0.0)) {
+    st->phase = Phase::kTerminal;  // latched for the rest of the run
+    reinit_detector = true;
+  }
+
+  BasisVec b;
+  BasisVec b_dot;
+  Basis(in.t, &b, &b_dot);
+  const double delta1_hat = st->w1_hat.dot(b);
+  const double delta2_hat = st->w2_hat.dot(b);
+  const Surfaces sf = ComputeSurfaces(p, st->phase, c.x0, c.x1, delta1_hat);
+
+  // s2 = z2 - alpha1, or z2 - alpha1_filtered with the dynamic-surface option O3.
+  double alpha_used = sf.alpha1;
+  double alpha_dot_known = 0.0;
+  const bool dsc = p.options.dsc_tau_s > 0.0;
+  if (dsc) {
+    if (reinit_detector) st->alpha1_filtered = sf.alpha1;
+    alpha_used = st->alpha1_filtered;
+    alpha_dot_known = (sf.alpha1 - st->alpha1_filtered) / p.options.dsc_tau_s;
+  }
+  const double s2 = c.x2 - alpha_used;
+  if (reinit_detector) st->ssosm = MakeSsosmState(s2, st->ssosm.u_tilde);
+
+  const double u0 = (st->phase == Phase::kPreliminary) ? p.preliminary.u0 : -p.k0 * c.x0;
+
+  // (18); with O3 the known filter derivative replaces the analytic k1 z2 term of (16).
+  double bracket = p.k2 * s2 + delta2_hat + (dsc ? -alpha_dot_known : p.k1 * c.x2);
+  BasisVec w1_dot = p.adaptation.gain1 * (b * sf.s1 - p.adaptation.leakage * st->w1_hat);
+  if (p.options.o2_delta1_dot_compensation && st->phase == Phase::kNormal && !dsc) {
+    const double delta1_hat_dot = w1_dot.dot(b) + st->w1_hat.dot(b_dot);
+    bracket -= delta1_hat_dot / p.k0;
+  }
+  const double u1_bar = -bracket / c.d2;
+
+  SsosmOutput so;
+  if (st->phase != Phase::kPreliminary) {
+    so = SsosmStep(ssosm_, s2, Sgn(c.d2), dt, &st->ssosm);
+    if (p.options.u1_tilde_limit > 0.0) {
+      st->ssosm.u_tilde = Clamp(st->ssosm.u_tilde, p.options.u1_tilde_limit);
+    }
+  }
+  double u1 = u1_bar + so.u_tilde;
+  if (p.options.u1_limit > 0.0) u1 = Clamp(u1, p.options.u1_limit);
+
+  // Adaptation (E10): w_dot = +Q^-1 b s (Euler at the control period); w1 frozen off-phase.
+  if (st->phase == Phase::kNormal) st->w1_hat += dt * w1_dot;
+  st->w2_hat += (dt * p.adaptation.gain2) * (b * s2 - p.adaptation.leakage * st->w2_hat);
+  if (dsc) st->alpha1_filtered += dt * alpha_dot_known;
+
+  AmsmcOutput out;
+  SlidingTelemetry& tel = out.surfaces;
+  tel.tick = in.measured.tick;
+  tel.x0 = c.x0;
+  tel.x1 = c.x1;
+  tel.x2 = c.x2;
+  tel.z1 = sf.z1;
+  tel.s1 = sf.s1;
+  tel.s2 = s2;
+  tel.s2dot = st->has_prev ? (s2 - st->s2_prev) / dt : 0.0;
+  tel.alpha1 = alpha_used;
+  tel.u0 = u0;
+  tel.u1 = u1;
+  tel.u1_bar = u1_bar;
+  tel.u1_tilde = so.u_tilde;
+  tel.nu = so.nu;
+  tel.sigma_max = st->ssosm.sigma_max;
+  tel.delta1_hat = delta1_hat;
+  tel.delta2_hat = delta2_hat;
+  tel.d2 = c.d2;
+  tel.phase = st->phase;
+  st->s2_prev = s2;
+  st->has_prev = true;
+  st->x0_prev = c.x0;
+
+  // Pitch loop: tau3 = K (ratio e + (1 - ratio) q), q' = (e - q) / pole (exact under ZOH).
+  Command& cmd = out.command;
+  cmd.tick = in.measured.tick;
+  cmd.forward_accel = u1;
+  const double e_theta = r.theta - in.measured.theta;
+  const double k_theta = p.pitch.gain_over_iy * vehicle_.iy;
+  const double ratio = p.pitch.zero_s / p.pitch.pole_s;
+  cmd.tau3 = k_theta * (ratio * e_theta + (1.0 - ratio) * st->pitch_q);
+  st->pitch_q += (1.0 - std::exp(-dt / p.pitch.pole_s)) * (e_theta - st->pitch_q);
+
+  // Altitude hold (not given by the paper; notes section 8).
+  const double a_z = -p.altitude.kp * (in.measured.z - p.altitude.z_ref) -
+                     p.altitude.kd * in.measured.vz;
+  cmd.tau1 = vehicle_.mass * (vehicle_.gravity + a_z) / std::cos(in.measured.theta);
+
+  // Yaw: Level K commands the rate directly; Level D tracks u0 through tau4 (E20).
+  cmd.yaw_rate = r.psi_rate + u0;
+  if (vehicle_.yaw_through_tau4) {
+    const double u0_measured = in.measured.psi_rate - r.psi_rate;
+    const double u0_dot_desired = (st->phase == Phase::kPreliminary) ? 0.0 : -p.k0 * u0_measured;
+    cmd.tau4 = vehicle_.iz *
+               (r.psi_accel + u0_dot_desired - p.yaw_rate_gain * (u0_measured - u0));
+  }
+  return out;
+}
+
+}  // namespace quadsmc::controller

@@ -1,0 +1,165 @@
+#include "quadsmc/monitor/monitor.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace quadsmc::monitor {
+
+std::vector<FieldError> MonitorParams::Validate() const {
+  std::vector<FieldError> e;
+  Require(&e, reach_threshold > 0, "reach_threshold", "> 0", reach_threshold);
+  Require(&e, max_reaching_time_s > 0, "max_reaching_time_s", "> 0", max_reaching_time_s);
+  Require(&e, s2_bound_after_reach > 0, "s2_bound_after_reach", "> 0", s2_bound_after_reach);
+  Require(&e, states_after_s >= 0, "states_after_s", ">= 0", states_after_s);
+  Require(&e, x0_bound > 0, "x0_bound", "> 0", x0_bound);
+  Require(&e, x1_bound > 0, "x1_bound", "> 0", x1_bound);
+  Require(&e, x2_bound > 0, "x2_bound", "> 0", x2_bound);
+  Require(&e, rms_after_s >= 0, "rms_after_s", ">= 0", rms_after_s);
+  Require(&e, rms_s2_bound > 0, "rms_s2_bound", "> 0", rms_s2_bound);
+  Require(&e, u1_transient_s >= 0, "u1_transient_s", ">= 0", u1_transient_s);
+  Require(&e, max_du1 > 0, "max_du1", "> 0", max_du1);
+  return e;
+}
+
+Monitor::Monitor(MonitorParams params) : params_(params) {
+  ThrowIfAny(params_.Validate(), "monitor");
+}
+
+void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
+  Metrics& m = st->m;
+  const SlidingTelemetry& s = row.surfaces;
+  const PlantState& p = row.state;
+  const double t = row.t;
+  const double vals[] = {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.theta, p.psi, s.x0, s.x1,
+                         s.x2, s.s2, s.u1, row.command.tau1, row.command.tau3};
+  bool finite = true;
+  for (double v : vals) finite = finite && std::isfinite(v);
+  if (!finite && m.all_finite) {
+    m.all_finite = false;
+    m.first_nonfinite_step = p.tick;
+  }
+  if (m.steps == 0) {
+    m.s2_0 = s.s2;
+    m.u1_0 = s.u1;
+    m.z_min = p.z;
+    m.z_max = p.z;
+  } else {
+    if (m.steps == 1) m.s2dot_1 = s.s2dot;
+    if (t >= params_.u1_transient_s) {
+      m.max_du1_after_transient = std::max(m.max_du1_after_transient, std::fabs(s.u1 - st->u1_prev));
+    }
+  }
+  st->u1_prev = s.u1;
+  m.z_min = std::min(m.z_min, p.z);
+  m.z_max = std::max(m.z_max, p.z);
+  m.max_abs_u1 = std::max(m.max_abs_u1, std::fabs(s.u1));
+  m.max_abs_x2 = std::max(m.max_abs_x2, std::fabs(s.x2));
+  if (t <= params_.states_after_s) m.x0_at_states_after = s.x0;
+  if (t >= params_.states_after_s) {
+    m.max_abs_x0_after = std::max(m.max_abs_x0_after, std::fabs(s.x0));
+    m.max_abs_x1_after = std::max(m.max_abs_x1_after, std::fabs(s.x1));
+    m.max_abs_x2_after = std::max(m.max_abs_x2_after, std::fabs(s.x2));
+  }
+  if (!st->reached && std::fabs(s.s2) <= params_.reach_threshold) {
+    st->reached = true;
+    m.reaching_time_s = t;
+  }
+  if (st->reached) m.max_abs_s2_after_reach = std::max(m.max_abs_s2_after_reach, std::fabs(s.s2));
+  if (t > params_.rms_after_s) {
+    st->sum_s2_sq += s.s2 * s.s2;
+    ++st->n_rms;
+    m.rms_s2_after = std::sqrt(st->sum_s2_sq / static_cast<double>(st->n_rms));
+  }
+  if (s.phase == Phase::kTerminal && m.terminal_time_s < 0) m.terminal_time_s = t;
+  m.x_end = p.x;
+  m.y_end = p.y;
+  m.z_end = p.z;
+  m.psi_end = p.psi;
+  m.theta_end = p.theta;
+  m.t_end = t;
+  ++m.steps;
+}
+
+Verdict Monitor::Judge(const MonitorState& st) const {
+  const Metrics& m = st.m;
+  const MonitorParams& c = params_;
+  Verdict v;
+  auto check = [&v](bool ok, const std::string& what) {
+    if (!ok) v.failures.push_back(what);
+  };
+  check(m.steps > 0, "no telemetry received");
+  check(m.all_finite, "non-finite value at step " + std::to_string(m.first_nonfinite_step));
+  check(m.reaching_time_s >= 0 && m.reaching_time_s <= c.max_reaching_time_s,
+        "s2 reaching time " + Num(m.reaching_time_s) + " s (limit " + Num(c.max_reaching_time_s) +
+            " s, threshold " + Num(c.reach_threshold) + ")");
+  check(m.max_abs_s2_after_reach <= c.s2_bound_after_reach,
+        "max |s2| after reaching " + Num(m.max_abs_s2_after_reach) + " > " +
+            Num(c.s2_bound_after_reach));
+  check(m.max_abs_x0_after <= c.x0_bound,
+        "max |x0| for t >= " + Num(c.states_after_s) + " s is " + Num(m.max_abs_x0_after) +
+            " > " + Num(c.x0_bound));
+  check(m.max_abs_x1_after <= c.x1_bound,
+        "max |x1| for t >= " + Num(c.states_after_s) + " s is " + Num(m.max_abs_x1_after) +
+            " > " + Num(c.x1_bound));
+  check(m.max_abs_x2_after <= c.x2_bound,
+        "max |x2| for t >= " + Num(c.states_after_s) + " s is " + Num(m.max_abs_x2_after) +
+            " > " + Num(c.x2_bound));
+  check(m.rms_s2_after <= c.rms_s2_bound, "rms s2 for t > " + Num(c.rms_after_s) + " s is " +
+                                              Num(m.rms_s2_after) + " > " + Num(c.rms_s2_bound));
+  check(m.max_du1_after_transient <= c.max_du1,
+        "u1 discontinuity: max |du1| per step " + Num(m.max_du1_after_transient) + " > " +
+            Num(c.max_du1));
+  v.pass = v.failures.empty();
+  return v;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+const char* TelemetryWriter::Header() {
+  return "step,t,x,y,z,vx,vy,vz,theta,theta_rate,psi,psi_rate,x0,x1,x2,z1,s1,s2,s2dot,alpha1,"
+         "u0,u1,u1_bar,u1_tilde,nu,sigma_max,delta1_hat,delta2_hat,d2,yaw_rate_cmd,tau1,tau3,"
+         "tau4,tau_d1,tau_d3,tau_d4,wind_x,wind_y,wind_z,terminal,phase";
+}
+
+TelemetryWriter::TelemetryWriter(const std::string& path) : path_(path) {
+  f_ = std::fopen(path.c_str(), "w");
+  if (f_ == nullptr) {
+    throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  }
+  std::fprintf(f_, "%s\n", Header());
+}
+
+TelemetryWriter::~TelemetryWriter() {
+  if (f_ != nullptr) std::fclose(f_);
+}
+
+void TelemetryWriter::Write(const TelemetryRow& r) {
+  const PlantState& p = r.state;
+  const SlidingTelemetry& s = r.surfaces;
+  const Command& c = r.command;
+  const Wrench& w = r.disturbance;
+  const double v[] = {r.t,        p.x,          p.y,          p.z,        p.vx,        p.vy,
+                      p.vz,       p.theta,      p.theta_rate, p.psi,      p.psi_rate,  s.x0,
+                      s.x1,       s.x2,         s.z1,         s.s1,       s.s2,        s.s2dot,
+                      s.alpha1,   s.u0,         s.u1,         s.u1_bar,   s.u1_tilde,  s.nu,
+                      s.sigma_max, s.delta1_hat, s.delta2_hat, s.d2,      c.yaw_rate,  c.tau1,
+                      c.tau3,     c.tau4,       w.tau_d1,     w.tau_d3,   w.tau_d4,    w.fx,
+                      w.fy,       w.fz};
+  char buf[1400];
+  int n = std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(p.tick));
+  for (double x : v) n += std::snprintf(buf + n, sizeof buf - n, ",%.17g", x);
+  n += std::snprintf(buf + n, sizeof buf - n, ",%d,%d\n", s.phase == Phase::kTerminal ? 1 : 0,
+                     static_cast<int>(s.phase));
+  if (std::fwrite(buf, 1, static_cast<std::size_t>(n), f_) != static_cast<std::size_t>(n)) {
+    throw std::runtime_error("write failed: " + path_);
+  }
+}
+
+void TelemetryWriter::Flush() {
+  if (std::fflush(f_) != 0) throw std::runtime_error("flush failed: " + path_);
+}
+
+}  // namespace quadsmc::monitor

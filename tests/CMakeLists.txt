@@ -1,0 +1,26 @@
+# unit/ (label unit), integration/ (label integration, in-process), dds/ (label dds, processes).
+function(quadsmc_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE quadsmc::app GTest::gtest_main GTest::gmock quadsmc_warnings)
+  target_compile_definitions(${name} PRIVATE
+    QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 30)
+endfunction()
+
+quadsmc_test(unit_tests unit
+  unit/controller/ssosm_test.cpp
+  unit/controller/amsmc_test.cpp
+  unit/plant/plant_test.cpp
+  unit/guidance/guidance_test.cpp
+  unit/disturbance/disturbance_test.cpp
+  unit/monitor/monitor_test.cpp
+  unit/config/scenario_test.cpp)
+
+quadsmc_test(integration_tests integration
+  integration/paper_scenario_test.cpp
+  integration/robustness_test.cpp
+  integration/cli_test.cpp)
+
+if(QUADSMC_WITH_DDS)
+  add_subdirectory(dds)
+endif()

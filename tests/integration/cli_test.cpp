@@ -1,0 +1,82 @@
+// The user command as a user runs it: exit codes, error lines, outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+namespace {
+
+struct Result {
+  int code{-1};
+  std::string out;
+};
+
+Result RunCli(const std::string& args) {
+  const std::string cmd = std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) r.out += buf;
+  const int st = pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";
+
+TEST(Cli, HelpExitsZero) {
+  const Result r = RunCli("sim --help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("--set"), std::string::npos);
+}
+
+TEST(Cli, BadConfigExitsTwoNamingEveryProblemAndWritesNothing) {
+  const std::string out = ::testing::TempDir() + "/cli_bad";
+  const Result r = RunCli("sim " + kPaper + " --out " + out +
+                       " --set controller.k1=1 --set controller.gamma=-2 --set scenario.tick_ns=0");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("controller.k1: must be > k0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("controller.gamma: must be > 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("scenario.tick_ns: must be > 0"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(out + "/telemetry.csv").good());
+}
+
+TEST(Cli, UnknownOptionIsAUsageError) {
+  EXPECT_EQ(RunCli("sim " + kPaper + " --bogus").code, 2);
+  EXPECT_EQ(RunCli("nosuchverb").code, 2);
+}
+
+TEST(Cli, SimWritesTelemetrySummaryAndFigures) {
+  const std::string out = ::testing::TempDir() + "/cli_sim";
+  const Result r = RunCli("sim " + kPaper + " --out " + out + " --set scenario.duration_s=6");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("verdict: PASS"), std::string::npos) << r.out;
+  std::ifstream csv(out + "/telemetry.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("step,t,x,y,z,", 0), 0u);
+  std::size_t rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 6001u);
+  std::ifstream summary(out + "/summary.json");
+  std::string text((std::istreambuf_iterator<char>(summary)), {});
+  EXPECT_NE(text.find("\"pass\": true"), std::string::npos);
+  EXPECT_NE(text.find("\"config_hash\""), std::string::npos);
+  for (int i = 2; i <= 5; ++i) {
+    EXPECT_TRUE(std::ifstream(out + "/fig" + std::to_string(i) + ".png").good()) << i;
+  }
+}
+
+TEST(Cli, FailingVerdictExitsOne) {
+  const std::string out = ::testing::TempDir() + "/cli_fail";
+  const Result r = RunCli("sim " + kPaper + " --out " + out +
+                       " --no-figures --set scenario.duration_s=2 --set monitor.x1_bound=1e-12");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("verdict: FAIL"), std::string::npos);
+  EXPECT_NE(r.out.find("max |x1|"), std::string::npos);
+}
+
+}  // namespace

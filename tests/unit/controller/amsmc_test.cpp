@@ -1,0 +1,163 @@
+// The AMSMC law (paper Section IV) step by step: initial values, d2, the delta1 structure,
+// the Fourier basis and the phases.
+#include "quadsmc/controller/amsmc.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "../../support/paper.hpp"
+#include "quadsmc/controller/chained.hpp"
+#include "quadsmc/guidance/guidance.hpp"
+#include "quadsmc/plant/plant.hpp"
+
+namespace quadsmc::controller {
+namespace {
+
+class AmsmcTest : public ::testing::Test {
+ protected:
+  app::Scenario sc_ = quadsmc::testing::Paper();
+  AmsmcInput FirstInput(const app::Scenario& sc) const {
+    const guidance::Guidance g(sc.guidance);
+    guidance::GuidanceState gs;
+    return {sc.InitialPlantState(), g.Step({0, 0.0}, sc.dt(), &gs), 0.0};
+  }
+};
+
+TEST_F(AmsmcTest, PaperInitialSurfacesAndControl) {
+  const AmsmcController c(sc_.controller, sc_.vehicle());
+  const AmsmcInput in = FirstInput(sc_);
+  AmsmcState st = c.MakeInitialState(in);
+  const AmsmcOutput out = c.Step(in, sc_.dt(), &st);
+  // [x0, x1, x2](0) = [-pi/4, 0.5, 0.5] (paper V-B)
+  EXPECT_NEAR(out.surfaces.x0, -M_PI / 4, 1e-15);
+  EXPECT_NEAR(out.surfaces.x1, 0.5, 1e-15);
+  EXPECT_NEAR(out.surfaces.x2, 0.5, 1e-15);
+  EXPECT_NEAR(out.surfaces.s2, 13.232, 0.001);
+  EXPECT_NEAR(out.surfaces.u1, -2696.5, 0.5);
+  EXPECT_EQ(out.surfaces.sigma_max, out.surfaces.s2);  // sigma_M(t0) = s2(t0)
+  EXPECT_NEAR(out.surfaces.u0, 5.0 * M_PI / 4, 1e-12);
+  EXPECT_EQ(out.surfaces.phase, Phase::kNormal);
+  EXPECT_EQ(out.command.forward_accel, out.surfaces.u1);
+  EXPECT_NEAR(out.command.yaw_rate, out.surfaces.u0, 1e-15);  // psi_dot* = 0
+}
+
+TEST_F(AmsmcTest, D2IsCosPsiStar) {
+  Reference r;
+  r.psi = 0.7;
+  PlantState s;
+  s.psi = 0.2;
+  s.vx = 1.0;
+  const Chained ch = ToChained(s, r);
+  EXPECT_NEAR(ch.d2, std::cos(0.7), 1e-15);
+  // E6: c_psi c_x0 + s_psi s_x0 == cos(psi*)
+  EXPECT_NEAR(std::cos(s.psi) * std::cos(ch.x0) + std::sin(s.psi) * std::sin(ch.x0), ch.d2, 1e-15);
+  EXPECT_NEAR(WrapAngle(3 * M_PI), M_PI, 1e-12);
+  EXPECT_NEAR(WrapAngle(-M_PI), M_PI, 1e-12);  // (-pi, pi]
+}
+
+// delta1 = x1_dot - x2 u0, computed from the plant's own derivative by the chain rule.
+double Delta1(const plant::Plant& p, const PlantState& s, const Command& u, const Wrench& w,
+              const Reference& r) {
+  const plant::PlantDerivative d = p.Derivative(s, u, w);
+  const Chained c = ToChained(s, r);
+  const double x0_dot = d.psi - r.psi_rate;
+  const double sx = std::sin(c.x0);
+  const double cx = std::cos(c.x0);
+  const double x1_dot = (d.vx - r.ax) * sx + (s.vx - r.vx) * cx * x0_dot - (d.vy - r.ay) * cx +
+                        (s.vy - r.vy) * sx * x0_dot;
+  return x1_dot - c.x2 * x0_dot;
+}
+
+TEST_F(AmsmcTest, Delta1VanishesUnderMatchedDisturbancesWithPsiStarZero) {
+  const plant::Plant p(sc_.plant);
+  Reference r;  // psi* = 0, constant velocity
+  r.vx = M_PI / 2;
+  std::mt19937_64 rng(7);
+  auto uni = [&rng](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  };
+  for (int i = 0; i < 200; ++i) {
+    PlantState s;
+    s.psi = uni(-1.0, 1.0);
+    s.theta = uni(-0.5, 0.5);
+    s.vx = uni(-3, 3);
+    s.vy = uni(-3, 3);
+    Command u;
+    u.forward_accel = uni(-100, 100);
+    u.yaw_rate = uni(-5, 5);
+    u.tau1 = 4.9;
+    Wrench matched;
+    matched.tau_d1 = uni(-1, 1);
+    matched.tau_d3 = uni(-1e-4, 1e-4);
+    EXPECT_NEAR(Delta1(p, s, u, matched, r), 0.0, 1e-12 * (1 + std::fabs(u.forward_accel)));
+    // A lateral (unmatched) world force breaks the structure: delta1 = -fy c_x0 / m.
+    Wrench lateral = matched;
+    lateral.fy = 0.05;
+    EXPECT_NEAR(Delta1(p, s, u, lateral, r), -0.05 / 0.5 * std::cos(s.psi),
+                1e-9 * (1 + std::fabs(u.forward_accel)));
+  }
+}
+
+TEST_F(AmsmcTest, FourierBasisMatchesDirectEvaluation) {
+  const AmsmcController c(sc_.controller, sc_.vehicle());
+  BasisVec b;
+  BasisVec bd;
+  const double t = 12.345;
+  c.Basis(t, &b, &bd);
+  ASSERT_EQ(b.size(), 11);  // 2N + 1 (E9)
+  const double w = 2 * M_PI / 30.0;
+  EXPECT_EQ(b(0), 1.0);
+  for (int k = 1; k <= 5; ++k) {
+    EXPECT_NEAR(b(2 * k - 1), std::cos(k * w * t), 1e-13);
+    EXPECT_NEAR(b(2 * k), std::sin(k * w * t), 1e-13);
+    EXPECT_NEAR(bd(2 * k - 1), -k * w * std::sin(k * w * t), 1e-13);
+    EXPECT_NEAR(bd(2 * k), k * w * std::cos(k * w * t), 1e-13);
+  }
+}
+
+TEST_F(AmsmcTest, AdaptationIntegratesPlusQInverseBS) {
+  const AmsmcController c(sc_.controller, sc_.vehicle());
+  const AmsmcInput in = FirstInput(sc_);
+  AmsmcState st = c.MakeInitialState(in);
+  const AmsmcOutput out = c.Step(in, sc_.dt(), &st);
+  // After one step w2 = h q2 b(0) s2(0): positive along b(0) for s2 > 0 (E10: + sign).
+  BasisVec b;
+  BasisVec bd;
+  c.Basis(0.0, &b, &bd);
+  for (int i = 0; i < b.size(); ++i) {
+    EXPECT_NEAR(st.w2_hat(i), sc_.dt() * 100.0 * b(i) * out.surfaces.s2, 1e-12);
+    EXPECT_NEAR(st.w1_hat(i), sc_.dt() * 100.0 * b(i) * out.surfaces.s1, 1e-12);
+  }
+}
+
+TEST_F(AmsmcTest, PreliminaryLawWhenX0StartsAtZero) {
+  // x0(t0) = 0 violates A3: u0 = u0* for T_p, then the normal law.
+  const app::Scenario sc = quadsmc::testing::Paper({"initial.psi=0.0"});
+  const AmsmcController c(sc.controller, sc.vehicle());
+  const AmsmcInput in = FirstInput(sc);
+  AmsmcState st = c.MakeInitialState(in);
+  EXPECT_EQ(st.phase, Phase::kPreliminary);
+  const AmsmcOutput out = c.Step(in, sc.dt(), &st);
+  EXPECT_EQ(out.surfaces.u0, 0.5);
+  EXPECT_EQ(out.surfaces.alpha1, 0.0);
+  EXPECT_EQ(out.surfaces.s2, out.surfaces.x2);
+  EXPECT_EQ(out.surfaces.u1_tilde, 0.0);
+}
+
+TEST(AmsmcParamsTest, ValidateNamesEveryBadValue) {
+  AmsmcParams p;
+  p.k0 = 0;
+  p.k1 = -1;
+  p.gamma = 0;
+  p.fourier.period_s = 0;
+  const std::vector<FieldError> e = p.Validate();
+  std::vector<std::string> paths;
+  for (const FieldError& fe : e) paths.push_back(fe.path);
+  EXPECT_EQ(paths, (std::vector<std::string>{"k0", "k1", "gamma", "fourier.period_s"}));
+  EXPECT_THROW(AmsmcController(p, VehicleConstants{}), ConfigError);
+}
+
+}  // namespace
+}  // namespace quadsmc::controller
