@@ -15,10 +15,10 @@ void BM_PaperScenario30s(benchmark::State& state) {
     quadsmc::app::RunResult r = quadsmc::app::RunInProcess(sc, nullptr);
     benchmark::DoNotOptimize(r.monitor.m.x_end);
   }
+  // inverted rate: elapsed / (steps * iterations * 1e-9) = ns per simulated step
   state.counters["ns_per_step"] = benchmark::Counter(
-      steps * static_cast<double>(state.iterations()),
+      steps * static_cast<double>(state.iterations()) * 1e-9,
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["ns_per_step"] = state.counters["ns_per_step"] * 1e9;
 }
 BENCHMARK(BM_PaperScenario30s)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 

@@ -77,7 +77,7 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
 
 std::vector<std::string> RenderFigures(const std::string& out_dir) {
   const std::string cmd = "/usr/bin/python3 '" + std::string(QUADSMC_FIGURES_SCRIPT) + "' '" +
-                          out_dir + "/telemetry.csv' '" + out_dir + "'";
+                          out_dir + "/telemetry.csv' '" + out_dir + "' >/dev/null";
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
     throw std::runtime_error("figure rendering failed (exit " +

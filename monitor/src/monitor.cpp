@@ -1,6 +1,7 @@
 #include "quadsmc/monitor/monitor.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -148,12 +149,22 @@ void TelemetryWriter::Write(const TelemetryRow& r) {
                       s.sigma_max, s.delta1_hat, s.delta2_hat, s.d2,      c.yaw_rate,  c.tau1,
                       c.tau3,     c.tau4,       w.tau_d1,     w.tau_d3,   w.tau_d4,    w.fx,
                       w.fy,       w.fz};
+  // Shortest representation that reads back to the same double (std::to_chars): equal files
+  // mean bit-equal values, and it is several times faster than printf("%.17g").
   char buf[1400];
-  int n = std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(p.tick));
-  for (double x : v) n += std::snprintf(buf + n, sizeof buf - n, ",%.17g", x);
-  n += std::snprintf(buf + n, sizeof buf - n, ",%d,%d\n", s.phase == Phase::kTerminal ? 1 : 0,
-                     static_cast<int>(s.phase));
-  if (std::fwrite(buf, 1, static_cast<std::size_t>(n), f_) != static_cast<std::size_t>(n)) {
+  char* const end = buf + sizeof buf;
+  char* q = std::to_chars(buf, end, static_cast<long long>(p.tick)).ptr;
+  for (double x : v) {
+    *q++ = ',';
+    q = std::to_chars(q, end, x).ptr;
+  }
+  *q++ = ',';
+  *q++ = s.phase == Phase::kTerminal ? '1' : '0';
+  *q++ = ',';
+  q = std::to_chars(q, end, static_cast<int>(s.phase)).ptr;
+  *q++ = '\n';
+  const auto n = static_cast<std::size_t>(q - buf);
+  if (std::fwrite(buf, 1, n, f_) != n) {
     throw std::runtime_error("write failed: " + path_);
   }
 }

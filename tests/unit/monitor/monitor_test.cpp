@@ -85,7 +85,7 @@ TEST(TelemetryWriterTest, HeaderHasThePaperColumnsAndRowsMatch) {
     TelemetryRow r;
     r.t = 0.001;
     r.state.tick = 1;
-    r.surfaces.s2 = 0.1;  // not exactly representable: %.17g must round-trip it
+    r.surfaces.s2 = 0.1 + 1e-17 * 7;  // the next doubles after 0.1 must stay distinct
     w.Write(r);
   }
   std::ifstream in(path);
@@ -98,7 +98,7 @@ TEST(TelemetryWriterTest, HeaderHasThePaperColumnsAndRowsMatch) {
                           "delta1_hat", "delta2_hat", "tau1", "tau3", "terminal"}) {
     EXPECT_NE(("," + header + ",").find("," + std::string(col) + ","), std::string::npos) << col;
   }
-  EXPECT_NE(row.find(",0.10000000000000001,"), std::string::npos) << row;
+  EXPECT_NE(row.find(",0.10000000000000007,"), std::string::npos) << row;
   EXPECT_EQ(row.rfind("1,", 0), 0u);
   EXPECT_THROW(TelemetryWriter("/nonexistent-dir/x.csv"), std::runtime_error);
 }

@@ -94,7 +94,8 @@ class Monitor {
   MonitorParams params_;
 };
 
-/// CSV trace: header + one row per step, printed with %.17g so equal files mean equal doubles.
+/// CSV trace: header + one row per step; doubles in their shortest round-trip form, so equal files
+/// mean equal doubles.
 class TelemetryWriter {
  public:
   explicit TelemetryWriter(const std::string& path);  // throws std::runtime_error
