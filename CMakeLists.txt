@@ -38,7 +38,8 @@ add_subdirectory(monitor)
 add_subdirectory(cli)
 if(QUADSMC_WITH_DDS)
   find_package(CycloneDDS REQUIRED)
-  add_subdirectory(idl)
+  add_subdirectory(idl)          # wire types + the RAII wrapper (common/dds)
+  add_subdirectory(common/node)  # node scaffolding + the quadsmc-<role> executables
 endif()
 
 if(QUADSMC_BUILD_TESTS)

@@ -12,3 +12,8 @@ target_compile_definitions(quadsmc_app PRIVATE
 add_executable(quadsmc_cli src/main.cpp)
 set_target_properties(quadsmc_cli PROPERTIES OUTPUT_NAME quadsmc RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_link_libraries(quadsmc_cli PRIVATE quadsmc::app quadsmc_warnings CLI11::CLI11)
+if(QUADSMC_WITH_DDS)
+  target_sources(quadsmc_cli PRIVATE src/launch.cpp)
+  target_compile_definitions(quadsmc_cli PRIVATE QUADSMC_HAVE_DDS=1)
+  target_link_libraries(quadsmc_cli PRIVATE quadsmc::node)
+endif()

@@ -103,3 +103,9 @@ monitor:                     # verdict criteria (issue 2: the paper's claims as 
   rms_s2_bound: 1.0e-3
   u1_transient_s: 0.5        # after the reaching transient u1 must be continuous
   max_du1: 0.1               # m/s^2 per step (nu h = 0.01 plus the k2 s2 ripple)
+
+dds:                         # distributed runs only (quadsmc launch / the quadsmc-* nodes)
+  domain: 0                  # each launch is isolated by its own discovery tag
+  window: 1024               # guidance and disturbance run this many steps ahead of the plant
+  watchdog_s: 2.0            # lockstep: no progress for this long -> error naming the role
+  discovery_timeout_s: 15.0

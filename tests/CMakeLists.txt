@@ -23,4 +23,5 @@ quadsmc_test(integration_tests integration
 
 if(QUADSMC_WITH_DDS)
   add_subdirectory(dds)
+  add_subdirectory(system)
 endif()

@@ -10,6 +10,9 @@
 
 #include "quadsmc/app/runner.hpp"
 #include "quadsmc/app/scenario.hpp"
+#ifdef QUADSMC_HAVE_DDS
+#include "quadsmc/app/launch.hpp"
+#endif
 
 namespace {
 using quadsmc::app::Scenario;
@@ -48,14 +51,11 @@ int RunSim(const SimArgs& a) {
     });
     writer.Flush();
   }
-  quadsmc::app::WriteSummary(a.out + "/summary.json", sc, res, "in-process");
+  const quadsmc::app::RunStats stats;
+  quadsmc::app::WriteSummary(a.out + "/summary.json", sc, res, stats);
   std::vector<std::string> figs;
   if (!a.no_figures) figs = quadsmc::app::RenderFigures(a.out);
-  std::printf("verdict: %s (%lld steps, %.3f s wall)\n", res.verdict.pass ? "PASS" : "FAIL",
-              static_cast<long long>(res.monitor.m.steps), res.wall_s);
-  for (const std::string& f : res.verdict.failures) std::printf("  failed: %s\n", f.c_str());
-  std::printf("telemetry: %s\nsummary: %s/summary.json\n", csv.c_str(), a.out.c_str());
-  for (const std::string& f : figs) std::printf("figure: %s\n", f.c_str());
+  quadsmc::app::PrintReport(sc, res, stats, a.out, figs);
   return res.verdict.pass ? 0 : 1;
 }
 
@@ -74,6 +74,17 @@ int main(int argc, char** argv) {
   sim_cmd->add_flag("--no-figures", sim.no_figures, "skip rendering fig2..fig5");
   sim_cmd->add_flag("--print-config", sim.print_config, "print the effective config and exit");
 
+#ifdef QUADSMC_HAVE_DDS
+  quadsmc::app::LaunchArgs launch;
+  CLI::App* launch_cmd =
+      app.add_subcommand("launch", "Run a scenario distributed: one OS process per role over DDS");
+  launch_cmd->add_option("config", launch.config, "scenario YAML")->required();
+  launch_cmd->add_option("--out", launch.out, "output directory (written by the monitor)")->required();
+  launch_cmd->add_option("--set", launch.sets, "override a config value: key.path=value (repeatable)");
+  launch_cmd->add_option("--tag", launch.tag, "discovery tag (default: a fresh one per launch)");
+  launch_cmd->footer("Exit codes: 0 pass, 1 verdict fails, 2 bad input, 3 a role died or stalled "
+                     "(named on stderr), 130 interrupted.");
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -88,6 +99,9 @@ int main(int argc, char** argv) {
       }
       return RunSim(sim);
     }
+#ifdef QUADSMC_HAVE_DDS
+    if (*launch_cmd) return quadsmc::app::Launch(launch);
+#endif
   } catch (const quadsmc::ConfigError& e) {
     std::cerr << e.what();
     return 2;

@@ -2,6 +2,7 @@
 #include <sys/wait.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -32,17 +33,23 @@ void MakeDirs(const std::string& dir) {
 }
 
 void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& r,
-                  const std::string& run_kind) {
+                  const RunStats& stats) {
   const monitor::Metrics& m = r.monitor.m;
   nlohmann::ordered_json j;
   j["version"] = QUADSMC_VERSION;
   j["scenario"] = sc.scenario.name;
   j["config"] = sc.source;
   j["config_hash"] = sc.config_hash;
-  j["run"] = run_kind;
+  j["run"] = stats.kind;
+  j["mode"] = stats.realtime ? "realtime" : "lockstep";
   j["dt_s"] = sc.dt();
   j["steps"] = m.steps;
   j["wall_time_s"] = r.wall_s;
+  if (stats.kind != "in-process") {
+    j["run_stats"] = {{"misses", stats.misses},
+                      {"achieved_rate_hz", stats.achieved_rate_hz},
+                      {"configured_rate_hz", sc.scenario.speed_factor / sc.dt()}};
+  }
   j["verdict"] = {{"pass", r.verdict.pass}, {"failures", r.verdict.failures}};
   j["metrics"] = {
       {"t_end_s", m.t_end},
@@ -73,6 +80,23 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
   if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
   out << j.dump(2) << '\n';
   if (!out) throw std::runtime_error("write failed: " + path);
+}
+
+void PrintReport(const Scenario& sc, const RunResult& r, const RunStats& stats,
+                 const std::string& out_dir, const std::vector<std::string>& figures) {
+  std::printf("verdict: %s (%s run of %s, %lld steps, %.3f s wall)\n",
+              r.verdict.pass ? "PASS" : "FAIL", stats.kind.c_str(), sc.scenario.name.c_str(),
+              static_cast<long long>(r.monitor.m.steps), r.wall_s);
+  for (const std::string& f : r.verdict.failures) std::printf("  failed: %s\n", f.c_str());
+  if (stats.realtime) {
+    std::printf("real time: %lld misses, %.1f steps/s achieved (configured %.1f)\n",
+                static_cast<long long>(stats.misses), stats.achieved_rate_hz,
+                sc.scenario.speed_factor / sc.dt());
+  }
+  std::printf("telemetry: %s/telemetry.csv\nsummary: %s/summary.json\n", out_dir.c_str(),
+              out_dir.c_str());
+  for (const std::string& f : figures) std::printf("figure: %s\n", f.c_str());
+  std::fflush(stdout);
 }
 
 std::vector<std::string> RenderFigures(const std::string& out_dir) {

@@ -191,6 +191,7 @@ struct Root {
     a("disturbance", s->disturbance);
     a("controller", s->controller);
     a("monitor", s->monitor);
+    a("dds", s->dds);
   }
 };
 
@@ -266,6 +267,12 @@ void Validate(const Scenario& s, Context* ctx) {
   Require(&e, b.duration_s > 0, "scenario.duration_s", "> 0", b.duration_s);
   Require(&e, b.speed_factor > 0, "scenario.speed_factor", "> 0", b.speed_factor);
   Require(&e, b.vehicle_id >= 0, "scenario.vehicle_id", ">= 0", b.vehicle_id);
+  Require(&e, s.dds.domain >= 0 && s.dds.domain <= 230, "dds.domain", "in [0, 230]", s.dds.domain);
+  Require(&e, s.dds.window >= 1 && s.dds.window <= 100000, "dds.window", "in [1, 100000]",
+          s.dds.window);
+  Require(&e, s.dds.watchdog_s > 0, "dds.watchdog_s", "> 0", s.dds.watchdog_s);
+  Require(&e, s.dds.discovery_timeout_s > 0, "dds.discovery_timeout_s", "> 0",
+          s.dds.discovery_timeout_s);
   if (b.tick_ns > 0 && b.duration_s > 0) {
     const double steps = b.duration_s * 1e9 / static_cast<double>(b.tick_ns);
     Require(&e, std::fabs(steps - std::round(steps)) < 1e-6 && steps <= 1e9, "scenario.duration_s",

@@ -24,9 +24,21 @@ using ProgressFn = std::function<void(Tick, Tick)>;
 RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress = {});
 
-/// Writes DIR/summary.json (metrics, verdict, config hash, version).
+/// How a run was executed, for the summary.
+struct RunStats {
+  std::string kind{"in-process"};  // or "distributed"
+  bool realtime{false};
+  std::int64_t misses{-1};         // real-time: late inputs held from the last value (-1: n/a)
+  double achieved_rate_hz{0};      // plant steps per wall second (0: n/a)
+};
+
+/// Writes DIR/summary.json (metrics, verdict, config hash, version, run stats).
 void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& r,
-                  const std::string& run_kind);
+                  const RunStats& stats);
+
+/// Prints the verdict, its failures and the output paths on stdout (sim, monitor, demo).
+void PrintReport(const Scenario& sc, const RunResult& r, const RunStats& stats,
+                 const std::string& out_dir, const std::vector<std::string>& figures);
 
 /// Renders DIR/fig2.png ... DIR/fig5.png from DIR/telemetry.csv (python3-matplotlib).
 /// Returns the figure paths; throws std::runtime_error naming the failure.

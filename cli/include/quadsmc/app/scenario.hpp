@@ -64,6 +64,21 @@ struct InitialBlock {
   }
 };
 
+/// Distributed-run settings (ignored by the in-process runner).
+struct DdsBlock {
+  std::int32_t domain{0};          // DDS domain id; launches are isolated by a discovery tag
+  std::int32_t window{64};         // guidance/disturbance publish up to this many steps ahead
+  double watchdog_s{2.0};          // lockstep: wall seconds without progress before a named error
+  double discovery_timeout_s{15.0};  // wall seconds to wait for every role to match
+  template <class A>
+  void Visit(A& a) {
+    a("domain", domain);
+    a("window", window);
+    a("watchdog_s", watchdog_s);
+    a("discovery_timeout_s", discovery_timeout_s);
+  }
+};
+
 struct Scenario {
   std::string source;        // file path
   std::string config_hash;   // FNV-1a 64 of the effective YAML (after --set), hex
@@ -75,6 +90,7 @@ struct Scenario {
   disturbance::DisturbanceParams disturbance;
   controller::AmsmcParams controller;
   monitor::MonitorParams monitor;
+  DdsBlock dds;
 
   [[nodiscard]] double dt() const { return static_cast<double>(scenario.tick_ns) * 1e-9; }
   [[nodiscard]] Tick last_tick() const;  // steps 0..last_tick are logged

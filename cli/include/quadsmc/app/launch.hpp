@@ -1,0 +1,21 @@
+#pragma once
+/// `quadsmc launch`: the five roles as separate OS processes on an isolated loopback domain.
+#include <string>
+#include <vector>
+
+namespace quadsmc::app {
+
+struct LaunchArgs {
+  std::string config;
+  std::string out;
+  std::vector<std::string> sets;
+  std::string tag;            // discovery tag; empty: a fresh one per launch
+  bool progress{true};
+};
+
+/// Starts plant, guidance, disturbance, controller and monitor; returns the monitor's exit code
+/// (0 pass, 1 fail), 2 for bad input, 3 when a role dies or stalls (named on stderr),
+/// 130 when interrupted (every child is stopped within 2 s, none is left behind).
+int Launch(const LaunchArgs& args);
+
+}  // namespace quadsmc::app

@@ -1,0 +1,87 @@
+#include "quadsmc/dds/participant.hpp"
+
+#include <dds/dds.h>
+
+#include <string>
+
+namespace quadsmc::dds {
+
+namespace {
+
+std::string XmlEscape(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& options) {
+  // Element names as in docs/manual/options.md of Cyclone DDS 0.10.2. ParticipantIndex must be
+  // explicit: without multicast, unicast discovery needs predictable ports (the 0.10.2 default
+  // is "none"), and peers at 127.0.0.1 are probed on indices 0..MaxAutoParticipantIndex.
+  std::string xml;
+  xml += "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain id=\"any\">";
+  xml += "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>";
+  xml += "<AllowMulticast>false</AllowMulticast></General>";
+  xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex>";
+  xml += "<MaxAutoParticipantIndex>" + std::to_string(options.max_auto_participant_index) +
+         "</MaxAutoParticipantIndex>";
+  xml += "<Peers><Peer Address=\"127.0.0.1\"/></Peers>";
+  xml += "<Tag>" + XmlEscape(tag) + "</Tag>";
+  xml += "<LeaseDuration>" + std::to_string(options.lease.count()) + " ms</LeaseDuration>";
+  if (options.external_domain_id >= 0) {
+    xml += "<ExternalDomainId>" + std::to_string(options.external_domain_id) +
+           "</ExternalDomainId>";
+  }
+  xml += "</Discovery>";
+  xml += "<Tracing><Verbosity>" + XmlEscape(options.verbosity) +
+         "</Verbosity><OutputFile>stderr</OutputFile></Tracing>";
+  xml += "</Domain></CycloneDDS>";
+  return xml;
+}
+
+Participant::Participant(std::uint32_t domain_id, const std::string& config_xml, const Qos& qos)
+    : domain_id_(domain_id) {
+  const std::string where = "domain " + std::to_string(domain_id);
+  if (!config_xml.empty()) {
+    const dds_entity_t domain = dds_create_domain(domain_id, config_xml.c_str());
+    if (domain == DDS_RETCODE_PRECONDITION_NOT_MET) {
+      throw Error("dds_create_domain", domain,
+                  where + " already exists in this process; further participants on it must "
+                          "pass an empty config");
+    }
+    domain_ = Entity(Check(domain, "dds_create_domain", where + " (check the XML config)"));
+  }
+  participant_ =
+      Entity(Check(dds_create_participant(domain_id, qos.get(), nullptr), "dds_create_participant",
+                   where));
+}
+
+void Participant::Close() noexcept {
+  participant_.Reset();
+  domain_.Reset();
+}
+
+}  // namespace quadsmc::dds

@@ -1,0 +1,101 @@
+#pragma once
+/// What every quadsmc-<role> executable shares: argument parsing, the scenario, the DDS bus
+/// (participant, topics, QoS), the Status heartbeat and the peers' statuses. Nodes are adapters:
+/// parse args -> LoadScenario -> library object -> waitset loop -> decode -> Step -> encode -> write.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/dds/wrapper.hpp"
+
+namespace quadsmc::node {
+
+enum Role : std::int32_t {
+  kPlant = 0,
+  kGuidance = 1,
+  kDisturbance = 2,
+  kController = 3,
+  kMonitor = 4,
+  kTool = 5,
+};
+const char* RoleName(std::int32_t role);
+
+enum RunState : std::int32_t { kStarting = 0, kReady = 1, kRunning = 2, kDone = 3, kFailed = 4 };
+const char* StateName(std::int32_t state);
+
+struct NodeArgs {
+  std::string config;
+  std::vector<std::string> sets;
+  std::string tag;   // discovery tag; empty: use CYCLONEDDS_URI / Cyclone defaults
+  std::string out;   // monitor: output directory
+  std::int32_t variant{0};
+};
+
+/// The DDS side of a node: participant on an isolated loopback domain (when a tag is given),
+/// one Topic per wire type, the Status writer/reader.
+class Bus {
+ public:
+  Bus(const app::Scenario& sc, const NodeArgs& args, Role role);
+  /// Reliable, KEEP_ALL: the lockstep streams lose nothing (flow control instead).
+  static dds::Qos DataQos();
+  /// Reliable, transient-local, latest per process: the heartbeat.
+  static dds::Qos StatusQos();
+
+  /// Publishes this process's status (state, step, what it waits for, a reason).
+  void PublishStatus(RunState state, Tick tick, const std::string& detail = "",
+                     Tick waiting_tick = -1, std::int32_t waiting_role = -1, std::int32_t verdict = -1,
+                     std::int64_t misses = 0, double rate_hz = 0);
+  /// Takes new Status samples into the cache; returns the cache keyed by (role, pid).
+  const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
+  /// The latest status of a role (any pid) for this vehicle, or null.
+  const quadsmc_msg_Status* PeerOf(Role role);
+
+  const app::Scenario& sc;
+  const std::int32_t vehicle;
+  dds::Participant participant;
+  dds::Topic<quadsmc_msg_PlantState> plant_state_topic;
+  dds::Topic<quadsmc_msg_Reference> reference_topic;
+  dds::Topic<quadsmc_msg_Disturbance> disturbance_topic;
+  dds::Topic<quadsmc_msg_Command> command_topic;
+  dds::Topic<quadsmc_msg_Telemetry> telemetry_topic;
+  dds::Topic<quadsmc_msg_Status> status_topic;
+
+ private:
+  Role role_;
+  dds::Writer<quadsmc_msg_Status> status_writer_;
+  dds::Reader<quadsmc_msg_Status> status_reader_;
+  std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status> peers_;
+  std::vector<quadsmc_msg_Status> buf_;
+};
+
+/// Wall-clock helper for timeouts in node loops (never used inside component libraries).
+class Stopwatch {
+ public:
+  Stopwatch() : t0_(std::chrono::steady_clock::now()) {}
+  [[nodiscard]] double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+  void Reset() { t0_ = std::chrono::steady_clock::now(); }
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+};
+
+/// Waits until `ready()` holds, polling the shutdown flag; throws std::runtime_error(what) when
+/// `timeout_s` passes first.
+void WaitUntil(const std::function<bool()>& ready, double timeout_s, const std::string& what);
+
+/// Runs a node's main: parses "CONFIG [--set k=v]... [--tag T] [--out DIR]", loads the scenario,
+/// logs one start line, calls body and maps exceptions to exit codes (2 bad input, 3 runtime).
+int Main(int argc, char** argv, Role role, const char* description,
+         const std::function<int(const app::Scenario&, const NodeArgs&)>& body);
+
+/// The current Status snapshot as "role state tick" lines, for error messages.
+std::string DescribePeers(Bus* bus);
+
+}  // namespace quadsmc::node

@@ -1,0 +1,170 @@
+#include "quadsmc/node/node.hpp"
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+
+#ifndef QUADSMC_VERSION
+#define QUADSMC_VERSION "0.0.0"
+#endif
+
+namespace quadsmc::node {
+
+const char* RoleName(std::int32_t role) {
+  switch (role) {
+    case kPlant: return "plant";
+    case kGuidance: return "guidance";
+    case kDisturbance: return "disturbance";
+    case kController: return "controller";
+    case kMonitor: return "monitor";
+    default: return "tool";
+  }
+}
+
+const char* StateName(std::int32_t state) {
+  switch (state) {
+    case kStarting: return "starting";
+    case kReady: return "ready";
+    case kRunning: return "running";
+    case kDone: return "done";
+    default: return "failed";
+  }
+}
+
+namespace {
+std::string ParticipantXml(const NodeArgs& a) {
+  if (a.tag.empty()) return {};
+  return dds::LoopbackConfigXml(a.tag);
+}
+std::string HostName() {
+  char buf[64] = {};
+  if (::gethostname(buf, sizeof buf - 1) != 0) return "?";
+  return buf;
+}
+}  // namespace
+
+dds::Qos Bus::DataQos() {
+  return dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll();
+}
+
+dds::Qos Bus::StatusQos() {
+  return dds::Qos().Reliable().TransientLocal(1).KeepLast(1);
+}
+
+Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
+    : sc(scenario),
+      vehicle(scenario.scenario.vehicle_id),
+      participant(static_cast<std::uint32_t>(scenario.dds.domain), ParticipantXml(args)),
+      plant_state_topic(participant),
+      reference_topic(participant),
+      disturbance_topic(participant),
+      command_topic(participant),
+      telemetry_topic(participant),
+      status_topic(participant),
+      role_(role),
+      status_writer_(participant, status_topic, StatusQos()),
+      status_reader_(participant, status_topic, StatusQos()) {
+  buf_.reserve(64);
+}
+
+void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Tick waiting_tick,
+                        std::int32_t waiting_role, std::int32_t verdict, std::int64_t misses,
+                        double rate_hz) {
+  quadsmc_msg_Status s{};
+  s.vehicle_id = vehicle;
+  s.role = role_;
+  s.pid = static_cast<std::int32_t>(::getpid());
+  s.state = state;
+  s.tick = tick;
+  s.waiting_tick = waiting_tick;
+  s.waiting_role = waiting_role;
+  s.verdict = verdict;
+  s.misses = misses;
+  s.wall_rate_hz = rate_hz;
+  static const std::string host = HostName();
+  dds::SetText(s.host, host);
+  dds::SetText(s.version, QUADSMC_VERSION);
+  dds::SetText(s.detail, detail);
+  status_writer_.Write(s);
+}
+
+const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Bus::Peers() {
+  while (status_reader_.Take(&buf_, 64) > 0) {
+    for (const quadsmc_msg_Status& s : buf_) {
+      if (s.vehicle_id == vehicle) peers_[{s.role, s.pid}] = s;
+    }
+  }
+  return peers_;
+}
+
+const quadsmc_msg_Status* Bus::PeerOf(Role role) {
+  const quadsmc_msg_Status* best = nullptr;
+  for (const auto& [key, s] : Peers()) {
+    if (key.first == role) best = &s;
+  }
+  return best;
+}
+
+std::string DescribePeers(Bus* bus) {
+  std::string out;
+  for (const auto& [key, s] : bus->Peers()) {
+    out += std::string(" ") + RoleName(key.first) + "(pid " + std::to_string(key.second) + ": " +
+           StateName(s.state) + " at step " + std::to_string(s.tick) + ")";
+  }
+  return out.empty() ? " (no peer status seen)" : out;
+}
+
+void WaitUntil(const std::function<bool()>& ready, double timeout_s, const std::string& what) {
+  const Stopwatch sw;
+  while (!ready()) {
+    if (dds::ShutdownRequested()) throw std::runtime_error("interrupted while waiting for " + what);
+    if (sw.seconds() > timeout_s) {
+      throw std::runtime_error("timed out after " + std::to_string(timeout_s) + " s waiting for " +
+                               what);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+int Main(int argc, char** argv, Role role, const char* description,
+         const std::function<int(const app::Scenario&, const NodeArgs&)>& body) {
+  const std::string name = std::string("quadsmc-") + RoleName(role);
+  CLI::App app{description, name};
+  NodeArgs a;
+  app.add_option("config", a.config, "scenario YAML (the same file for every role)")->required();
+  app.add_option("--set", a.sets, "override a config value: key.path=value (repeatable)");
+  app.add_option("--tag", a.tag,
+                 "discovery tag: an isolated loopback-only domain (as quadsmc launch does); "
+                 "without it CYCLONEDDS_URI configures DDS");
+  if (role == kMonitor) app.add_option("--out", a.out, "output directory")->required();
+  if (role == kController) app.add_option("--variant", a.variant, "variant id stamped on commands");
+  app.footer("Exit codes: 0 ok (monitor: verdict passes), 1 verdict fails (monitor), 2 bad input, "
+             "3 runtime failure (DDS, stall, peer lost).");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    const app::Scenario sc = app::LoadScenario(a.config, a.sets);
+    std::fprintf(stderr, "%s: role=%s pid=%d domain=%d tag=%s config=%s hash=%s mode=%s\n",
+                 name.c_str(), RoleName(role), static_cast<int>(::getpid()), sc.dds.domain,
+                 a.tag.empty() ? "(CYCLONEDDS_URI)" : a.tag.c_str(), a.config.c_str(),
+                 sc.config_hash.c_str(),
+                 sc.scenario.mode == app::RunMode::kLockstep ? "lockstep" : "realtime");
+    dds::InstallSignalHandlers();
+    return body(sc, a);
+  } catch (const ConfigError& e) {
+    std::cerr << e.what();
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << name << ": " << e.what() << '\n';
+    return 3;
+  }
+}
+
+}  // namespace quadsmc::node

@@ -1,0 +1,23 @@
+// quadsmc-disturbance: publishes Disturbance(k) (values at t_k, t_k + h/2, t_k + h) up to
+// dds.window steps ahead of the plant; seeded and deterministic like the in-process run.
+#include "quadsmc/disturbance/disturbance.hpp"
+#include "quadsmc/node/feeder.hpp"
+
+int main(int argc, char** argv) {
+  using namespace quadsmc;
+  return node::Main(argc, argv, node::kDisturbance,
+                    "quadsmc disturbance node: matched sinusoids and wind",
+                    [](const app::Scenario& sc, const node::NodeArgs& args) {
+    node::Bus bus(sc, args, node::kDisturbance);
+    const disturbance::Disturbance injector(sc.disturbance);
+    disturbance::DisturbanceState state = injector.MakeInitialState();
+    dds::Writer<quadsmc_msg_Disturbance> out(bus.participant, bus.disturbance_topic,
+                                             node::Bus::DataQos());
+    return node::RunFeeder(&bus, node::kDisturbance, &out, /*readers=*/2,  // plant, monitor
+                           [&](Tick k) {
+                             const double t = sc.TimeOf(k);
+                             return dds::Encode(injector.Step({k, t}, sc.dt(), &state), bus.vehicle,
+                                                t);
+                           });
+  });
+}
