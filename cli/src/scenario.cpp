@@ -268,7 +268,7 @@ void Validate(const Scenario& s, Context* ctx) {
   Require(&e, b.speed_factor > 0, "scenario.speed_factor", "> 0", b.speed_factor);
   Require(&e, b.vehicle_id >= 0, "scenario.vehicle_id", ">= 0", b.vehicle_id);
   Require(&e, s.dds.domain >= 0 && s.dds.domain <= 230, "dds.domain", "in [0, 230]", s.dds.domain);
-  Require(&e, s.dds.window >= 1 && s.dds.window <= 100000, "dds.window", "in [1, 100000]",
+  Require(&e, s.dds.window >= 256 && s.dds.window <= 100000, "dds.window", "in [256, 100000]",
           s.dds.window);
   Require(&e, s.dds.watchdog_s > 0, "dds.watchdog_s", "> 0", s.dds.watchdog_s);
   Require(&e, s.dds.discovery_timeout_s > 0, "dds.discovery_timeout_s", "> 0",

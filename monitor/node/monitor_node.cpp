@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
     while (next <= last) {
       if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(next));
       // Off the critical path: poll in batches instead of waking on every sample.
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
       while (states.Take(&b1, 512) > 0) {
         for (const auto& m : b1) {
           PlantState p;

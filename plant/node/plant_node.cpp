@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
         const quadsmc_msg_Status* s = bus.PeerOf(r);
         if (s == nullptr || s->state < node::kReady) return false;
       }
-      return out.MatchedCount() >= 4 && commands.MatchedCount() >= 1 &&
+      return out.MatchedCount() >= 2 &&  // controller, monitor commands.MatchedCount() >= 1 &&
              disturbances.MatchedCount() >= 1;
     };
     try {
@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
       in.cmd.erase(in.cmd.begin(), in.cmd.upper_bound(k));
       in.dist.erase(in.dist.begin(), in.dist.upper_bound(k));
       model.Step({held_cmd, held_dist}, sc.dt(), &ps);
-      if (heartbeat.seconds() > 0.25) {
+      if ((k + 1) % node::kProgressEvery == 0 || heartbeat.seconds() > 0.25) {
         heartbeat.Reset();
         bus.PublishStatus(node::kRunning, k + 1, "", -1, -1, -1, misses,
                           static_cast<double>(k + 1) / run_clock.seconds());

@@ -206,7 +206,9 @@ TEST_P(PubSubTest, ReaderSeesWriterLeave) {
   Reader<quadsmc_msg_Reference> reader(*pair.b, topic_b, Qos().Reliable().KeepLast(1));
   {
     Writer<quadsmc_msg_Reference> writer(*pair.a, topic_a, Qos().Reliable().KeepLast(1));
+    // Both sides: a writer that has not yet matched the reader sends to nobody (volatile).
     ASSERT_TRUE(reader.WaitForWriters(1, kTimeout));
+    ASSERT_TRUE(writer.WaitForReaders(1, kTimeout));
     writer.Write(Encode(Reference{}, 1, 0.0));
     quadsmc_msg_Reference got{};
     const auto deadline = std::chrono::steady_clock::now() + kTimeout;
@@ -234,14 +236,16 @@ TEST_P(PubSubTest, KeepAllWriterRetriesTimeoutsThenThrows) {
   const Topic<quadsmc_msg_Command> topic_b(*pair.b);
   Writer<quadsmc_msg_Command> writer(
       *pair.a, topic_a, Qos().Reliable(std::chrono::milliseconds(20)).KeepAll());
-  const Reader<quadsmc_msg_Command> reader(
+  Reader<quadsmc_msg_Command> reader(
       *pair.b, topic_b, Qos().Reliable().KeepAll().ResourceLimits(5, kUnlimited, kUnlimited));
   ASSERT_TRUE(writer.WaitForReaders(1, kTimeout));
   writer.set_timeout_retries(2);
   // WHEN it keeps writing THEN dds_write times out, is retried twice, and Write throws TIMEOUT
   Command c;
   bool threw = false;
-  for (Tick k = 0; k < 100000 && !threw; ++k) {
+  const auto deadline = std::chrono::steady_clock::now() + kTimeout;
+  Tick k = 0;
+  for (; !threw && std::chrono::steady_clock::now() < deadline; ++k) {
     c.tick = k;
     try {
       writer.Write(Encode(c, 1, 0, 0.0));
@@ -253,8 +257,21 @@ TEST_P(PubSubTest, KeepAllWriterRetriesTimeoutsThenThrows) {
           << e.what();
     }
   }
-  EXPECT_TRUE(threw);
+  EXPECT_TRUE(threw) << k << " writes, " << writer.timeouts() << " timeouts";
   EXPECT_GE(writer.timeouts(), 2u);  // earlier writes may have succeeded on a retry
+
+  // Cleanup: over UDP, Cyclone 0.10.2's receive thread keeps retrying delivery into the full
+  // reader, and deleting the reader would wait for it forever. Drain until the stream is quiet.
+  std::vector<quadsmc_msg_Command> drain;
+  auto quiet_since = std::chrono::steady_clock::now();
+  const auto drain_deadline = quiet_since + kTimeout;
+  while (std::chrono::steady_clock::now() < drain_deadline &&
+         std::chrono::steady_clock::now() - quiet_since < std::chrono::milliseconds(100)) {
+    if (reader.Take(&drain, 64) > 0) {
+      quiet_since = std::chrono::steady_clock::now();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
 }
 
 TEST(DiscoveryTagTest, DifferentTagsDoNotSeeEachOther) {

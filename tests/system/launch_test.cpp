@@ -201,6 +201,25 @@ TEST(Launch, SigtermStopsEveryChildWithinTwoSeconds) {
   for (pid_t pid : pids) EXPECT_FALSE(Alive(pid)) << "orphan " << pid;
 }
 
+TEST(Launch, RealtimeModePacesToTheWallClockAndReportsMisses) {
+  const std::string out = Tmp("realtime");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Proc p = Launch(out, {"scenario.mode=realtime", "scenario.duration_s=3"});
+  const int rc = Wait(p, 60);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(rc == 0 || rc == 1) << Slurp(p.log);
+  EXPECT_GT(took, 3.0);  // 3 simulated seconds at speed factor 1 cannot finish sooner
+  const std::string summary = Slurp(out + "/summary.json");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"achieved_rate_hz\": ([0-9.e+-]+)")))
+      << summary;
+  EXPECT_NEAR(std::stod(m[1]), 1000.0, 20.0) << summary;
+  ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"misses\": ([0-9-]+)"))) << summary;
+  EXPECT_GE(std::stol(m[1]), 0);
+  EXPECT_LT(std::stol(m[1]), 300);  // a few per thousand on these 2-core machines
+  EXPECT_NE(Slurp(p.log).find("real time: "), std::string::npos);
+}
+
 TEST(Launch, BadConfigStartsNothing) {
   const std::string out = Tmp("badcfg");
   const Proc p = Launch(out, {"controller.k0=-1"});

@@ -25,6 +25,9 @@ enum Role : std::int32_t {
 };
 const char* RoleName(std::int32_t role);
 
+/// The plant publishes its Status at least every this many steps (feeders' flow control).
+inline constexpr Tick kProgressEvery = 128;
+
 enum RunState : std::int32_t { kStarting = 0, kReady = 1, kRunning = 2, kDone = 3, kFailed = 4 };
 const char* StateName(std::int32_t state);
 
