@@ -15,9 +15,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
-#include <stdexcept>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -135,8 +135,7 @@ Result RunPing(const std::string& topology, const dds::Participant& a, const dds
       continue;
     }
     if (i >= options.warmup) {
-      result.rtt_us.push_back(
-          std::chrono::duration<double, std::micro>(stop_time - start).count());
+      result.rtt_us.push_back(std::chrono::duration<double, std::micro>(stop_time - start).count());
     }
   }
   stop.Trigger();

@@ -18,16 +18,25 @@ using test::Bits;
 
 // Values whose bits a lossy path would change: signed zero, subnormals, extremes, inexact
 // fractions, neighbours of 1.
-const std::vector<double> kTricky = {
-    -0.0, 0.0, std::numeric_limits<double>::denorm_min(), -DBL_MIN, DBL_MAX, -DBL_MAX,
-    0.1, 1.0 / 3.0, std::nextafter(1.0, 2.0), std::nextafter(1.0, 0.0), -123456.789e-200,
-    6.02214076e23, -2.5e-310, 3.141592653589793};
+const std::vector<double> kTricky = {-0.0,
+                                     0.0,
+                                     std::numeric_limits<double>::denorm_min(),
+                                     -DBL_MIN,
+                                     DBL_MAX,
+                                     -DBL_MAX,
+                                     0.1,
+                                     1.0 / 3.0,
+                                     std::nextafter(1.0, 2.0),
+                                     std::nextafter(1.0, 0.0),
+                                     -123456.789e-200,
+                                     6.02214076e23,
+                                     -2.5e-310,
+                                     3.141592653589793};
 double Tricky(std::size_t i) { return kTricky[i % kTricky.size()]; }
 
-const std::vector<double> kNonFinite = {std::numeric_limits<double>::quiet_NaN(),
-                                        -std::numeric_limits<double>::quiet_NaN(),
-                                        std::numeric_limits<double>::infinity(),
-                                        -std::numeric_limits<double>::infinity()};
+const std::vector<double> kNonFinite = {
+    std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::quiet_NaN(),
+    std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
 
 template <class Value, class Msg>
 struct Field {

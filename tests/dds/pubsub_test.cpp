@@ -234,8 +234,8 @@ TEST_P(PubSubTest, KeepAllWriterRetriesTimeoutsThenThrows) {
   const Pair pair(GetParam(), "flow");
   const Topic<quadsmc_msg_Command> topic_a(*pair.a);
   const Topic<quadsmc_msg_Command> topic_b(*pair.b);
-  Writer<quadsmc_msg_Command> writer(
-      *pair.a, topic_a, Qos().Reliable(std::chrono::milliseconds(20)).KeepAll());
+  Writer<quadsmc_msg_Command> writer(*pair.a, topic_a,
+                                     Qos().Reliable(std::chrono::milliseconds(20)).KeepAll());
   Reader<quadsmc_msg_Command> reader(
       *pair.b, topic_b, Qos().Reliable().KeepAll().ResourceLimits(5, kUnlimited, kUnlimited));
   ASSERT_TRUE(writer.WaitForReaders(1, kTimeout));

@@ -111,7 +111,8 @@ TEST(WaitSetTest, ReadAndStatusConditionsReportTheirHandles) {
   const Qos qos = Qos().Reliable().KeepLast(1);
   Writer<quadsmc_msg_PlantState> writer(participant, topic, qos);
   WaitSet waitset;
-  const Handle matched = waitset.AttachStatusCondition(writer.handle(), status::kPublicationMatched);
+  const Handle matched =
+      waitset.AttachStatusCondition(writer.handle(), status::kPublicationMatched);
   EXPECT_EQ(matched, writer.handle());
   EXPECT_TRUE(waitset.Wait(std::chrono::milliseconds(1)).empty());
 

@@ -1,4 +1,6 @@
 // Wrapper lifecycle, configuration, errors and QoS plumbing.
+#include "quadsmc/dds/wrapper.hpp"
+
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -8,7 +10,6 @@
 #include <vector>
 
 #include "quadsmc/dds/codec.hpp"
-#include "quadsmc/dds/wrapper.hpp"
 #include "test_support.hpp"
 
 namespace quadsmc::dds {
@@ -27,10 +28,10 @@ TEST(LoopbackConfigTest, ContainsTheRequestedSettings) {
   for (const char* part :
        {"<NetworkInterface name=\"lo\"/>", "<AllowMulticast>false</AllowMulticast>",
         "<ParticipantIndex>auto</ParticipantIndex>",
-        "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>",
-        "<Peer Address=\"127.0.0.1\"/>", "<Tag>run&lt;&amp;&gt;&quot;&apos;1</Tag>",
-        "<LeaseDuration>1500 ms</LeaseDuration>", "<ExternalDomainId>12</ExternalDomainId>",
-        "<Verbosity>warning</Verbosity>", "<OutputFile>stderr</OutputFile>"}) {
+        "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>", "<Peer Address=\"127.0.0.1\"/>",
+        "<Tag>run&lt;&amp;&gt;&quot;&apos;1</Tag>", "<LeaseDuration>1500 ms</LeaseDuration>",
+        "<ExternalDomainId>12</ExternalDomainId>", "<Verbosity>warning</Verbosity>",
+        "<OutputFile>stderr</OutputFile>"}) {
     EXPECT_NE(xml.find(part), std::string::npos) << part << "\nin " << xml;
   }
   EXPECT_EQ(LoopbackConfigXml("t").find("ExternalDomainId"), std::string::npos);
@@ -137,8 +138,8 @@ TEST(EntityTest, MoveTransfersOwnershipAndResetDeletes) {
   c.Reset();
   EXPECT_FALSE(c.valid());
   EXPECT_THROW(Topic<quadsmc_msg_Command> topic(extra), Error);  // really deleted
-  c.Reset();  // idempotent
-  EXPECT_EQ(Entity(-3).handle(), 0);  // an error code is not adopted
+  c.Reset();                                                     // idempotent
+  EXPECT_EQ(Entity(-3).handle(), 0);                             // an error code is not adopted
 }
 
 struct AllTopics {
@@ -178,9 +179,9 @@ TEST(LifecycleTest, CreateAndDestroyEverythingRepeatedly) {
     const Qos status_qos = Qos().Reliable().TransientLocal(1).KeepLast(1);
     Writer<quadsmc_msg_Status> w6(participant, topics.status, status_qos);
     Reader<quadsmc_msg_Status> r6(participant, topics.status, status_qos);
-    for (const Handle h : {w1.handle(), r1.handle(), w2.handle(), r2.handle(), w3.handle(),
-                           r3.handle(), w4.handle(), r4.handle(), w5.handle(), r5.handle(),
-                           w6.handle(), r6.handle()}) {
+    for (const Handle h :
+         {w1.handle(), r1.handle(), w2.handle(), r2.handle(), w3.handle(), r3.handle(), w4.handle(),
+          r4.handle(), w5.handle(), r5.handle(), w6.handle(), r6.handle()}) {
       EXPECT_GT(h, 0);
     }
     // WHEN the scope ends THEN everything is deleted child-first (checked by the next round

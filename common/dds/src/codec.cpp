@@ -269,10 +269,9 @@ bool Decode(const quadsmc_msg_Telemetry& in, SlidingTelemetry* surfaces, Command
   FiniteCheck check("Telemetry", reason);
   check("t", in.t)("x0", in.x0)("x1", in.x1)("x2", in.x2)("z1", in.z1)("s1", in.s1)("s2", in.s2)(
       "s2dot", in.s2dot)("alpha1", in.alpha1)("u0", in.u0)("u1", in.u1)("u1_bar", in.u1_bar)(
-      "u1_tilde", in.u1_tilde)("nu", in.nu)("sigma_max", in.sigma_max)(
-      "delta1_hat", in.delta1_hat)("delta2_hat", in.delta2_hat)("d2", in.d2)(
-      "yaw_rate", in.yaw_rate)("forward_accel", in.forward_accel)("tau1", in.tau1)(
-      "tau3", in.tau3)("tau4", in.tau4);
+      "u1_tilde", in.u1_tilde)("nu", in.nu)("sigma_max", in.sigma_max)("delta1_hat", in.delta1_hat)(
+      "delta2_hat", in.delta2_hat)("d2", in.d2)("yaw_rate", in.yaw_rate)(
+      "forward_accel", in.forward_accel)("tau1", in.tau1)("tau3", in.tau3)("tau4", in.tau4);
   if (check.ok() && (in.phase < static_cast<std::int32_t>(Phase::kPreliminary) ||
                      in.phase > static_cast<std::int32_t>(Phase::kTerminal))) {
     check.Fail("phase: out of range 0..2 (got " + std::to_string(in.phase) + ")");

@@ -1,13 +1,16 @@
 // Type-erased implementation of Topic<T>, Writer<T>, Reader<T> (see topic.hpp for the design).
+#include "quadsmc/dds/topic.hpp"
+
 #include <dds/dds.h>
 
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstring>
+#include <string>
 #include <thread>
+#include <type_traits>
 
-#include "quadsmc/dds/topic.hpp"
 #include "quadsmc/msg.h"
 
 namespace quadsmc::dds {
@@ -26,11 +29,9 @@ static_assert(status::kLivelinessChanged == DDS_LIVELINESS_CHANGED_STATUS);
 static_assert(status::kPublicationMatched == DDS_PUBLICATION_MATCHED_STATUS);
 static_assert(status::kSubscriptionMatched == DDS_SUBSCRIPTION_MATCHED_STATUS);
 
-#define QUADSMC_DDS_DESCRIPTOR(Type)                                              \
-  static_assert(std::is_trivially_copyable_v<Type>);                              \
-  const dds_topic_descriptor* TopicTraits<Type>::Descriptor() noexcept {          \
-    return &Type##_desc;                                                          \
-  }
+#define QUADSMC_DDS_DESCRIPTOR(Type)                 \
+  static_assert(std::is_trivially_copyable_v<Type>); \
+  const dds_topic_descriptor* TopicTraits<Type>::Descriptor() noexcept { return &Type##_desc; }
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_PlantState)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Reference)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Disturbance)
@@ -68,16 +69,17 @@ bool WaitForCount(std::uint32_t count, Duration timeout, GetCount get_count) {
 TopicBase::TopicBase(const Participant& participant, const dds_topic_descriptor* descriptor,
                      std::string name, const Qos& qos)
     : name_(std::move(name)) {
-  entity_ = Entity(Check(
-      dds_create_topic(participant.handle(), descriptor, name_.c_str(), qos.get(), nullptr),
-      "dds_create_topic", "topic " + name_));
+  entity_ = Entity(
+      Check(dds_create_topic(participant.handle(), descriptor, name_.c_str(), qos.get(), nullptr),
+            "dds_create_topic", "topic " + name_));
 }
 
 // ----------------------------------------------------------------------------------- writer
 
 WriterBase::WriterBase(const Participant& participant, const TopicBase& topic, const Qos& qos) {
-  entity_ = Entity(Check(dds_create_writer(participant.handle(), topic.handle(), qos.get(), nullptr),
-                         "dds_create_writer", "topic " + topic.name()));
+  entity_ =
+      Entity(Check(dds_create_writer(participant.handle(), topic.handle(), qos.get(), nullptr),
+                   "dds_create_writer", "topic " + topic.name()));
 }
 
 void WriterBase::WriteRaw(const void* sample) {
@@ -138,8 +140,9 @@ bool WriterBase::WaitForReaders(std::uint32_t count, Duration timeout) const {
 // ----------------------------------------------------------------------------------- reader
 
 ReaderBase::ReaderBase(const Participant& participant, const TopicBase& topic, const Qos& qos) {
-  entity_ = Entity(Check(dds_create_reader(participant.handle(), topic.handle(), qos.get(), nullptr),
-                         "dds_create_reader", "topic " + topic.name()));
+  entity_ =
+      Entity(Check(dds_create_reader(participant.handle(), topic.handle(), qos.get(), nullptr),
+                   "dds_create_reader", "topic " + topic.name()));
 }
 
 std::size_t ReaderBase::TakeRaw(void* samples, std::size_t size, std::size_t max) {
@@ -152,10 +155,10 @@ std::size_t ReaderBase::TakeRaw(void* samples, std::size_t size, std::size_t max
     for (std::size_t i = 0; i < want; ++i) {
       ptrs[i] = base + (valid + i) * size;  // caller memory: no loan, no copy
     }
-    const auto n = static_cast<std::size_t>(
-        Check(dds_take(entity_.handle(), ptrs.data(), infos.data(), want,
-                       static_cast<std::uint32_t>(want)),
-              "dds_take"));
+    const auto n =
+        static_cast<std::size_t>(Check(dds_take(entity_.handle(), ptrs.data(), infos.data(), want,
+                                                static_cast<std::uint32_t>(want)),
+                                       "dds_take"));
     // Pack the valid samples to the front; invalid ones only carry an instance state change.
     std::size_t kept = 0;
     for (std::size_t i = 0; i < n; ++i) {

@@ -52,8 +52,8 @@ std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& opt
   xml += "<Tag>" + XmlEscape(tag) + "</Tag>";
   xml += "<LeaseDuration>" + std::to_string(options.lease.count()) + " ms</LeaseDuration>";
   if (options.external_domain_id >= 0) {
-    xml += "<ExternalDomainId>" + std::to_string(options.external_domain_id) +
-           "</ExternalDomainId>";
+    xml +=
+        "<ExternalDomainId>" + std::to_string(options.external_domain_id) + "</ExternalDomainId>";
   }
   xml += "</Discovery>";
   xml += "<Tracing><Verbosity>" + XmlEscape(options.verbosity) +
@@ -69,14 +69,14 @@ Participant::Participant(std::uint32_t domain_id, const std::string& config_xml,
     const dds_entity_t domain = dds_create_domain(domain_id, config_xml.c_str());
     if (domain == DDS_RETCODE_PRECONDITION_NOT_MET) {
       throw Error("dds_create_domain", domain,
-                  where + " already exists in this process; further participants on it must "
-                          "pass an empty config");
+                  where +
+                      " already exists in this process; further participants on it must "
+                      "pass an empty config");
     }
     domain_ = Entity(Check(domain, "dds_create_domain", where + " (check the XML config)"));
   }
-  participant_ =
-      Entity(Check(dds_create_participant(domain_id, qos.get(), nullptr), "dds_create_participant",
-                   where));
+  participant_ = Entity(Check(dds_create_participant(domain_id, qos.get(), nullptr),
+                              "dds_create_participant", where));
 }
 
 void Participant::Close() noexcept {

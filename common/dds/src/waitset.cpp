@@ -26,8 +26,8 @@ dds_duration_t ToDds(Duration d) {
 // ----------------------------------------------------------------------------- guard condition
 
 GuardCondition::GuardCondition()
-    : entity_(Check(dds_create_guardcondition(DDS_CYCLONEDDS_HANDLE), "dds_create_guardcondition")) {
-}
+    : entity_(
+          Check(dds_create_guardcondition(DDS_CYCLONEDDS_HANDLE), "dds_create_guardcondition")) {}
 
 void GuardCondition::Trigger() {
   Check(dds_set_guardcondition(entity_.handle(), true), "dds_set_guardcondition");
@@ -86,11 +86,10 @@ Handle WaitSet::AttachShutdown() {
 void WaitSet::Detach(Handle attached) {
   Check(dds_waitset_detach(waitset_.handle(), attached), "dds_waitset_detach");
   attached_.erase(std::remove(attached_.begin(), attached_.end(), attached), attached_.end());
-  read_conditions_.erase(std::remove_if(read_conditions_.begin(), read_conditions_.end(),
-                                        [attached](const Entity& e) {
-                                          return e.handle() == attached;
-                                        }),
-                         read_conditions_.end());
+  read_conditions_.erase(
+      std::remove_if(read_conditions_.begin(), read_conditions_.end(),
+                     [attached](const Entity& e) { return e.handle() == attached; }),
+      read_conditions_.end());
 }
 
 std::size_t WaitSet::Wait(Duration timeout, std::vector<Handle>* triggered) {
@@ -103,8 +102,8 @@ std::size_t WaitSet::Wait(Duration timeout, std::vector<Handle>* triggered) {
     large.resize(capacity);
     xs = large.data();
   }
-  const dds_return_t rc = Check(dds_waitset_wait(waitset_.handle(), xs, capacity, ToDds(timeout)),
-                                "dds_waitset_wait");
+  const dds_return_t rc =
+      Check(dds_waitset_wait(waitset_.handle(), xs, capacity, ToDds(timeout)), "dds_waitset_wait");
   const std::size_t n = std::min(static_cast<std::size_t>(rc), capacity);
   triggered->resize(n);
   for (std::size_t i = 0; i < n; ++i) {

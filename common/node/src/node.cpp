@@ -65,6 +65,7 @@ Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
       telemetry_topic(participant),
       status_topic(participant),
       role_(role),
+      variant_(role == kController ? args.variant : -1),
       status_writer_(participant, status_topic, StatusQos()),
       status_reader_(participant, status_topic, StatusQos()) {
   buf_.reserve(64);
@@ -84,6 +85,11 @@ void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Ti
   s.verdict = verdict;
   s.misses = misses;
   s.wall_rate_hz = rate_hz;
+  s.variant = variant_;
+  s.active = active_ ? 1 : 0;
+  s.uptime_s = uptime_.seconds();
+  s.t = tick >= 0 ? sc.TimeOf(tick) : 0.0;
+  dds::SetText(s.config_hash, sc.config_hash);
   static const std::string host = HostName();
   dds::SetText(s.host, host);
   dds::SetText(s.version, QUADSMC_VERSION);

@@ -21,8 +21,7 @@ namespace quadsmc::dds {
 [[nodiscard]] bool Decode(const quadsmc_msg_PlantState& in, PlantState* out,
                           std::string* reason = nullptr);
 
-[[nodiscard]] quadsmc_msg_Reference Encode(const Reference& in, std::int32_t vehicle_id,
-                                           double t);
+[[nodiscard]] quadsmc_msg_Reference Encode(const Reference& in, std::int32_t vehicle_id, double t);
 [[nodiscard]] bool Decode(const quadsmc_msg_Reference& in, Reference* out,
                           std::string* reason = nullptr);
 
@@ -40,8 +39,7 @@ namespace quadsmc::dds {
 /// Telemetry = the sliding-mode internals plus the command of the same step. The wire tick is
 /// `surfaces.tick`; Decode sets both surfaces->tick and command->tick to it.
 [[nodiscard]] quadsmc_msg_Telemetry Encode(const SlidingTelemetry& surfaces, const Command& command,
-                                           std::int32_t vehicle_id, std::int32_t variant,
-                                           double t);
+                                           std::int32_t vehicle_id, std::int32_t variant, double t);
 [[nodiscard]] bool Decode(const quadsmc_msg_Telemetry& in, SlidingTelemetry* surfaces,
                           Command* command, std::string* reason = nullptr);
 

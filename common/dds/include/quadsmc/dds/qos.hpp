@@ -59,7 +59,7 @@ class Qos {
   /// A single partition name.
   Qos& Partition(const std::string& name);
 
-  /// The underlying dds_qos_t, never null.
+  /// The underlying dds_qos_t; null only in a moved-from Qos (then Cyclone's defaults apply).
   [[nodiscard]] const dds_qos* get() const noexcept { return qos_.get(); }
 
  private:

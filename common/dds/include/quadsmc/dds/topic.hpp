@@ -39,12 +39,12 @@ struct TopicTraits {
   static constexpr bool kIsTopic = false;
 };
 
-#define QUADSMC_DDS_TOPIC_TRAITS(Type, TopicName)                 \
-  template <>                                                     \
-  struct TopicTraits<Type> {                                      \
-    static constexpr bool kIsTopic = true;                        \
-    static constexpr const char* kName = TopicName;               \
-    static const dds_topic_descriptor* Descriptor() noexcept;     \
+#define QUADSMC_DDS_TOPIC_TRAITS(Type, TopicName)             \
+  template <>                                                 \
+  struct TopicTraits<Type> {                                  \
+    static constexpr bool kIsTopic = true;                    \
+    static constexpr const char* kName = TopicName;           \
+    static const dds_topic_descriptor* Descriptor() noexcept; \
   };
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_PlantState, "quadsmc_PlantState")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_Reference, "quadsmc_Reference")
@@ -176,8 +176,9 @@ class Reader : public ReaderBase {
   Reader(const Participant& participant, const Topic<T>& topic, const Qos& qos = Qos())
       : ReaderBase(participant, topic, qos) {}
 
-  /// Replaces *out with up to `max` valid samples in reception order; returns their number.
-  /// Does not allocate once out->capacity() >= max.
+  /// Replaces *out with up to `max` valid samples; returns their number. Samples of one
+  /// instance (key) come in reception order; Cyclone groups samples by instance, so samples of
+  /// different keys may interleave differently. Does not allocate once out->capacity() >= max.
   std::size_t Take(std::vector<T>* out, std::size_t max) {
     static_assert(std::is_trivially_copyable_v<T>, "wire types are fixed-size C structs");
     out->resize(max);
@@ -187,7 +188,8 @@ class Reader : public ReaderBase {
   }
   /// Takes one valid sample into *out; false (and *out unspecified) when none is available.
   bool TakeOne(T* out) { return TakeOneRaw(out); }
-  /// Takes every available sample and returns the last valid one (B5 "take latest").
+  /// Takes every available sample and returns the last valid one dds_take returned (B5 "take
+  /// latest"): the newest sample when the topic carries one instance (one vehicle).
   std::optional<T> TakeLatest() {
     static_assert(std::is_trivially_copyable_v<T>, "wire types are fixed-size C structs");
     T sample{};

@@ -39,6 +39,19 @@ struct NodeArgs {
   std::int32_t variant{0};
 };
 
+/// Wall-clock helper for timeouts in node loops (never used inside component libraries).
+class Stopwatch {
+ public:
+  Stopwatch() : t0_(std::chrono::steady_clock::now()) {}
+  [[nodiscard]] double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+  void Reset() { t0_ = std::chrono::steady_clock::now(); }
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+};
+
 /// The DDS side of a node: participant on an isolated loopback domain (when a tag is given),
 /// one Topic per wire type, the Status writer/reader.
 class Bus {
@@ -55,6 +68,8 @@ class Bus {
                      std::int64_t misses = 0, double rate_hz = 0);
   /// Takes new Status samples into the cache; returns the cache keyed by (role, pid).
   const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
+  /// Controllers: whether this process's commands are the applied ones (shown in Status).
+  void set_active(bool active) { active_ = active; }
   /// The latest status of a role (any pid) for this vehicle, or null.
   const quadsmc_msg_Status* PeerOf(Role role);
 
@@ -70,23 +85,13 @@ class Bus {
 
  private:
   Role role_;
+  std::int32_t variant_;
+  bool active_{false};
+  Stopwatch uptime_;
   dds::Writer<quadsmc_msg_Status> status_writer_;
   dds::Reader<quadsmc_msg_Status> status_reader_;
   std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status> peers_;
   std::vector<quadsmc_msg_Status> buf_;
-};
-
-/// Wall-clock helper for timeouts in node loops (never used inside component libraries).
-class Stopwatch {
- public:
-  Stopwatch() : t0_(std::chrono::steady_clock::now()) {}
-  [[nodiscard]] double seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-  }
-  void Reset() { t0_ = std::chrono::steady_clock::now(); }
-
- private:
-  std::chrono::steady_clock::time_point t0_;
 };
 
 /// Waits until `ready()` holds, polling the shutdown flag; throws std::runtime_error(what) when
