@@ -104,8 +104,38 @@ monitor:                     # verdict criteria (issue 2: the paper's claims as 
   u1_transient_s: 0.5        # after the reaching transient u1 must be continuous
   max_du1: 0.1               # m/s^2 per step (nu h = 0.01 plus the k2 s2 ripple)
 
+variants:                    # controller variants, swappable live (none of this is in the paper)
+  initial: amsmc-ssosm       # [P IV] the paper's law is the one active at t0 (and, with no swap, the only one applied)
+  standbys: [hover]          # hot standbys, same input every step; order = failover priority (not applied unless swapped in)
+  schedule: []               # reproducible swaps, e.g. [{t_s: 10.0, variant: amsmc-fosm}]; scheduled variants join the hot set
+  bumpless:
+    enabled: true            # align the incoming variant to the last applied command
+    offset_tau_s: 0.5        # [s] decay of the u1 / yaw-rate transfer offsets: slow next to the s2 loop (1/k2 = 5 ms), fast next to the 0.1 Hz disturbance
+  fosm:                      # amsmc-fosm: u1 = u1_bar - (K/d2) sat(s2/phi)
+    gain: 3.0                # K [m/s^2] > |eps2| after a swap: the w2_hat drift the SSOSM's u1_tilde was cancelling reaches 1.7
+    boundary_layer: 2.0e-3   # phi [m/s]: K/phi = 1500/s, (k2 + K/phi) h = 1.7 < 2 (stable in the layer); rms s2 after a 10 s swap ~ (K/phi)^-1/2: 1.46e-3 at 250/s, 0.80e-3 here
+  sta:                       # amsmc-sta: super-twisting, Levant's gains for |d eps2/dt| <= L = gamma/2 = 5 [N E17]
+    k_a: 3.3541019662496847  # 1.5 sqrt(L)
+    k_b: 5.5                 # 1.1 L [m/s^3]
+  pid:                       # classical baseline, tuned here for the paper scenario
+    heading_kp: 5.0          # [1/s] = k0 [P V-B]: same heading decay as the paper's u0
+    heading_kd: 0.02         # [-] small: in Level K the heading rate is the command itself
+    derivative_tau_s: 0.01   # [s] filter of the heading-error rate
+    lateral_gain: 1.0        # [s/m^2] u0 -= k x1 x2, so (x1^2/2)' = -k x1^2 x2^2 <= 0
+    yaw_rate_limit: 10.0     # [rad/s] above the paper's u0(0) = 3.93 rad/s
+    speed_kp: 20.0           # [1/s] x2 loop bandwidth ~ 20 rad/s
+    speed_ki: 100.0          # [1/s^2] zero at 5 rad/s: 0.1 Hz disturbance rejected by ~ 1/160
+    integral_limit: 5.0      # [m/s^2] anti-windup clamp of the integral term
+    accel_limit: 50.0        # [m/s^2] |u1|
+  hover:                     # safe fallback: hold heading, bring the speed error to zero gently
+    heading_gain: 2.0        # [1/s]
+    yaw_rate_limit: 1.0      # [rad/s]
+    speed_gain: 25.0         # [1/s] |x2| ~ 0.023/25 = 1e-3 against the 0.1 Hz forward disturbance tau_d1 s_theta/m (the rms s2 bound)
+    accel_limit: 2.0         # [m/s^2] about 0.2 g
+
 dds:                         # distributed runs only (quadsmc launch / the quadsmc-* nodes)
   domain: 0                  # each launch is isolated by its own discovery tag
   window: 1024               # guidance and disturbance run this many steps ahead of the plant
   watchdog_s: 2.0            # lockstep: no progress for this long -> error naming the role
   discovery_timeout_s: 15.0
+  failover_timeout_s: 0.05   # real time: active controller late this long -> next standby takes over

@@ -10,6 +10,7 @@ endfunction()
 quadsmc_test(unit_tests unit
   unit/controller/ssosm_test.cpp
   unit/controller/amsmc_test.cpp
+  unit/controller/variants_test.cpp
   unit/plant/plant_test.cpp
   unit/guidance/guidance_test.cpp
   unit/disturbance/disturbance_test.cpp
@@ -18,10 +19,12 @@ quadsmc_test(unit_tests unit
 
 quadsmc_test(integration_tests integration
   integration/paper_scenario_test.cpp
+  integration/variants_test.cpp
   integration/robustness_test.cpp
   integration/cli_test.cpp)
 
 if(QUADSMC_WITH_DDS)
   add_subdirectory(dds)
   add_subdirectory(system)
+  add_subdirectory(security)
 endif()

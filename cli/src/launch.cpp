@@ -12,6 +12,7 @@
 #include <random>
 #include <thread>
 
+#include "quadsmc/app/lineup.hpp"
 #include "quadsmc/app/runner.hpp"
 #include "quadsmc/node/node.hpp"
 
@@ -23,6 +24,7 @@ struct Child {
   std::string name;
   pid_t pid{-1};
   bool alive{false};
+  bool reported{false};  // a tolerated death (a controller with standbys left)
   int status{0};
 };
 
@@ -115,13 +117,23 @@ int Launch(const LaunchArgs& a) {
   node::Bus bus(sc, watch_args, node::kTool);
 
   std::vector<Child> kids;
-  // Consumers first, the clock owner last.
-  for (node::Role r : {node::kMonitor, node::kController, node::kGuidance, node::kDisturbance,
-                       node::kPlant}) {
+  const ControllerLineup lineup = LineupOf(sc);
+  // Consumers first, the clock owner last; one controller process per variant.
+  std::vector<std::pair<node::Role, std::string>> roles = {{node::kMonitor, ""}};
+  for (const std::string& v : lineup.names) roles.push_back({node::kController, v});
+  roles.push_back({node::kGuidance, ""});
+  roles.push_back({node::kDisturbance, ""});
+  roles.push_back({node::kPlant, ""});
+  for (const auto& [r, variant] : roles) {
     Child c;
     c.role = r;
-    c.name = std::string("quadsmc-") + node::RoleName(r);
-    std::vector<std::string> argv = {c.name, a.config, "--tag", tag};
+    const std::string exe = std::string("quadsmc-") + node::RoleName(r);
+    c.name = variant.empty() ? exe : exe + "[" + variant + "]";
+    std::vector<std::string> argv = {exe, a.config, "--tag", tag};
+    if (!variant.empty()) {
+      argv.push_back("--variant");
+      argv.push_back(variant);
+    }
     for (const std::string& s : a.sets) {
       argv.push_back("--set");
       argv.push_back(s);
@@ -130,7 +142,7 @@ int Launch(const LaunchArgs& a) {
       argv.push_back("--out");
       argv.push_back(a.out);
     }
-    c.pid = Spawn(bin + "/" + c.name, argv);
+    c.pid = Spawn(bin + "/" + exe, argv);
     c.alive = true;
     std::fprintf(stderr, "launch: started %s pid %d (tag %s)\n", c.name.c_str(),
                  static_cast<int>(c.pid), tag.c_str());
@@ -148,7 +160,7 @@ int Launch(const LaunchArgs& a) {
       return 130;
     }
     Reap(&kids);
-    for (const Child& c : kids) {
+    for (Child& c : kids) {
       if (c.alive) continue;
       if (c.role == node::kMonitor) {
         if (WIFEXITED(c.status) && WEXITSTATUS(c.status) <= 1) {
@@ -167,6 +179,18 @@ int Launch(const LaunchArgs& a) {
       }
       // A clean exit (code 0) of another role follows the monitor's or the plant's "done".
       if (WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) continue;
+      // A controller may die while another one runs: the plant fails over to a standby.
+      if (c.role == node::kController && !c.reported) {
+        int left = 0;
+        for (const Child& o : kids) left += (o.role == node::kController && o.alive) ? 1 : 0;
+        if (left > 0) {
+          std::fprintf(stderr, "launch: %s (pid %d) %s; %d controller(s) left, the plant fails over\n",
+                       c.name.c_str(), static_cast<int>(c.pid), Describe(c.status).c_str(), left);
+          c.reported = true;
+          continue;
+        }
+      }
+      if (c.reported) continue;
       // Any other exit before the monitor is done is a failure of that role.
       const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
       std::string where = plant ? " at step " + std::to_string(plant->tick) : "";

@@ -11,7 +11,10 @@
 #include "quadsmc/app/runner.hpp"
 #include "quadsmc/app/scenario.hpp"
 #ifdef QUADSMC_HAVE_DDS
+#include "quadsmc/app/health.hpp"
 #include "quadsmc/app/launch.hpp"
+#include "quadsmc/app/security.hpp"
+#include "quadsmc/app/swap.hpp"
 #endif
 
 namespace {
@@ -62,6 +65,12 @@ int RunSim(const SimArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef QUADSMC_HAVE_DDS
+  // list, status, top, echo, hz, doctor: health monitoring (exit codes in health.hpp).
+  if (argc > 1 && quadsmc::app::IsHealthVerb(argv[1])) {
+    return quadsmc::app::HealthMain(argc - 1, argv + 1);
+  }
+#endif
   CLI::App app{"quadsmc: adaptive multiple-surface SMC guidance of a quadrotor, simulated"};
   app.require_subcommand(1);
   app.footer("Exit codes: 0 pass/ok, 1 verdict failed, 2 bad input, 3 runtime failure.");
@@ -84,6 +93,19 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--tag", launch.tag, "discovery tag (default: a fresh one per launch)");
   launch_cmd->footer("Exit codes: 0 pass, 1 verdict fails, 2 bad input, 3 a role died or stalled "
                      "(named on stderr), 130 interrupted.");
+  quadsmc::app::SwapArgs swap;
+  CLI::App* swap_cmd = app.add_subcommand(
+      "swap", "Swap the active controller variant of a running launch at one definite step");
+  swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
+      ->required();
+  swap_cmd->add_option("--at-step", swap.at_step, "effective step (default: as soon as possible)");
+  swap_cmd->add_option("--timeout", swap.timeout_s, "seconds to wait for the plant's answer");
+  swap_cmd->add_option("--tag", swap.tag, "the launch's discovery tag (printed by launch)");
+  swap_cmd->add_option("--domain", swap.domain, "DDS domain id");
+  swap_cmd->add_option("--vehicle", swap.vehicle, "vehicle id");
+  swap_cmd->footer("Exit codes: 0 done, 1 refused (reason printed), 2 bad arguments, 3 no answer.");
+  quadsmc::app::SecurityCommand security;  // security init DIR (cli/src/security.cpp)
+  quadsmc::app::AddSecurityCommand(&app, &security);
 #endif
   try {
     app.parse(argc, argv);
@@ -101,6 +123,8 @@ int main(int argc, char** argv) {
     }
 #ifdef QUADSMC_HAVE_DDS
     if (*launch_cmd) return quadsmc::app::Launch(launch);
+    if (*swap_cmd) return quadsmc::app::Swap(swap);
+    if (*security.command) return quadsmc::app::RunSecurity(security);
 #endif
   } catch (const quadsmc::ConfigError& e) {
     std::cerr << e.what();

@@ -2,14 +2,17 @@
 #include <sys/wait.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "quadsmc/app/runner.hpp"
+#include "quadsmc/controller/variants.hpp"
 
 #ifndef QUADSMC_VERSION
 #define QUADSMC_VERSION "0.0.0"
@@ -76,6 +79,40 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
       {"theta_end", m.theta_end},
       {"all_finite", m.all_finite},
   };
+  // Controller variants: the hot set and the transient measured at every swap (monitor).
+  auto name_of = [](std::int32_t id) -> std::string {
+    const std::optional<controller::VariantKind> k = controller::VariantFromId(id);
+    return k ? controller::VariantName(*k) : "unknown(" + std::to_string(id) + ")";
+  };
+  nlohmann::ordered_json hot = nlohmann::ordered_json::array();
+  for (controller::VariantKind k : sc.HotVariants()) hot.push_back(controller::VariantName(k));
+  nlohmann::ordered_json schedule = nlohmann::ordered_json::array();
+  for (const ScheduleEntry& e : sc.variants.schedule) {
+    schedule.push_back({{"t_s", e.t_s}, {"variant", e.variant}});
+  }
+  j["variants"] = {{"initial", controller::VariantName(sc.variants.initial)},
+                   {"hot", hot},
+                   {"bumpless", sc.variants.params.bumpless.enabled},
+                   {"schedule", schedule}};
+  nlohmann::ordered_json swaps = nlohmann::ordered_json::array();
+  for (const monitor::SwapTransient& w : m.swaps) {
+    // A ratio over a zero history is +inf; JSON has no inf, so it is written as null.
+    nlohmann::ordered_json ratio = nullptr;
+    if (std::isfinite(w.ratio)) ratio = w.ratio;
+    swaps.push_back({{"step", w.step},
+                     {"t_s", w.t},
+                     {"from", name_of(w.from)},
+                     {"to", name_of(w.to)},
+                     {"from_id", w.from},
+                     {"to_id", w.to},
+                     {"du1_at_swap", w.du1_at_swap},
+                     {"max_du1_100_before", w.max_du1_before},
+                     {"du1_ratio", ratio},
+                     {"max_du1_100_after", w.max_du1_after},
+                     {"peak_abs_s2_1s_after", w.peak_abs_s2_after},
+                     {"resettle_time_s", w.resettle_time_s}});
+  }
+  j["swaps"] = swaps;
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
   out << j.dump(2) << '\n';
@@ -88,6 +125,16 @@ void PrintReport(const Scenario& sc, const RunResult& r, const RunStats& stats,
               r.verdict.pass ? "PASS" : "FAIL", stats.kind.c_str(), sc.scenario.name.c_str(),
               static_cast<long long>(r.monitor.m.steps), r.wall_s);
   for (const std::string& f : r.verdict.failures) std::printf("  failed: %s\n", f.c_str());
+  for (const monitor::SwapTransient& w : r.monitor.m.swaps) {
+    const std::optional<controller::VariantKind> from = controller::VariantFromId(w.from);
+    const std::optional<controller::VariantKind> to = controller::VariantFromId(w.to);
+    std::printf("swap at t = %g s (step %lld): %s -> %s, |du1| %.3g (max of the %d steps before "
+                "%.3g, ratio %.3g; max after %.3g), peak |s2| %.3g in 1 s, re-settled after %g s\n",
+                w.t, static_cast<long long>(w.step), from ? controller::VariantName(*from) : "?",
+                to ? controller::VariantName(*to) : "?", w.du1_at_swap, monitor::kSwapHistorySteps,
+                w.max_du1_before, w.ratio, w.max_du1_after, w.peak_abs_s2_after,
+                w.resettle_time_s);
+  }
   if (stats.realtime) {
     std::printf("real time: %lld misses, %.1f steps/s achieved (configured %.1f)\n",
                 static_cast<long long>(stats.misses), stats.achieved_rate_hz,

@@ -1,8 +1,10 @@
 #include "quadsmc/app/runner.hpp"
 
 #include <chrono>
+#include <optional>
+#include <vector>
 
-#include "quadsmc/controller/amsmc.hpp"
+#include "quadsmc/controller/variants.hpp"
 #include "quadsmc/disturbance/disturbance.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/plant/plant.hpp"
@@ -13,7 +15,11 @@ RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
   const guidance::Guidance guid(sc.guidance);
-  const controller::AmsmcController ctrl(sc.controller, sc.vehicle());
+  // The active controller variant plus its hot standbys (variants.initial, variants.standbys and
+  // the scheduled ones); with no swap the paper's AmsmcController is the one applied, unchanged.
+  const controller::VariantBank bank(sc.HotVariants(), sc.controller, sc.variants.params,
+                                     sc.vehicle());
+  const std::vector<SwapAt> swaps = sc.SwapSchedule();
   const disturbance::Disturbance dist(sc.disturbance);
   const plant::Plant plant(sc.plant);
   const monitor::Monitor mon(sc.monitor);
@@ -25,15 +31,19 @@ RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
   disturbance::DisturbanceState ds = dist.MakeInitialState();
   RunResult res;
 
-  controller::AmsmcState cs;
+  controller::BankState cs;
+  std::size_t next_swap = 0;
   for (Tick k = 0; k <= last; ++k) {
     const double t = sc.TimeOf(k);
     const Reference ref = guid.Step({k, t}, h, &gs);
     const controller::AmsmcInput cin{ps, ref, t};
-    if (k == 0) cs = ctrl.MakeInitialState(cin);
-    const controller::AmsmcOutput cout = ctrl.Step(cin, h, &cs);
+    if (k == 0) cs = bank.MakeInitialState(cin);
+    std::optional<controller::VariantKind> take_over;
+    if (next_swap < swaps.size() && swaps[next_swap].step == k) take_over = swaps[next_swap++].to;
+    const controller::AmsmcOutput cout = bank.Step(cin, h, take_over, &cs);
     const DisturbanceSample dsm = dist.Step({k, t}, h, &ds);
-    const monitor::TelemetryRow row{t, ps, cout.surfaces, cout.command, dsm.start};
+    const monitor::TelemetryRow row{t,           ps,          cout.surfaces,
+                                    cout.command, dsm.start, controller::VariantId(bank.Active(cs))};
     mon.Step(row, &res.monitor);
     if (writer != nullptr) writer->Write(row);
     if (k < last) plant.Step({cout.command, dsm}, h, &ps);

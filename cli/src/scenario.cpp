@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <type_traits>
@@ -191,6 +193,7 @@ struct Root {
     a("disturbance", s->disturbance);
     a("controller", s->controller);
     a("monitor", s->monitor);
+    a("variants", s->variants);
     a("dds", s->dds);
   }
 };
@@ -255,6 +258,63 @@ std::string Fnv1a64(const std::string& s) {
   return buf;
 }
 
+std::string UnknownVariant(const std::string& name) {
+  return "must be one of " + controller::VariantNameList() + " (got '" + name + "')";
+}
+
+/// Names known, standbys distinct from each other and from `initial`, schedule times inside the
+/// run on whole steps and strictly increasing, no swap to the variant already active.
+void ValidateVariants(const Scenario& s, std::vector<FieldError>* e) {
+  const VariantsBlock& v = s.variants;
+  AppendPrefixed(e, "variants", v.params.Validate());
+  std::map<controller::VariantKind, std::string> where;  // kind -> the key that made it hot
+  where[v.initial] = "variants.initial";
+  for (std::size_t i = 0; i < v.standbys.size(); ++i) {
+    const std::string path = "variants.standbys." + std::to_string(i);
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(v.standbys[i]);
+    if (!k) {
+      e->push_back({path, UnknownVariant(v.standbys[i])});
+    } else if (where.count(*k) != 0) {
+      e->push_back({path, v.standbys[i] + " is already hot (" + where[*k] + ")"});
+    } else {
+      where[*k] = path;
+    }
+  }
+  const ScenarioBlock& b = s.scenario;
+  const bool timing_ok = b.tick_ns > 0 && b.duration_s > 0;
+  controller::VariantKind active = v.initial;
+  std::string active_from = "variants.initial";
+  double t_prev = 0.0;
+  for (std::size_t i = 0; i < v.schedule.size(); ++i) {
+    const ScheduleEntry& se = v.schedule[i];
+    const std::string path = "variants.schedule." + std::to_string(i);
+    if (!(se.t_s > 0 && se.t_s <= b.duration_s)) {
+      e->push_back({path + ".t_s", "must be inside the run (0, duration_s = " + Num(b.duration_s) +
+                                       "] (got " + Num(se.t_s) + ")"});
+    } else if (timing_ok) {
+      const double steps = se.t_s * 1e9 / static_cast<double>(b.tick_ns);
+      Require(e, std::fabs(steps - std::round(steps)) < 1e-6, path + ".t_s",
+              "a whole number of tick_ns steps", se.t_s);
+    }
+    if (i > 0 && !(se.t_s > t_prev)) {
+      e->push_back({path + ".t_s", "must be after the previous swap's t_s = " + Num(t_prev) +
+                                       " (got " + Num(se.t_s) + ")"});
+    }
+    t_prev = se.t_s;
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(se.variant);
+    if (!k) {
+      e->push_back({path + ".variant", UnknownVariant(se.variant)});
+      continue;
+    }
+    if (*k == active) {
+      e->push_back({path + ".variant", se.variant + " is already active then (" + active_from +
+                                           ")"});
+    }
+    active = *k;
+    active_from = path;
+  }
+}
+
 void Validate(const Scenario& s, Context* ctx) {
   std::vector<FieldError> e;
   AppendPrefixed(&e, "plant", s.plant.Validate());
@@ -273,6 +333,8 @@ void Validate(const Scenario& s, Context* ctx) {
   Require(&e, s.dds.watchdog_s > 0, "dds.watchdog_s", "> 0", s.dds.watchdog_s);
   Require(&e, s.dds.discovery_timeout_s > 0, "dds.discovery_timeout_s", "> 0",
           s.dds.discovery_timeout_s);
+  Require(&e, s.dds.failover_timeout_s > 0 && s.dds.failover_timeout_s < s.dds.watchdog_s,
+          "dds.failover_timeout_s", "in (0, dds.watchdog_s)", s.dds.failover_timeout_s);
   if (b.tick_ns > 0 && b.duration_s > 0) {
     const double steps = b.duration_s * 1e9 / static_cast<double>(b.tick_ns);
     Require(&e, std::fabs(steps - std::round(steps)) < 1e-6 && steps <= 1e9, "scenario.duration_s",
@@ -284,6 +346,7 @@ void Validate(const Scenario& s, Context* ctx) {
                                  ", below controller.d2_min = " + Num(s.controller.d2_min) +
                                  " (d2 = cos psi* divides u1_bar in (18))"});
   }
+  ValidateVariants(s, &e);
   for (const FieldError& fe : e) ctx->errors.push_back(ctx->Locate(fe.path) + ": " + fe.path +
                                                         ": " + fe.message);
 }
@@ -324,6 +387,29 @@ PlantState Scenario::InitialPlantState() const {
                    ? r0.psi_rate - controller.k0 * controller::WrapAngle(p.psi - r0.psi)
                    : initial.psi_rate;
   return p;
+}
+
+std::vector<controller::VariantKind> Scenario::HotVariants() const {
+  std::vector<controller::VariantKind> hot{variants.initial};
+  auto add = [&hot](const std::string& name) {
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    if (k && std::find(hot.begin(), hot.end(), *k) == hot.end()) hot.push_back(*k);
+  };
+  for (const std::string& n : variants.standbys) add(n);
+  for (const ScheduleEntry& e : variants.schedule) add(e.variant);
+  return hot;
+}
+
+std::vector<SwapAt> Scenario::SwapSchedule() const {
+  std::vector<SwapAt> out;
+  for (const ScheduleEntry& e : variants.schedule) {
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(e.variant);
+    if (!k) continue;  // rejected by validation
+    out.push_back({static_cast<Tick>(std::llround(e.t_s * 1e9 /
+                                                  static_cast<double>(scenario.tick_ns))),
+                   *k});
+  }
+  return out;
 }
 
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {

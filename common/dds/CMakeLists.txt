@@ -3,12 +3,14 @@
 find_package(Threads REQUIRED)
 
 add_library(quadsmc_dds STATIC
+  src/builtin.cpp
   src/codec.cpp
   src/endpoint.cpp
   src/entity.cpp
   src/error.cpp
   src/participant.cpp
   src/qos.cpp
+  src/security.cpp
   src/waitset.cpp)
 add_library(quadsmc::dds ALIAS quadsmc_dds)
 target_include_directories(quadsmc_dds PUBLIC include)

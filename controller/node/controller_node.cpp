@@ -1,17 +1,26 @@
-// quadsmc-controller: the AMSMC law on PlantState(k) + Reference(k) -> Command(k), Telemetry(k).
+// quadsmc-controller --variant NAME: one controller variant, run hot on every step.
+// PlantState(k) + Reference(k) -> Command(k), Telemetry(k), stamped with the variant id.
+// While another variant's command is applied (PlantState.applied_variant), this process is a
+// standby: it advances its own state freely (like a member of the in-process VariantBank) and
+// publishes the command it would give if it took over now, computed on a copy aligned to the
+// applied command (bumpless transfer). If the plant applies it, it continues from that copy —
+// exactly what the in-process run does at a swap, so planned swaps stay byte-identical.
 #include <deque>
 #include <map>
 
-#include "quadsmc/controller/amsmc.hpp"
+#include "quadsmc/controller/variants.hpp"
 #include "quadsmc/node/node.hpp"
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
   return node::Main(argc, argv, node::kController,
-                    "quadsmc controller node: adaptive multiple-surface SMC with SSOSM",
+                    "quadsmc controller node: one controller variant (AMSMC with SSOSM by default)",
                     [](const app::Scenario& sc, const node::NodeArgs& args) {
     node::Bus bus(sc, args, node::kController);
-    const controller::AmsmcController law(sc.controller, sc.vehicle());
+    const auto kind = controller::VariantFromId(args.variant);
+    const controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
+    const bool bumpless = sc.variants.params.bumpless.enabled;
+    const std::int32_t me = args.variant;
     dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic,
                                                node::Bus::DataQos());
     dds::Reader<quadsmc_msg_Reference> refs(bus.participant, bus.reference_topic,
@@ -34,10 +43,12 @@ int main(int argc, char** argv) {
     std::vector<dds::Handle> fired;
     std::vector<quadsmc_msg_PlantState> state_buf;
     std::vector<quadsmc_msg_Reference> ref_buf;
-    std::deque<PlantState> pending;
+    std::deque<quadsmc_msg_PlantState> pending;
     std::map<Tick, Reference> references;
-    controller::AmsmcState st;
+    controller::VariantState free_state;    // this variant's own trajectory
+    controller::VariantState aligned_state; // after the aligned step k (adopted if applied)
     bool initialised = false;
+    bool published_aligned = false;         // the last command published came from the copy
     Tick done = -1;
     node::Stopwatch heartbeat;
     node::Stopwatch waiting;
@@ -52,25 +63,46 @@ int main(int argc, char** argv) {
         }
       }
       while (states.Take(&state_buf, 256) > 0) {
-        for (const quadsmc_msg_PlantState& m : state_buf) {
-          PlantState p;
-          if (!dds::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
-          pending.push_back(p);
-        }
+        for (const quadsmc_msg_PlantState& m : state_buf) pending.push_back(m);
       }
       while (!pending.empty()) {
-        const PlantState& p = pending.front();
-        const auto ref = references.find(p.tick);
+        const quadsmc_msg_PlantState& m = pending.front();
+        const auto ref = references.find(m.tick);
         if (ref == references.end()) break;  // guidance is behind: wait for Reference(k)
+        PlantState p;
+        if (!dds::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
         const double t = sc.TimeOf(p.tick);
         const controller::AmsmcInput in{p, ref->second, t};
         if (!initialised) {
-          st = law.MakeInitialState(in);
+          free_state = law.MakeInitialState(in);
           initialised = true;
         }
-        const controller::AmsmcOutput out = law.Step(in, sc.dt(), &st);
-        commands.Write(dds::Encode(out.command, bus.vehicle, args.variant, t));
-        telemetry.Write(dds::Encode(out.surfaces, out.command, bus.vehicle, args.variant, t));
+        // The plant applied our aligned command at k-1: that copy is now our trajectory.
+        if (published_aligned && m.applied_variant == me) free_state = aligned_state;
+        controller::AmsmcOutput out;
+        const bool standby = m.applied_variant >= 0 && m.applied_variant != me;
+        if (standby && bumpless) {
+          Command applied;
+          applied.tick = p.tick - 1;
+          applied.yaw_rate = m.applied_yaw_rate;
+          applied.forward_accel = m.applied_forward_accel;
+          applied.tau1 = m.applied_tau1;
+          applied.tau3 = m.applied_tau3;
+          applied.tau4 = m.applied_tau4;
+          aligned_state = free_state;
+          law.AlignTo(in, applied, sc.dt(), &aligned_state);
+          out = law.Step(in, sc.dt(), &aligned_state);
+          (void)law.Step(in, sc.dt(), &free_state);
+          published_aligned = true;
+        } else {
+          out = law.Step(in, sc.dt(), &free_state);
+          published_aligned = false;
+        }
+        // Telemetry first: a command that reaches the plant then always has its telemetry at
+        // the monitor, even if this process dies right after (failover keeps the log whole).
+        telemetry.Write(dds::Encode(out.surfaces, out.command, bus.vehicle, me, t));
+        commands.Write(dds::Encode(out.command, bus.vehicle, me, t));
+        bus.set_active(m.active_variant == me);
         done = p.tick;
         references.erase(references.begin(), std::next(ref));
         pending.pop_front();

@@ -49,9 +49,44 @@ std::vector<FieldError> AmsmcParams::Validate() const {
   return e;
 }
 
-AmsmcController::AmsmcController(AmsmcParams params, VehicleConstants vehicle)
-    : params_(params), vehicle_(vehicle) {
+std::vector<FieldError> RobustTerm::Validate() const {
+  std::vector<FieldError> e;
+  if (law == RobustLaw::kFirstOrder) {
+    Require(&e, gain >= 0, "gain", ">= 0", gain);
+    Require(&e, boundary_layer > 0, "boundary_layer", "> 0", boundary_layer);
+  } else if (law == RobustLaw::kSuperTwisting) {
+    Require(&e, gain >= 0, "gain", ">= 0", gain);
+    Require(&e, integral_gain >= 0, "integral_gain", ">= 0", integral_gain);
+  }
+  return e;
+}
+
+void PitchAndAltitude(const AmsmcParams& p, const VehicleConstants& vehicle, const AmsmcInput& in,
+                      double dt, double* pitch_q, Command* cmd) {
+  // Pitch loop: tau3 = K (ratio e + (1 - ratio) q), q' = (e - q) / pole (exact under ZOH).
+  const double e_theta = in.reference.theta - in.measured.theta;
+  const double k_theta = p.pitch.gain_over_iy * vehicle.iy;
+  const double ratio = p.pitch.zero_s / p.pitch.pole_s;
+  cmd->tau3 = k_theta * (ratio * e_theta + (1.0 - ratio) * *pitch_q);
+  *pitch_q += (1.0 - std::exp(-dt / p.pitch.pole_s)) * (e_theta - *pitch_q);
+
+  // Altitude hold (not given by the paper; notes section 8).
+  const double a_z = -p.altitude.kp * (in.measured.z - p.altitude.z_ref) -
+                     p.altitude.kd * in.measured.vz;
+  cmd->tau1 = vehicle.mass * (vehicle.gravity + a_z) / std::cos(in.measured.theta);
+}
+
+double YawMoment(const AmsmcParams& p, const VehicleConstants& vehicle, const AmsmcInput& in,
+                 double u0, double u0_dot_desired) {
+  const double u0_measured = in.measured.psi_rate - in.reference.psi_rate;
+  return vehicle.iz *
+         (in.reference.psi_accel + u0_dot_desired - p.yaw_rate_gain * (u0_measured - u0));
+}
+
+AmsmcController::AmsmcController(AmsmcParams params, VehicleConstants vehicle, RobustTerm robust)
+    : params_(params), vehicle_(vehicle), robust_(robust) {
   ThrowIfAny(params_.Validate(), "controller");
+  ThrowIfAny(robust_.Validate(), "controller.robust");
   ssosm_.gamma = params_.gamma;
   ssosm_.alpha_star = params_.alpha_star;
   ssosm_.deadband = params_.options.detector_deadband;
@@ -120,6 +155,7 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   if (st->phase == Phase::kPreliminary && in.t >= st->preliminary_end_t) {
     st->phase = Phase::kNormal;
     st->ssosm.u_tilde = 0.0;
+    st->sta_v = 0.0;
     st->x0_prev = c.x0;
     reinit_detector = true;
   }
@@ -161,9 +197,30 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
 
   SsosmOutput so;
   if (st->phase != Phase::kPreliminary) {
-    so = SsosmStep(ssosm_, s2, Sgn(c.d2), dt, &st->ssosm);
-    if (p.options.u1_tilde_limit > 0.0) {
-      st->ssosm.u_tilde = Clamp(st->ssosm.u_tilde, p.options.u1_tilde_limit);
+    const double limit = p.options.u1_tilde_limit;
+    switch (robust_.law) {
+      case RobustLaw::kSsosm:
+        so = SsosmStep(ssosm_, s2, Sgn(c.d2), dt, &st->ssosm);
+        if (limit > 0.0) st->ssosm.u_tilde = Clamp(st->ssosm.u_tilde, limit);
+        break;
+      case RobustLaw::kFirstOrder: {
+        const double ratio = s2 / robust_.boundary_layer;
+        const double sat = std::max(-1.0, std::min(1.0, ratio));
+        so.u_tilde = -(robust_.gain / c.d2) * sat;
+        if (limit > 0.0) so.u_tilde = Clamp(so.u_tilde, limit);
+        break;
+      }
+      case RobustLaw::kSuperTwisting: {
+        const double sg = Sgn(s2);
+        so.u_tilde = (-robust_.gain * std::sqrt(std::fabs(s2)) * sg + st->sta_v) / c.d2;
+        so.nu = -robust_.integral_gain * sg / c.d2;
+        st->sta_v -= dt * robust_.integral_gain * sg;
+        if (limit > 0.0) {  // anti-windup on v, and the applied term within the same limit
+          st->sta_v = Clamp(st->sta_v, limit * std::fabs(c.d2));
+          so.u_tilde = Clamp(so.u_tilde, limit);
+        }
+        break;
+      }
     }
   }
   double u1 = u1_bar + so.u_tilde;
@@ -190,7 +247,7 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   tel.u1_bar = u1_bar;
   tel.u1_tilde = so.u_tilde;
   tel.nu = so.nu;
-  tel.sigma_max = st->ssosm.sigma_max;
+  tel.sigma_max = robust_.law == RobustLaw::kSsosm ? st->ssosm.sigma_max : 0.0;
   tel.delta1_hat = delta1_hat;
   tel.delta2_hat = delta2_hat;
   tel.d2 = c.d2;
@@ -199,28 +256,17 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   st->has_prev = true;
   st->x0_prev = c.x0;
 
-  // Pitch loop: tau3 = K (ratio e + (1 - ratio) q), q' = (e - q) / pole (exact under ZOH).
   Command& cmd = out.command;
   cmd.tick = in.measured.tick;
   cmd.forward_accel = u1;
-  const double e_theta = r.theta - in.measured.theta;
-  const double k_theta = p.pitch.gain_over_iy * vehicle_.iy;
-  const double ratio = p.pitch.zero_s / p.pitch.pole_s;
-  cmd.tau3 = k_theta * (ratio * e_theta + (1.0 - ratio) * st->pitch_q);
-  st->pitch_q += (1.0 - std::exp(-dt / p.pitch.pole_s)) * (e_theta - st->pitch_q);
-
-  // Altitude hold (not given by the paper; notes section 8).
-  const double a_z = -p.altitude.kp * (in.measured.z - p.altitude.z_ref) -
-                     p.altitude.kd * in.measured.vz;
-  cmd.tau1 = vehicle_.mass * (vehicle_.gravity + a_z) / std::cos(in.measured.theta);
+  PitchAndAltitude(p, vehicle_, in, dt, &st->pitch_q, &cmd);
 
   // Yaw: Level K commands the rate directly; Level D tracks u0 through tau4 (E20).
   cmd.yaw_rate = r.psi_rate + u0;
   if (vehicle_.yaw_through_tau4) {
     const double u0_measured = in.measured.psi_rate - r.psi_rate;
     const double u0_dot_desired = (st->phase == Phase::kPreliminary) ? 0.0 : -p.k0 * u0_measured;
-    cmd.tau4 = vehicle_.iz *
-               (r.psi_accel + u0_dot_desired - p.yaw_rate_gain * (u0_measured - u0));
+    cmd.tau4 = YawMoment(p, vehicle_, in, u0, u0_dot_desired);
   }
   return out;
 }

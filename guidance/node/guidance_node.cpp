@@ -2,6 +2,7 @@
 // The reference is a pure function of the tick, so it never sits on the lockstep critical path.
 #include <thread>
 
+#include "quadsmc/app/lineup.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/node/feeder.hpp"
 
@@ -14,7 +15,8 @@ int main(int argc, char** argv) {
     guidance::GuidanceState state;
     dds::Writer<quadsmc_msg_Reference> out(bus.participant, bus.reference_topic,
                                            node::Bus::DataQos());
-    return node::RunFeeder(&bus, node::kGuidance, &out, /*readers=*/1,
+    const auto controllers = static_cast<std::uint32_t>(app::LineupOf(sc).variants.size());
+    return node::RunFeeder(&bus, node::kGuidance, &out, controllers,
                            [&](Tick k) {
                              const double t = sc.TimeOf(k);
                              return dds::Encode(law.Step({k, t}, sc.dt(), &state), bus.vehicle, t);

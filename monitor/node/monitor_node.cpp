@@ -30,8 +30,15 @@ int main(int argc, char** argv) {
 
     monitor::TelemetryWriter writer(args.out + "/telemetry.csv");
     app::RunResult res;
-    std::map<Tick, PlantState> ps;
-    std::map<Tick, std::pair<SlidingTelemetry, Command>> sl;
+    // PlantState(k+1).applied_variant says whose Command(k) was applied: row k logs that
+    // variant's Telemetry(k) (the standbys' are dropped).
+    struct Arrived {
+      PlantState state;
+      std::int32_t active_variant;
+      std::int32_t applied_variant;
+    };
+    std::map<Tick, Arrived> ps;
+    std::map<std::pair<Tick, std::int32_t>, std::pair<SlidingTelemetry, Command>> sl;
     std::map<Tick, Wrench> dw;
     std::vector<quadsmc_msg_PlantState> b1;
     std::vector<quadsmc_msg_Telemetry> b2;
@@ -41,6 +48,8 @@ int main(int argc, char** argv) {
     Tick next = 0;
     node::Stopwatch wall;
     node::Stopwatch heartbeat;
+    node::Stopwatch stuck;  // since the last logged row
+    Tick logged = 0;
     while (next <= last) {
       if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(next));
       // Off the critical path: poll in batches instead of waking on every sample.
@@ -49,7 +58,7 @@ int main(int argc, char** argv) {
         for (const auto& m : b1) {
           PlantState p;
           if (!dds::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
-          ps.emplace(p.tick, p);
+          ps.emplace(p.tick, Arrived{p, m.active_variant, m.applied_variant});
         }
       }
       while (tel.Take(&b2, 512) > 0) {
@@ -57,7 +66,7 @@ int main(int argc, char** argv) {
           SlidingTelemetry s;
           Command c;
           if (!dds::Decode(m, &s, &c, &why)) throw std::runtime_error("invalid Telemetry: " + why);
-          sl.emplace(s.tick, std::make_pair(s, c));
+          sl.emplace(std::make_pair(s.tick, m.variant), std::make_pair(s, c));
         }
       }
       while (dist.Take(&b3, 512) > 0) {
@@ -69,22 +78,52 @@ int main(int argc, char** argv) {
       }
       while (next <= last) {
         const auto p = ps.find(next);
-        const auto s = sl.find(next);
         const auto d = dw.find(next);
-        if (p == ps.end() || s == sl.end() || d == dw.end()) break;
-        const monitor::TelemetryRow row{sc.TimeOf(next), p->second, s->second.first,
-                                        s->second.second, d->second};
+        if (p == ps.end() || d == dw.end()) break;
+        std::int32_t variant = p->second.active_variant;  // the last step applies nothing
+        if (next < last) {
+          const auto after = ps.find(next + 1);
+          if (after == ps.end()) break;
+          // -1: a real-time miss (the last command was held): log what the active computed.
+          if (after->second.applied_variant >= 0) variant = after->second.applied_variant;
+        }
+        const auto s = sl.find({next, variant});
+        if (s == sl.end()) break;
+        const monitor::TelemetryRow row{sc.TimeOf(next), p->second.state, s->second.first,
+                                        s->second.second, d->second, variant};
         judge.Step(row, &res.monitor);
         writer.Write(row);
         ps.erase(p);
-        sl.erase(s);
+        sl.erase(sl.begin(), std::next(s));
         dw.erase(d);
         ++next;
+      }
+      if (next != logged) {
+        logged = next;
+        stuck.Reset();
       }
       if (heartbeat.seconds() > 0.25) {
         heartbeat.Reset();
         bus.PublishStatus(node::kRunning, next - 1);
         const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+        // Give up on a row only when its data can no longer come: the producer is past it or
+        // gone (in real-time mode a controller may lag the plant legitimately).
+        bool producer_gone_or_past = true;
+        for (const auto& [key, st] : bus.Peers()) {
+          if (key.first == node::kController && st.state < node::kDone && st.tick <= next &&
+              bus.AgeOf(key) < 1.0) {
+            producer_gone_or_past = false;
+          }
+        }
+        if (plant != nullptr && plant->tick > next + 1 && producer_gone_or_past &&
+            stuck.seconds() > sc.dds.watchdog_s + 1.0) {
+          writer.Flush();
+          const std::string what = ps.count(next) == 0 ? "PlantState" :
+                                   dw.count(next) == 0 ? "Disturbance" : "the applied variant's Telemetry";
+          throw std::runtime_error("step " + std::to_string(next) + " cannot be logged: " + what +
+                                   " never arrived (the plant is at step " +
+                                   std::to_string(plant->tick) + ")");
+        }
         if (plant != nullptr && plant->state == node::kFailed) {
           writer.Flush();
           throw std::runtime_error("the plant failed at step " + std::to_string(plant->tick) +

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace quadsmc::monitor {
@@ -53,6 +54,7 @@ void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
       m.max_du1_after_transient = std::max(m.max_du1_after_transient, std::fabs(s.u1 - st->u1_prev));
     }
   }
+  StepSwaps(row, st);
   st->u1_prev = s.u1;
   m.z_min = std::min(m.z_min, p.z);
   m.z_max = std::max(m.z_max, p.z);
@@ -82,6 +84,59 @@ void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
   m.theta_end = p.theta;
   m.t_end = t;
   ++m.steps;
+}
+
+void Monitor::StepSwaps(const TelemetryRow& row, MonitorState* st) const {
+  Metrics& m = st->m;
+  const double t = row.t;
+  const double abs_s2 = std::fabs(row.surfaces.s2);
+  const double du1 = m.steps > 0 ? std::fabs(row.surfaces.u1 - st->u1_prev) : 0.0;
+  if (m.steps > 0 && row.variant != st->variant_prev) {
+    SwapTransient w;
+    w.step = row.state.tick;
+    w.t = t;
+    w.from = st->variant_prev;
+    w.to = row.variant;
+    w.du1_at_swap = du1;
+    for (int i = 0; i < st->du1_count; ++i) {
+      w.max_du1_before = std::max(w.max_du1_before, st->du1_history[i]);
+    }
+    if (w.max_du1_before > 0.0) {
+      w.ratio = du1 / w.max_du1_before;
+    } else {
+      w.ratio = du1 > 0.0 ? std::numeric_limits<double>::infinity() : 0.0;
+    }
+    m.swaps.push_back(w);
+  }
+  st->variant_prev = row.variant;
+  if (m.steps > 0) {  // the history holds the |du1| of the steps before the current one
+    st->du1_history[st->du1_head] = du1;
+    st->du1_head = (st->du1_head + 1) % kSwapHistorySteps;
+    st->du1_count = std::min(st->du1_count + 1, kSwapHistorySteps);
+  }
+  // Transients still being measured (a later swap does not end an earlier one's window).
+  constexpr double kEps = 1e-9;
+  bool all_done_so_far = true;
+  for (std::size_t i = st->first_open_swap; i < m.swaps.size(); ++i) {
+    SwapTransient& w = m.swaps[i];
+    const bool in_du1_window = row.state.tick - w.step <= kSwapHistorySteps;
+    if (in_du1_window) w.max_du1_after = std::max(w.max_du1_after, du1);
+    const bool in_peak_window = t <= w.t + kSwapPeakWindowS + kEps;
+    if (in_peak_window) w.peak_abs_s2_after = std::max(w.peak_abs_s2_after, abs_s2);
+    if (w.resettle_time_s < 0) {
+      if (abs_s2 <= params_.reach_threshold) {
+        if (w.settle_candidate_t < 0) w.settle_candidate_t = t;
+        if (t - w.settle_candidate_t >= kSwapSettleHoldS - kEps) {
+          w.resettle_time_s = w.settle_candidate_t - w.t;
+        }
+      } else {
+        w.settle_candidate_t = -1;
+      }
+    }
+    const bool done = !in_peak_window && !in_du1_window && w.resettle_time_s >= 0;
+    if (done && all_done_so_far) st->first_open_swap = i + 1;
+    all_done_so_far = all_done_so_far && done;
+  }
 }
 
 Verdict Monitor::Judge(const MonitorState& st) const {
@@ -122,7 +177,7 @@ Verdict Monitor::Judge(const MonitorState& st) const {
 const char* TelemetryWriter::Header() {
   return "step,t,x,y,z,vx,vy,vz,theta,theta_rate,psi,psi_rate,x0,x1,x2,z1,s1,s2,s2dot,alpha1,"
          "u0,u1,u1_bar,u1_tilde,nu,sigma_max,delta1_hat,delta2_hat,d2,yaw_rate_cmd,tau1,tau3,"
-         "tau4,tau_d1,tau_d3,tau_d4,wind_x,wind_y,wind_z,terminal,phase";
+         "tau4,tau_d1,tau_d3,tau_d4,wind_x,wind_y,wind_z,terminal,phase,variant,swap";
 }
 
 TelemetryWriter::TelemetryWriter(const std::string& path) : path_(path) {
@@ -151,8 +206,10 @@ void TelemetryWriter::Write(const TelemetryRow& r) {
                       w.fy,       w.fz};
   // Shortest representation that reads back to the same double (std::to_chars): equal files
   // mean bit-equal values, and it is several times faster than printf("%.17g").
+  // 39 numbers of at most 25 characters each; the fixed-width tail fits in the reserve.
+  constexpr std::size_t kTailReserve = 64;
   char buf[1400];
-  char* const end = buf + sizeof buf;
+  char* const end = buf + sizeof buf - kTailReserve;
   char* q = std::to_chars(buf, end, static_cast<long long>(p.tick)).ptr;
   for (double x : v) {
     *q++ = ',';
@@ -162,6 +219,12 @@ void TelemetryWriter::Write(const TelemetryRow& r) {
   *q++ = s.phase == Phase::kTerminal ? '1' : '0';
   *q++ = ',';
   q = std::to_chars(q, end, static_cast<int>(s.phase)).ptr;
+  *q++ = ',';
+  q = std::to_chars(q, end, r.variant).ptr;
+  *q++ = ',';
+  *q++ = (has_prev_ && r.variant != variant_prev_) ? '1' : '0';
+  variant_prev_ = r.variant;
+  has_prev_ = true;
   *q++ = '\n';
   const auto n = static_cast<std::size_t>(q - buf);
   if (std::fwrite(buf, 1, n, f_) != n) {

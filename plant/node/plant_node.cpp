@@ -1,22 +1,32 @@
-// quadsmc-plant: owns the clock. Lockstep: publish PlantState(k), integrate to k+1 only once
-// Command(k) and Disturbance(k) arrived (a wall-clock watchdog names the role that holds the
-// step). Real-time: steps paced to the wall clock; a late input is held and counted as a miss.
+// quadsmc-plant: owns the clock and arbitrates the controllers.
+// Lockstep: publish PlantState(k), integrate to k+1 only once Disturbance(k) and the active
+// controller's Command(k) arrived; a silent active controller is replaced by the first standby
+// (priority order) that delivered Command(k), so no step is lost; a wall-clock watchdog names
+// the role that holds the step. Real-time: steps paced to the wall clock; a late input is held
+// from its last value and counted as a miss.
+#include <limits>
 #include <map>
 #include <thread>
 
+#include "quadsmc/app/lineup.hpp"
 #include "quadsmc/node/node.hpp"
+#include "quadsmc/plant/arbiter.hpp"
 #include "quadsmc/plant/plant.hpp"
 
 namespace {
 using namespace quadsmc;
+
+// Controllers publish a heartbeat every 0.25 s: two missed ones mean hung or dead.
+constexpr double kLockstepHeartbeatStale_s = 0.6;
 
 struct Inputs {
   dds::Reader<quadsmc_msg_Command>* commands;
   dds::Reader<quadsmc_msg_Disturbance>* disturbances;
   std::vector<quadsmc_msg_Command> cmd_buf;
   std::vector<quadsmc_msg_Disturbance> dist_buf;
-  std::map<Tick, Command> cmd;
+  std::map<Tick, std::map<std::int32_t, Command>> cmd;  // step -> variant -> command
   std::map<Tick, DisturbanceSample> dist;
+  std::map<std::int32_t, Tick> last_command_tick;       // variant -> last step delivered
   std::string why;
 
   // Takes what arrived; inputs for steps already integrated are dropped.
@@ -25,7 +35,9 @@ struct Inputs {
       for (const quadsmc_msg_Command& m : cmd_buf) {
         Command c;
         if (!dds::Decode(m, &c, &why)) throw std::runtime_error("invalid Command: " + why);
-        if (c.tick >= k) cmd.emplace(c.tick, c);
+        Tick& last = last_command_tick[m.variant];
+        last = std::max(last, c.tick);
+        if (c.tick >= k) cmd[c.tick][m.variant] = c;
       }
     }
     while (disturbances->Take(&dist_buf, 64) > 0) {
@@ -36,19 +48,41 @@ struct Inputs {
       }
     }
   }
-  bool Has(Tick k) const { return cmd.count(k) != 0 && dist.count(k) != 0; }
+  std::map<std::int32_t, bool> Have(Tick k) const {
+    std::map<std::int32_t, bool> have;
+    const auto it = cmd.find(k);
+    if (it != cmd.end()) {
+      for (const auto& [variant, c] : it->second) have[variant] = true;
+    }
+    return have;
+  }
 };
 
 // Who holds step k: the missing input's producer, or whoever that producer waits for.
 std::string Culprit(node::Bus* bus, const Inputs& in, Tick k) {
+  if (in.dist.count(k) == 0) return "disturbance (no Disturbance(" + std::to_string(k) + "))";
   if (in.cmd.count(k) == 0) {
     const quadsmc_msg_Status* c = bus->PeerOf(node::kController);
     if (c != nullptr && c->waiting_role == node::kGuidance && c->waiting_tick == k) {
       return "guidance (the controller waits for Reference(" + std::to_string(k) + "))";
     }
-    return "controller (no Command(" + std::to_string(k) + "))";
+    return "controller (no Command(" + std::to_string(k) + ") from any controller: no controller left)";
   }
-  return "disturbance (no Disturbance(" + std::to_string(k) + "))";
+  return "controller (no Command(" + std::to_string(k) + ") from the active variant)";
+}
+
+quadsmc_msg_SwapResult Result(std::int32_t vehicle, const plant::SwapEvent& e, bool ok,
+                              const std::string& reason) {
+  quadsmc_msg_SwapResult r{};
+  r.vehicle_id = vehicle;
+  r.request_id = e.request_id;
+  r.ok = ok ? 1 : 0;
+  r.from_variant = e.from;
+  r.to_variant = e.to;
+  r.effective_step = ok ? e.step : -1;
+  r.detection_s = e.detection_s;
+  dds::SetText(r.reason, reason);
+  return r;
 }
 }  // namespace
 
@@ -57,22 +91,33 @@ int main(int argc, char** argv) {
                     [](const app::Scenario& sc, const node::NodeArgs& args) {
     node::Bus bus(sc, args, node::kPlant);
     const plant::Plant model(sc.plant);
+    const app::ControllerLineup lineup = app::LineupOf(sc);
+    plant::Arbiter arbiter(app::ArbiterConfigOf(sc));
+    const std::uint32_t n_controllers = static_cast<std::uint32_t>(lineup.variants.size());
     dds::Writer<quadsmc_msg_PlantState> out(bus.participant, bus.plant_state_topic,
                                             node::Bus::DataQos());
     dds::Reader<quadsmc_msg_Command> commands(bus.participant, bus.command_topic,
                                               node::Bus::DataQos());
     dds::Reader<quadsmc_msg_Disturbance> disturbances(bus.participant, bus.disturbance_topic,
                                                       node::Bus::DataQos());
+    dds::Reader<quadsmc_msg_SwapRequest> requests(bus.participant, bus.swap_request_topic,
+                                                  node::Bus::DataQos());
+    dds::Writer<quadsmc_msg_SwapResult> results(bus.participant, bus.swap_result_topic,
+                                                node::Bus::DataQos());
     bus.PublishStatus(node::kStarting, -1, "waiting for every role");
-    const node::Role peers[] = {node::kGuidance, node::kDisturbance, node::kController,
-                                node::kMonitor};
     auto all_ready = [&] {
-      for (node::Role r : peers) {
+      std::uint32_t controllers = 0;
+      bool others = true;
+      for (node::Role r : {node::kGuidance, node::kDisturbance, node::kMonitor}) {
         const quadsmc_msg_Status* s = bus.PeerOf(r);
-        if (s == nullptr || s->state < node::kReady) return false;
+        others = others && s != nullptr && s->state >= node::kReady;
       }
-      return out.MatchedCount() >= 2 &&  // controller, monitor commands.MatchedCount() >= 1 &&
-             disturbances.MatchedCount() >= 1;
+      for (const auto& [key, s] : bus.Peers()) {
+        if (key.first == node::kController && s.state >= node::kReady) ++controllers;
+      }
+      return others && controllers >= n_controllers &&
+             out.MatchedCount() >= n_controllers + 1 &&  // controllers + monitor
+             commands.MatchedCount() >= n_controllers && disturbances.MatchedCount() >= 1;
     };
     try {
       node::WaitUntil(all_ready, sc.dds.discovery_timeout_s, "every role to be ready");
@@ -81,21 +126,31 @@ int main(int argc, char** argv) {
       throw std::runtime_error(std::string(e.what()) + "; seen:" + node::DescribePeers(&bus));
     }
 
-    Inputs in{&commands, &disturbances, {}, {}, {}, {}, {}};
+    Inputs in{&commands, &disturbances, {}, {}, {}, {}, {}, {}};
     dds::WaitSet ws;
     ws.AttachReadCondition(commands);
     ws.AttachReadCondition(disturbances);
     ws.AttachShutdown();
     std::vector<dds::Handle> fired;
+    std::vector<quadsmc_msg_SwapRequest> req_buf;
     const bool realtime = sc.scenario.mode == app::RunMode::kRealtime;
     const double wall_per_step = sc.dt() / sc.scenario.speed_factor;
     const Tick last = sc.last_tick();
     PlantState ps = sc.InitialPlantState();
-    Command held_cmd;
+    Command applied;
+    std::int32_t applied_variant = -1;
     DisturbanceSample held_dist;
     std::int64_t misses = 0;
     node::Stopwatch run_clock;
     node::Stopwatch heartbeat;
+    double active_last_seen = 0;  // real time: wall time the active last delivered in time
+    auto announce = [&](const plant::SwapEvent& e, const char* what) {
+      const std::string reason = std::string(what) + " " + std::to_string(e.from) + " -> " +
+                                 std::to_string(e.to) + " at step " + std::to_string(e.step);
+      results.Write(Result(bus.vehicle, e, true, reason));
+      std::fprintf(stderr, "quadsmc-plant: %s (detection %.1f ms)\n", reason.c_str(),
+                   1e3 * e.detection_s);
+    };
     bus.PublishStatus(node::kRunning, 0);
     for (Tick k = 0; k <= last; ++k) {
       if (realtime) {  // publish step k at its wall time
@@ -104,36 +159,87 @@ int main(int argc, char** argv) {
           std::this_thread::sleep_for(std::chrono::microseconds(50));
         }
       }
-      out.Write(dds::Encode(ps, bus.vehicle, sc.TimeOf(k)));
+      if (const auto e = arbiter.BeginStep(k)) announce(*e, "swap");
+      quadsmc_msg_PlantState msg = dds::Encode(ps, bus.vehicle, sc.TimeOf(k));
+      msg.active_variant = arbiter.active();
+      msg.applied_variant = applied_variant;
+      msg.applied_yaw_rate = applied.yaw_rate;
+      msg.applied_forward_accel = applied.forward_accel;
+      msg.applied_tau1 = applied.tau1;
+      msg.applied_tau3 = applied.tau3;
+      msg.applied_tau4 = applied.tau4;
+      out.Write(msg);
       if (k == last) break;
+      while (requests.Take(&req_buf, 16) > 0) {
+        for (const quadsmc_msg_SwapRequest& r : req_buf) {
+          std::string refusal;
+          const Tick eff = arbiter.Request(r.request_id, r.variant, r.at_step, k,
+                                           in.last_command_tick, &refusal);
+          if (eff < 0) {
+            plant::SwapEvent e;
+            e.request_id = r.request_id;
+            e.from = arbiter.active();
+            e.to = r.variant;
+            results.Write(Result(bus.vehicle, e, false, refusal));
+          }
+        }
+      }
       node::Stopwatch waited;
+      std::optional<std::int32_t> chosen;
+      std::optional<plant::SwapEvent> failover;
       in.Poll(k);
-      while (!in.Has(k)) {
+      while (true) {
+        const bool have_dist = in.dist.count(k) != 0;
+        // Real time: lateness is the failure, so the active is replaced once it has missed its
+        // deadlines for failover_timeout_s. Lockstep: waiting costs nothing but wall time, so
+        // only a controller whose heartbeat also stopped (killed, hung) is replaced; a slow one
+        // keeps the run deterministic.
+        double silent = 0;
+        if (realtime) {
+          silent = run_clock.seconds() - active_last_seen;
+        } else if (waited.seconds() >= sc.dds.failover_timeout_s) {
+          double age = std::numeric_limits<double>::infinity();
+          for (const auto& [key, st] : bus.Peers()) {
+            if (key.first == node::kController && st.variant == arbiter.active()) {
+              age = std::min(age, bus.AgeOf(key));
+            }
+          }
+          if (age > kLockstepHeartbeatStale_s) silent = waited.seconds();
+        }
+        chosen = arbiter.Choose(k, in.Have(k), silent, &failover);
+        if (chosen && have_dist) break;
         if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(k));
         if (realtime) {
-          const double deadline = static_cast<double>(k + 1) * wall_per_step;
-          if (run_clock.seconds() >= deadline) break;
+          if (run_clock.seconds() >= static_cast<double>(k + 1) * wall_per_step) break;
           ws.Wait(std::chrono::microseconds(100), &fired);
         } else {
           if (waited.seconds() > sc.dds.watchdog_s) {
             const std::string who = Culprit(&bus, in, k);
-            const std::string msg = "lockstep stalled at step " + std::to_string(k) + " (t = " +
-                                    quadsmc::Num(sc.TimeOf(k)) + " s): held up by " + who +
-                                    " for " + quadsmc::Num(sc.dds.watchdog_s) + " s";
-            bus.PublishStatus(node::kFailed, k, msg);
-            throw std::runtime_error(msg + "; seen:" + node::DescribePeers(&bus));
+            const std::string msg_text = "lockstep stalled at step " + std::to_string(k) +
+                                         " (t = " + quadsmc::Num(sc.TimeOf(k)) +
+                                         " s): held up by " + who + " for " +
+                                         quadsmc::Num(sc.dds.watchdog_s) + " s";
+            bus.PublishStatus(node::kFailed, k, msg_text);
+            throw std::runtime_error(msg_text + "; seen:" + node::DescribePeers(&bus));
           }
-          ws.Wait(std::chrono::milliseconds(100), &fired);
+          ws.Wait(std::chrono::milliseconds(10), &fired);
         }
         in.Poll(k);
       }
-      const auto c = in.cmd.find(k);
+      if (failover) announce(*failover, "failover");
+      if (chosen) {
+        applied = in.cmd[k][*chosen];
+        applied_variant = *chosen;
+        if (*chosen == arbiter.active()) active_last_seen = run_clock.seconds();
+      } else {
+        ++misses;  // real time: hold the last applied command; no variant's Command(k) applied
+        applied_variant = -1;
+      }
       const auto d = in.dist.find(k);
-      if (c != in.cmd.end()) held_cmd = c->second; else ++misses;
       if (d != in.dist.end()) held_dist = d->second; else ++misses;
       in.cmd.erase(in.cmd.begin(), in.cmd.upper_bound(k));
       in.dist.erase(in.dist.begin(), in.dist.upper_bound(k));
-      model.Step({held_cmd, held_dist}, sc.dt(), &ps);
+      model.Step({applied, held_dist}, sc.dt(), &ps);
       if ((k + 1) % node::kProgressEvery == 0 || heartbeat.seconds() > 0.25) {
         heartbeat.Reset();
         bus.PublishStatus(node::kRunning, k + 1, "", -1, -1, -1, misses,

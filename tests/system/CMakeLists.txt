@@ -1,8 +1,22 @@
 # System tests (label system): quadsmc launch with real processes over Cyclone DDS.
 # RUN_SERIAL: each launch uses both cores; timing bounds (stop within 2 s) need them.
-add_executable(system_tests launch_test.cpp)
+add_executable(system_tests launch_test.cpp swap_test.cpp)
 target_link_libraries(system_tests PRIVATE GTest::gtest_main quadsmc_warnings)
 target_compile_definitions(system_tests PRIVATE
   QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 gtest_discover_tests(system_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 180
+                     DISCOVERY_TIMEOUT 30)
+
+# Health tools (label system): quadsmc list/status/top/echo/hz/doctor against real processes,
+# plus their pure parts (QoS rules, field tables, assessment), compiled from cli/src here.
+add_executable(health_tests health_test.cpp
+  ${PROJECT_SOURCE_DIR}/cli/src/health_observer.cpp
+  ${PROJECT_SOURCE_DIR}/cli/src/health_assess.cpp
+  ${PROJECT_SOURCE_DIR}/cli/src/health_fields.cpp)
+target_include_directories(health_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli/src)
+target_link_libraries(health_tests PRIVATE quadsmc::app quadsmc::dds nlohmann_json::nlohmann_json
+                      GTest::gtest_main quadsmc_warnings)
+target_compile_definitions(health_tests PRIVATE
+  QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+gtest_discover_tests(health_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 120
                      DISCOVERY_TIMEOUT 30)

@@ -33,6 +33,15 @@ struct Proc {
   std::string log;  // stdout + stderr
 };
 
+/// Kills a still-running launcher when a test leaves early (its children follow it: they run
+/// with PR_SET_PDEATHSIG), so a failed assertion never leaves a simulation behind.
+struct KillOnExit {
+  pid_t pid;
+  ~KillOnExit() {
+    if (pid > 0 && ::kill(pid, SIGKILL) == 0) ::waitpid(pid, nullptr, 0);
+  }
+};
+
 Proc Start(const std::vector<std::string>& args, const std::string& log) {
   Proc p;
   p.log = log;
@@ -87,10 +96,10 @@ int Sim(const std::string& out, const std::vector<std::string>& sets = {}) {
 
 /// The pid the launcher printed for a role ("launch: started quadsmc-ROLE pid N").
 pid_t PidOf(const std::string& log, const std::string& role) {
-  const std::regex re("started quadsmc-" + role + " pid ([0-9]+)");
+  const std::regex re("started quadsmc-" + role + "(\\[[a-z-]*\\])? pid ([0-9]+)");
   std::smatch m;
   const std::string text = Slurp(log);
-  if (std::regex_search(text, m, re)) return static_cast<pid_t>(std::stol(m[1]));
+  if (std::regex_search(text, m, re)) return static_cast<pid_t>(std::stol(m[2]));
   return -1;
 }
 
@@ -123,6 +132,7 @@ TEST(Launch, PaperScenarioIsByteIdenticalToTheInProcessRun) {
   const std::string dist = Tmp("dist");
   ASSERT_EQ(Sim(in), 0) << Slurp(in + ".log");
   const Proc p = Launch(dist);
+  KillOnExit guard_p{p.pid};
   ASSERT_EQ(Wait(p, 120), 0) << Slurp(p.log);
   const std::string a = Slurp(in + "/telemetry.csv");
   const std::string b = Slurp(dist + "/telemetry.csv");
@@ -143,7 +153,9 @@ TEST(Launch, TwoConcurrentLaunchesDoNotMix) {
   const std::string a = Tmp("conc_a");
   const std::string b = Tmp("conc_b");
   const Proc pa = Launch(a, a_sets);
+  KillOnExit guard_pa{pa.pid};
   const Proc pb = Launch(b, b_sets);
+  KillOnExit guard_pb{pb.pid};
   ASSERT_EQ(Wait(pa, 120), 0) << Slurp(pa.log);
   ASSERT_EQ(Wait(pb, 120), 0) << Slurp(pb.log);
   ASSERT_EQ(Sim(a + "_ref", a_sets), 0);
@@ -155,7 +167,8 @@ TEST(Launch, TwoConcurrentLaunchesDoNotMix) {
 
 TEST(Launch, KilledRoleEndsTheRunNamingItWithoutOrphans) {
   const std::string out = Tmp("kill9");
-  const Proc p = Launch(out);
+  const Proc p = Launch(out, {"variants.standbys=[]"});  // no standby to fail over to
+  KillOnExit guard_p{p.pid};
   ASSERT_TRUE(WaitRunning(p.log, 30)) << Slurp(p.log);
   const pid_t victim = PidOf(p.log, "controller");
   ASSERT_GT(victim, 0);
@@ -167,14 +180,15 @@ TEST(Launch, KilledRoleEndsTheRunNamingItWithoutOrphans) {
   const std::string log = Slurp(p.log);
   EXPECT_EQ(rc, 3) << log;
   EXPECT_LT(took, 3.0);
-  EXPECT_NE(log.find("error: quadsmc-controller (pid " + std::to_string(victim) +
+  EXPECT_NE(log.find("error: quadsmc-controller[amsmc-ssosm] (pid " + std::to_string(victim) +
                      ") was killed by signal 9"), std::string::npos) << log;
   for (pid_t pid : pids) EXPECT_FALSE(Alive(pid)) << "orphan " << pid;
 }
 
 TEST(Launch, StoppedRoleTripsTheWatchdogWhichNamesIt) {
   const std::string out = Tmp("sigstop");
-  const Proc p = Launch(out);
+  const Proc p = Launch(out, {"variants.standbys=[]"});
+  KillOnExit guard_p{p.pid};
   ASSERT_TRUE(WaitRunning(p.log, 30)) << Slurp(p.log);
   const pid_t victim = PidOf(p.log, "controller");
   const std::vector<pid_t> pids = AllPids(p.log);
@@ -190,6 +204,7 @@ TEST(Launch, StoppedRoleTripsTheWatchdogWhichNamesIt) {
 TEST(Launch, SigtermStopsEveryChildWithinTwoSeconds) {
   const std::string out = Tmp("sigterm");
   const Proc p = Launch(out);
+  KillOnExit guard_p{p.pid};
   ASSERT_TRUE(WaitRunning(p.log, 30)) << Slurp(p.log);
   const std::vector<pid_t> pids = AllPids(p.log);
   const auto t0 = std::chrono::steady_clock::now();
@@ -205,6 +220,7 @@ TEST(Launch, RealtimeModePacesToTheWallClockAndReportsMisses) {
   const std::string out = Tmp("realtime");
   const auto t0 = std::chrono::steady_clock::now();
   const Proc p = Launch(out, {"scenario.mode=realtime", "scenario.duration_s=3"});
+  KillOnExit guard_p{p.pid};
   const int rc = Wait(p, 60);
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(rc == 0 || rc == 1) << Slurp(p.log);
@@ -223,6 +239,7 @@ TEST(Launch, RealtimeModePacesToTheWallClockAndReportsMisses) {
 TEST(Launch, BadConfigStartsNothing) {
   const std::string out = Tmp("badcfg");
   const Proc p = Launch(out, {"controller.k0=-1"});
+  KillOnExit guard_p{p.pid};
   EXPECT_EQ(Wait(p, 10), 2);
   const std::string log = Slurp(p.log);
   EXPECT_NE(log.find("controller.k0: must be > 0"), std::string::npos) << log;

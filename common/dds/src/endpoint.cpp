@@ -38,6 +38,8 @@ QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Disturbance)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Command)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Telemetry)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Status)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapRequest)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapResult)
 #undef QUADSMC_DDS_DESCRIPTOR
 
 namespace {

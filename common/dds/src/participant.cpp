@@ -56,6 +56,7 @@ std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& opt
         "<ExternalDomainId>" + std::to_string(options.external_domain_id) + "</ExternalDomainId>";
   }
   xml += "</Discovery>";
+  xml += options.security_xml;
   xml += "<Tracing><Verbosity>" + XmlEscape(options.verbosity) +
          "</Verbosity><OutputFile>stderr</OutputFile></Tracing>";
   xml += "</Domain></CycloneDDS>";

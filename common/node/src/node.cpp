@@ -1,10 +1,13 @@
 #include "quadsmc/node/node.hpp"
 
+#include "quadsmc/controller/variants.hpp"
+
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <thread>
 
 #ifndef QUADSMC_VERSION
@@ -64,6 +67,8 @@ Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
       command_topic(participant),
       telemetry_topic(participant),
       status_topic(participant),
+      swap_request_topic(participant),
+      swap_result_topic(participant),
       role_(role),
       variant_(role == kController ? args.variant : -1),
       status_writer_(participant, status_topic, StatusQos()),
@@ -100,10 +105,19 @@ void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Ti
 const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Bus::Peers() {
   while (status_reader_.Take(&buf_, 64) > 0) {
     for (const quadsmc_msg_Status& s : buf_) {
-      if (s.vehicle_id == vehicle) peers_[{s.role, s.pid}] = s;
+      if (s.vehicle_id == vehicle) {
+        peers_[{s.role, s.pid}] = s;
+        seen_[{s.role, s.pid}] = std::chrono::steady_clock::now();
+      }
     }
   }
   return peers_;
+}
+
+double Bus::AgeOf(const std::pair<std::int32_t, std::int32_t>& key) const {
+  const auto it = seen_.find(key);
+  if (it == seen_.end()) return std::numeric_limits<double>::infinity();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second).count();
 }
 
 const quadsmc_msg_Status* Bus::PeerOf(Role role) {
@@ -146,7 +160,11 @@ int Main(int argc, char** argv, Role role, const char* description,
                  "discovery tag: an isolated loopback-only domain (as quadsmc launch does); "
                  "without it CYCLONEDDS_URI configures DDS");
   if (role == kMonitor) app.add_option("--out", a.out, "output directory")->required();
-  if (role == kController) app.add_option("--variant", a.variant, "variant id stamped on commands");
+  std::string variant_name = "amsmc-ssosm";
+  if (role == kController) {
+    app.add_option("--variant", variant_name,
+                   "controller variant: amsmc-ssosm (default), amsmc-fosm, amsmc-sta, pid, hover");
+  }
   app.footer("Exit codes: 0 ok (monitor: verdict passes), 1 verdict fails (monitor), 2 bad input, "
              "3 runtime failure (DDS, stall, peer lost).");
   try {
@@ -154,6 +172,15 @@ int Main(int argc, char** argv, Role role, const char* description,
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
+  }
+  if (role == kController) {
+    const auto kind = controller::ParseVariant(variant_name);
+    if (!kind) {
+      std::cerr << name << ": --variant: unknown variant '" << variant_name << "' (known: "
+                << controller::VariantNameList() << ")\n";
+      return 2;
+    }
+    a.variant = controller::VariantId(*kind);
   }
   try {
     const app::Scenario sc = app::LoadScenario(a.config, a.sets);

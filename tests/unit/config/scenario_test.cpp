@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <regex>
+#include <sstream>
 
 #include "../../support/paper.hpp"
 
@@ -107,6 +108,114 @@ TEST(Scenario, BadEnumAndSyntaxError) {
   const std::string path = WriteTemp("syntax.yaml", "scenario: [1, 2\n");
   EXPECT_NE(ErrorsOf(path).find("YAML syntax error"), std::string::npos);
   EXPECT_NE(ErrorsOf("/nonexistent.yaml").find("cannot open"), std::string::npos);
+}
+
+TEST(ScenarioVariants, PaperDefaultsAndTheResolvedHotSet) {
+  const Scenario s = quadsmc::testing::Paper();
+  using controller::VariantKind;
+  EXPECT_EQ(s.variants.initial, VariantKind::kAmsmcSsosm);
+  EXPECT_EQ(s.variants.standbys, (std::vector<std::string>{"hover"}));
+  EXPECT_TRUE(s.variants.schedule.empty());
+  EXPECT_TRUE(s.variants.params.bumpless.enabled);
+  EXPECT_EQ(s.HotVariants(), (std::vector<VariantKind>{VariantKind::kAmsmcSsosm, VariantKind::kHover}));
+  EXPECT_TRUE(s.SwapSchedule().empty());
+  // A scheduled variant outside initial + standbys joins the hot set, after the standbys.
+  const Scenario t = quadsmc::testing::Paper(
+      {"variants.schedule=[{t_s: 10.0, variant: pid}, {t_s: 12.5, variant: hover}, "
+       "{t_s: 20.0, variant: pid}]"});
+  EXPECT_EQ(t.HotVariants(),
+            (std::vector<VariantKind>{VariantKind::kAmsmcSsosm, VariantKind::kHover, VariantKind::kPid}));
+  const std::vector<SwapAt> sw = t.SwapSchedule();
+  ASSERT_EQ(sw.size(), 3u);
+  EXPECT_EQ(sw[0].step, 10000);
+  EXPECT_EQ(sw[0].to, VariantKind::kPid);
+  EXPECT_EQ(sw[1].step, 12500);
+  EXPECT_EQ(sw[2].step, 20000);
+  const Scenario u = quadsmc::testing::Paper({"variants.initial=pid", "variants.standbys=[amsmc-sta, amsmc-ssosm]"});
+  EXPECT_EQ(u.HotVariants(),
+            (std::vector<VariantKind>{VariantKind::kPid, VariantKind::kAmsmcSta, VariantKind::kAmsmcSsosm}));
+}
+
+TEST(ScenarioVariants, BadNamesInTheFileNameFileLineColumn) {
+  std::string y = ReadPaper();
+  y = Replace(y, "  initial: amsmc-ssosm", "  initial: amsmc-sosm");
+  y = Replace(y, "  standbys: [hover]", "  standbys: [hover, pdi]");
+  y = Replace(y, "  schedule: []", "  schedule:\n    - {t_s: 10.0, variant: hovr}");
+  const std::string path = WriteTemp("variants_names.yaml", y);
+  const std::string err = ErrorsOf(path);
+  const std::string names = "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid, hover";
+  EXPECT_TRUE(std::regex_search(err, std::regex(":[0-9]+:12: variants\\.initial: must be one of " +
+                                                names + " \\(got 'amsmc-sosm'\\)")))
+      << err;
+  // Names in lists are checked once every value decoded: fix the enum, keep the rest.
+  const std::string path2 = WriteTemp("variants_names2.yaml",
+                                       Replace(y, "  initial: amsmc-sosm", "  initial: amsmc-ssosm"));
+  const std::string err2 = ErrorsOf(path2);
+  EXPECT_TRUE(std::regex_search(err2, std::regex(":[0-9]+:[0-9]+: variants\\.standbys\\.1: must be one of " +
+                                                 names + " \\(got 'pdi'\\)")))
+      << err2;
+  EXPECT_TRUE(std::regex_search(err2, std::regex(":[0-9]+:[0-9]+: variants\\.schedule\\.0\\.variant: must "
+                                                 "be one of .* \\(got 'hovr'\\)")))
+      << err2;
+  EXPECT_NE(err2.find(path2 + ":"), std::string::npos) << err2;
+}
+
+TEST(ScenarioVariants, ScheduleTimesMustBeInsideTheRunOnWholeStepsAndIncreasing) {
+  const std::string err = ErrorsOf(
+      quadsmc::testing::PaperConfig(),
+      {"variants.schedule=[{t_s: 10.0, variant: pid}, {t_s: 10.0, variant: hover}, "
+       "{t_s: 12.0005, variant: amsmc-sta}, {t_s: 31.0, variant: amsmc-fosm}, "
+       "{t_s: -1.0, variant: pid}]"});
+  const std::string at = "--set variants.schedule=";
+  EXPECT_NE(err.find("variants.schedule.1.t_s: must be after the previous swap's t_s = 10 (got 10)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("variants.schedule.2.t_s: must be a whole number of tick_ns steps (got 12.0005)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("variants.schedule.3.t_s: must be inside the run (0, duration_s = 30] (got 31)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("variants.schedule.4.t_s: must be inside the run (0, duration_s = 30] (got -1)"),
+            std::string::npos) << err;
+  // Every line names its origin (here the --set override)
+  std::istringstream lines(err);
+  for (std::string l; std::getline(lines, l);) EXPECT_EQ(l.rfind(at, 0), 0u) << l;
+}
+
+TEST(ScenarioVariants, DuplicatesAndNoOpSwapsAreRejected) {
+  const std::string err = ErrorsOf(
+      quadsmc::testing::PaperConfig(),
+      {"variants.standbys=[hover, pid, hover, amsmc-ssosm]",
+       "variants.schedule=[{t_s: 5.0, variant: amsmc-ssosm}, {t_s: 6.0, variant: pid}, "
+       "{t_s: 7.0, variant: pid}]"});
+  EXPECT_NE(err.find("variants.standbys.2: hover is already hot (variants.standbys.0)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("variants.standbys.3: amsmc-ssosm is already hot (variants.initial)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("variants.schedule.0.variant: amsmc-ssosm is already active then (variants.initial)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("variants.schedule.2.variant: pid is already active then (variants.schedule.1)"),
+            std::string::npos) << err;
+}
+
+TEST(ScenarioVariants, ParameterRangesMissingAndUnknownKeys) {
+  std::string y = ReadPaper();
+  y = Replace(y, "    boundary_layer: 2.0e-3", "    boundary_layer: 0.0");
+  y = Replace(y, "    offset_tau_s: 0.5", "    offset_tau_s: -1");
+  const std::string path = WriteTemp("variants_range.yaml", y);
+  const std::string err = ErrorsOf(path);
+  EXPECT_TRUE(std::regex_search(err, std::regex(":[0-9]+:21: variants\\.fosm\\.boundary_layer: must be > 0 \\(got 0\\)")))
+      << err;
+  EXPECT_TRUE(std::regex_search(err, std::regex(":[0-9]+:19: variants\\.bumpless\\.offset_tau_s: must be > 0 \\(got -1\\)")))
+      << err;
+  std::string z = ReadPaper();
+  z = Replace(z, "    speed_ki: 100.0", "    speed_kii: 100.0");
+  z = Replace(z, "  schedule: []", "  schedule: [{t_s: 10.0}]");
+  const std::string err2 = ErrorsOf(WriteTemp("variants_keys.yaml", z));
+  EXPECT_NE(err2.find("variants.pid.speed_ki: missing key"), std::string::npos) << err2;
+  EXPECT_NE(err2.find("variants.pid.speed_kii: unknown key"), std::string::npos) << err2;
+  EXPECT_NE(err2.find("variants.schedule.0.variant: missing key"), std::string::npos) << err2;
+  EXPECT_NE(ErrorsOf(quadsmc::testing::PaperConfig(), {"variants.standbys=hover"})
+                .find("variants.standbys: expected a list (use [] for none)"),
+            std::string::npos);
 }
 
 }  // namespace

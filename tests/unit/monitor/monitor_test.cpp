@@ -103,5 +103,81 @@ TEST(TelemetryWriterTest, HeaderHasThePaperColumnsAndRowsMatch) {
   EXPECT_THROW(TelemetryWriter("/nonexistent-dir/x.csv"), std::runtime_error);
 }
 
+// A run with a controller swap at step 500: u1 ripples by 0.01 per step, jumps by `jump` at the
+// swap, s2 leaves the reach band for 50 steps after it.
+MonitorState FeedSwap(const Monitor& m, double jump, std::int32_t to = 3) {
+  MonitorState st;
+  for (int k = 0; k <= 2000; ++k) {
+    TelemetryRow r;
+    r.t = k * 1e-3;
+    r.state.tick = k;
+    r.variant = k >= 500 ? to : 0;
+    r.surfaces.u1 = 0.01 * (k % 2) + (k >= 500 ? jump : 0.0);
+    r.surfaces.s2 = (k >= 500 && k < 550) ? 5e-3 * (k == 520 ? 2.0 : 1.0) : 1e-4;
+    m.Step(r, &st);
+  }
+  return st;
+}
+
+TEST(MonitorSwaps, MeasuresTheTransferTransientOfEachSwap) {
+  const Monitor m(Criteria());
+  const MonitorState st = FeedSwap(m, 0.5);
+  ASSERT_EQ(st.m.swaps.size(), 1u);
+  const SwapTransient& w = st.m.swaps[0];
+  EXPECT_EQ(w.step, 500);
+  EXPECT_NEAR(w.t, 0.5, 1e-12);
+  EXPECT_EQ(w.from, 0);
+  EXPECT_EQ(w.to, 3);
+  EXPECT_NEAR(w.max_du1_before, 0.01, 1e-12);
+  EXPECT_NEAR(w.du1_at_swap, 0.49, 1e-12);  // step 500: u1 goes 0.01 -> 0.5
+  EXPECT_NEAR(w.ratio, 49.0, 1e-9);
+  EXPECT_NEAR(w.max_du1_after, 0.49, 1e-12);
+  EXPECT_NEAR(w.peak_abs_s2_after, 1e-2, 1e-15);
+  // |s2| back under 1e-3 at step 550 and staying there for 0.1 s
+  EXPECT_NEAR(w.resettle_time_s, 0.05, 1e-9);
+  // The verdict itself is not changed by a swap
+  EXPECT_EQ(st.m.steps, 2001);
+}
+
+TEST(MonitorSwaps, NoSwapNoRecordAndNeverResettlingIsMinusOne) {
+  const Monitor m(Criteria());
+  EXPECT_TRUE(Feed(m, [](double t) { return std::sin(t); }).m.swaps.empty());
+  MonitorState st;
+  for (int k = 0; k <= 300; ++k) {
+    TelemetryRow r;
+    r.t = k * 1e-3;
+    r.state.tick = k;
+    r.variant = k >= 200 ? 4 : 0;
+    r.surfaces.s2 = k >= 200 ? 0.5 : 0.0;
+    m.Step(r, &st);
+  }
+  ASSERT_EQ(st.m.swaps.size(), 1u);
+  EXPECT_EQ(st.m.swaps[0].resettle_time_s, -1.0);
+  EXPECT_EQ(st.m.swaps[0].ratio, 0.0);  // u1 never moved: 0 / 0 is reported as 0
+}
+
+TEST(TelemetryWriterTest, VariantAndSwapColumnsComeLast) {
+  const std::string path = ::testing::TempDir() + "/tel_swap.csv";
+  {
+    TelemetryWriter w(path);
+    TelemetryRow r;
+    for (int k = 0; k < 4; ++k) {
+      r.state.tick = k;
+      r.variant = k >= 2 ? 2 : 0;
+      w.Write(r);
+    }
+  }
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.substr(line.size() - std::string(",phase,variant,swap").size()),
+            ",phase,variant,swap");
+  const char* tails[] = {",0,0", ",0,0", ",2,1", ",2,0"};
+  for (const char* tail : tails) {
+    std::getline(in, line);
+    EXPECT_EQ(line.substr(line.size() - 4), tail) << line;
+  }
+}
+
 }  // namespace
 }  // namespace quadsmc::monitor

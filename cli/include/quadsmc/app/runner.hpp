@@ -1,6 +1,11 @@
 #pragma once
 /// In-process runner: all component libraries in one process, in a fixed order per tick
 ///   guidance -> controller -> disturbance -> monitor (logs step k) -> plant (k -> k+1).
+/// The controller step runs the active variant and every hot standby on the same input and
+/// applies the active one's command; a scheduled swap (variants.schedule) takes effect at step
+/// t_s / h: the new variant is aligned to the command applied at the step before (bumpless
+/// transfer, when enabled) and its command is the one applied at that step. Each telemetry row
+/// carries the active variant's id.
 /// The DDS nodes run exactly the same Step calls in the same order, so a lockstep distributed run
 /// reproduces this trace bit for bit.
 #include <functional>

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "quadsmc/controller/amsmc.hpp"
+#include "quadsmc/controller/variants.hpp"
 #include "quadsmc/disturbance/disturbance.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/monitor/monitor.hpp"
@@ -70,13 +71,56 @@ struct DdsBlock {
   std::int32_t window{64};         // guidance/disturbance publish up to this many steps ahead
   double watchdog_s{2.0};          // lockstep: wall seconds without progress before a named error
   double discovery_timeout_s{15.0};  // wall seconds to wait for every role to match
+  double failover_timeout_s{0.1};    // wait for the active controller before a standby takes over
   template <class A>
   void Visit(A& a) {
     a("domain", domain);
     a("window", window);
     a("watchdog_s", watchdog_s);
     a("discovery_timeout_s", discovery_timeout_s);
+    a("failover_timeout_s", failover_timeout_s);
   }
+};
+
+/// One scheduled swap: the named variant takes over at t_s, i.e. at the definite step t_s / h.
+struct ScheduleEntry {
+  double t_s{0};        // (0, duration_s], a whole number of tick_ns steps, strictly increasing
+  std::string variant;  // a variant name (controller/variants.hpp)
+  template <class A>
+  void Visit(A& a) {
+    a("t_s", t_s);
+    a("variant", variant);
+  }
+};
+
+/// The `variants:` block: the controller variants run hot, the one active at t0, a reproducible
+/// swap schedule, and every variant's parameters (controller::VariantsParams, same level).
+/// A scheduled variant that is neither `initial` nor a standby is added to the hot set
+/// automatically, after the standbys (in order of first appearance), so that it tracks the plant
+/// from t0 and takes over aligned; `Scenario::HotVariants()` gives the resulting set.
+struct VariantsBlock {
+  controller::VariantKind initial{controller::VariantKind::kAmsmcSsosm};
+  std::vector<std::string> standbys{"hover"};  // hot standbys; order = failover priority
+  std::vector<ScheduleEntry> schedule;
+  controller::VariantsParams params;
+  template <class A>
+  void Visit(A& a) {
+    using controller::VariantKind;
+    static constexpr EnumName<VariantKind> kVariants[] = {
+        {"amsmc-ssosm", VariantKind::kAmsmcSsosm}, {"amsmc-fosm", VariantKind::kAmsmcFosm},
+        {"amsmc-sta", VariantKind::kAmsmcSta},     {"pid", VariantKind::kPid},
+        {"hover", VariantKind::kHover}};
+    a.Enum("initial", initial, kVariants);
+    a("standbys", standbys);
+    a("schedule", schedule);
+    params.Visit(a);  // bumpless, fosm, sta, pid, hover
+  }
+};
+
+/// A validated swap of the schedule.
+struct SwapAt {
+  Tick step{0};
+  controller::VariantKind to{controller::VariantKind::kAmsmcSsosm};
 };
 
 struct Scenario {
@@ -90,6 +134,7 @@ struct Scenario {
   disturbance::DisturbanceParams disturbance;
   controller::AmsmcParams controller;
   monitor::MonitorParams monitor;
+  VariantsBlock variants;
   DdsBlock dds;
 
   [[nodiscard]] double dt() const { return static_cast<double>(scenario.tick_ns) * 1e-9; }
@@ -97,6 +142,10 @@ struct Scenario {
   [[nodiscard]] double TimeOf(Tick k) const { return quadsmc::TimeOf(k, scenario.tick_ns); }
   [[nodiscard]] controller::VehicleConstants vehicle() const;
   [[nodiscard]] PlantState InitialPlantState() const;
+  /// initial, the standbys, then the scheduled variants not among them (validated: no repeats).
+  [[nodiscard]] std::vector<controller::VariantKind> HotVariants() const;
+  /// The schedule as steps, in order.
+  [[nodiscard]] std::vector<SwapAt> SwapSchedule() const;
 };
 
 /// Loads, applies "key.path=value" overrides, decodes strictly and validates.

@@ -14,7 +14,19 @@
 /// Phases: preliminary (x0(t0) = 0: u0 = u0* for T_p, A3/E22), normal, terminal (|x0| < eps0 or a
 /// sign change of x0: s1 := 0, alpha1 := 0, w1 frozen, sigma_M re-initialised; notes section 3).
 /// Outputs: Command (yaw rate, u1, tau1, tau3, tau4) and the sliding telemetry. Units SI.
+///
+/// The robustifying term u1_tilde of (17) is the paper's SSOSM by default. `RobustTerm` selects an
+/// alternative with everything else of the law unchanged (used by the amsmc-fosm and amsmc-sta
+/// controller variants, variants.hpp):
+///   first order:    u1_tilde = -(K / d2) sat(s2 / phi)                           (no state)
+///   super-twisting: u1_tilde = (-k_a |s2|^(1/2) sign(s2) + v) / d2,  v' = -k_b sign(s2)
+/// Dividing by d2 (known, |d2| >= d2_min) applies the standard unit-gain laws to
+/// s2' = -k2 s2 + d2 u1_tilde + eps2 (Proposition 2); it carries sign(d2) as (23) does.
+/// In the preliminary phase every robust term is off, as the SSOSM is. Telemetry: `nu` is the
+/// integrator input (SSOSM nu, super-twisting -k_b sign(s2)/d2, first order 0) and `sigma_max`
+/// is logged only by the SSOSM (0 otherwise).
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 #include "quadsmc/config.hpp"
@@ -159,6 +171,18 @@ struct VehicleConstants {
   bool yaw_through_tau4{false};  // Level D plant
 };
 
+/// Which robustifying term u1_tilde the law uses (see the file comment).
+enum class RobustLaw : std::int32_t { kSsosm = 0, kFirstOrder = 1, kSuperTwisting = 2 };
+
+struct RobustTerm {
+  RobustLaw law{RobustLaw::kSsosm};
+  double gain{0.0};            // first order: K [m/s^2]; super-twisting: k_a [m^(1/2) s^(-3/2)]
+  double boundary_layer{1.0};  // first order: phi [m/s]
+  double integral_gain{0.0};   // super-twisting: k_b [m/s^3]
+  /// Ranges of the fields the selected law uses (paths "gain", "boundary_layer", ...).
+  [[nodiscard]] std::vector<FieldError> Validate() const;
+};
+
 struct AmsmcInput {
   PlantState measured;
   Reference reference;
@@ -175,6 +199,7 @@ struct AmsmcState {
   bool has_prev{false};
   double alpha1_filtered{0};  // O3 state
   double pitch_q{0};          // R_theta lag state
+  double sta_v{0};            // super-twisting integrator v [m/s^2] (RobustLaw::kSuperTwisting)
 };
 
 struct AmsmcOutput {
@@ -182,10 +207,24 @@ struct AmsmcOutput {
   SlidingTelemetry surfaces;
 };
 
+/// The loops every controller variant shares (not part of the paper's law):
+/// pitch R_theta(s) (paper V-B, E21) and the altitude hold (notes section 8). Fills cmd->tau3 and
+/// cmd->tau1 from the measured state and advances the R_theta lag state *pitch_q (exact ZOH).
+void PitchAndAltitude(const AmsmcParams& p, const VehicleConstants& vehicle, const AmsmcInput& in,
+                      double dt, double* pitch_q, Command* cmd);
+
+/// Level D yaw moment (E20): tau4 = Iz (psi_ddot* + u0_dot_desired - k_r (u0_measured - u0)),
+/// u0_measured = psi_dot - psi_dot*. `u0` is the commanded yaw rate relative to psi_dot* [rad/s].
+[[nodiscard]] double YawMoment(const AmsmcParams& p, const VehicleConstants& vehicle,
+                               const AmsmcInput& in, double u0, double u0_dot_desired);
+
 class AmsmcController {
  public:
-  AmsmcController(AmsmcParams params, VehicleConstants vehicle);  // throws ConfigError
+  /// `robust` selects u1_tilde; the default is the paper's SSOSM. Throws ConfigError.
+  AmsmcController(AmsmcParams params, VehicleConstants vehicle, RobustTerm robust = {});
   [[nodiscard]] const AmsmcParams& params() const { return params_; }
+  [[nodiscard]] const VehicleConstants& vehicle() const { return vehicle_; }
+  [[nodiscard]] const RobustTerm& robust() const { return robust_; }
   [[nodiscard]] AmsmcState MakeInitialState(const AmsmcInput& first) const;
   [[nodiscard]] AmsmcOutput Step(const AmsmcInput& in, double dt, AmsmcState* state) const;
 
@@ -195,6 +234,7 @@ class AmsmcController {
  private:
   AmsmcParams params_;
   VehicleConstants vehicle_;
+  RobustTerm robust_;
   SsosmParams ssosm_;
 };
 

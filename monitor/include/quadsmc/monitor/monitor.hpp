@@ -2,6 +2,12 @@
 /// Monitor: consumes one telemetry row per controller step (in step order), keeps streaming
 /// metrics of the sliding variables and the states, and computes the verdict from the criteria in
 /// the config. Also the CSV trace writer (one row per step, SI units).
+///
+/// Controller swaps: each row carries the id of the controller variant that computed it
+/// (controller/variants.hpp: 0 amsmc-ssosm ... 4 hover). A row whose variant differs from the
+/// previous row's is the effective step of a swap; for each one the monitor measures the transfer
+/// transient (`SwapTransient`) and the writer sets the `swap` column to 1.
+#include <array>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -49,6 +55,27 @@ struct TelemetryRow {
   SlidingTelemetry surfaces;
   Command command;
   Wrench disturbance;  // at t_k
+  std::int32_t variant{0};  // id of the controller variant that computed `command` (0: the paper's)
+};
+
+/// Steps before a swap over which the ordinary step-to-step |du1| is taken.
+constexpr int kSwapHistorySteps = 100;
+constexpr double kSwapPeakWindowS = 1.0;  // peak |s2| is taken over [t_swap, t_swap + this]
+constexpr double kSwapSettleHoldS = 0.1;  // re-settled: |s2| <= reach_threshold for this long
+
+/// The transient of one controller swap (effective at row `step`).
+struct SwapTransient {
+  std::int64_t step{0};
+  double t{0};                    // [s]
+  std::int32_t from{0}, to{0};    // variant ids
+  double du1_at_swap{0};          // |u1_k - u1_{k-1}| at the swap step [m/s^2]
+  double max_du1_before{0};       // largest |u1_j - u1_{j-1}| over the kSwapHistorySteps before
+  double ratio{0};                // du1_at_swap / max_du1_before (+inf if only the latter is 0)
+  double max_du1_after{0};        // largest |du1| over the swap step and the kSwapHistorySteps after
+  double peak_abs_s2_after{0};    // max |s2| over [t, t + kSwapPeakWindowS] [m/s]
+  double resettle_time_s{-1};     // from t until |s2| <= reach_threshold holds for
+                                  // kSwapSettleHoldS (0: it never left), -1: not (yet) re-settled
+  double settle_candidate_t{-1};  // tracking: start of the current run of |s2| <= threshold
 };
 
 /// Streaming metrics (the summary's "metrics").
@@ -69,6 +96,7 @@ struct Metrics {
   double max_abs_x2{0};
   bool all_finite{true};
   std::int64_t first_nonfinite_step{-1};
+  std::vector<SwapTransient> swaps;  // in step order (grows only at a swap)
 };
 
 struct MonitorState {
@@ -77,6 +105,11 @@ struct MonitorState {
   std::int64_t n_rms{0};
   double u1_prev{0};
   bool reached{false};
+  std::int32_t variant_prev{0};
+  std::array<double, kSwapHistorySteps> du1_history{};  // ring of the last |du1| values
+  int du1_count{0};
+  int du1_head{0};
+  std::size_t first_open_swap{0};  // swaps before this one are fully measured
 };
 
 struct Verdict {
@@ -91,6 +124,7 @@ class Monitor {
   [[nodiscard]] Verdict Judge(const MonitorState& state) const;
 
  private:
+  void StepSwaps(const TelemetryRow& row, MonitorState* state) const;
   MonitorParams params_;
 };
 
@@ -102,6 +136,7 @@ class TelemetryWriter {
   ~TelemetryWriter();
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
+  /// Appends one row; the `swap` column is 1 when row.variant differs from the previous row's.
   void Write(const TelemetryRow& row);
   void Flush();
   static const char* Header();
@@ -109,6 +144,8 @@ class TelemetryWriter {
  private:
   std::FILE* f_{nullptr};
   std::string path_;
+  std::int32_t variant_prev_{0};
+  bool has_prev_{false};
 };
 
 }  // namespace quadsmc::monitor

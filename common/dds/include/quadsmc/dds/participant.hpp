@@ -27,6 +27,9 @@ struct LoopbackOptions {
   std::int32_t external_domain_id{-1};
   /// Tracing/Verbosity (none, severe, warning, info, config, fine, finer, finest), to stderr.
   std::string verbosity{"warning"};
+  /// Inserted verbatim inside <Domain>: e.g. SecurityConfigXml(dir, identity) (dds/security.hpp)
+  /// for a DDS-Security domain. Empty: no security.
+  std::string security_xml;
 };
 
 /// Cyclone DDS 0.10 XML for an isolated, loopback-only domain: interface lo, no multicast,

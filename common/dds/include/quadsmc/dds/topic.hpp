@@ -29,11 +29,13 @@ struct quadsmc_msg_Disturbance;
 struct quadsmc_msg_Command;
 struct quadsmc_msg_Telemetry;
 struct quadsmc_msg_Status;
+struct quadsmc_msg_SwapRequest;
+struct quadsmc_msg_SwapResult;
 struct dds_topic_descriptor;  // Cyclone's dds_topic_descriptor_t
 
 namespace quadsmc::dds {
 
-/// Maps a generated struct to its descriptor and topic name. Only the six wire types have one.
+/// Maps a generated struct to its descriptor and topic name. Only the wire topic types have one.
 template <class T>
 struct TopicTraits {
   static constexpr bool kIsTopic = false;
@@ -52,6 +54,8 @@ QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_Disturbance, "quadsmc_Disturbance")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_Command, "quadsmc_Command")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_Telemetry, "quadsmc_Telemetry")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_Status, "quadsmc_Status")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_SwapRequest, "quadsmc_SwapRequest")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_SwapResult, "quadsmc_SwapResult")
 #undef QUADSMC_DDS_TOPIC_TRAITS
 
 /// Untyped topic; use Topic<T>.

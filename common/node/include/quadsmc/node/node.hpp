@@ -70,6 +70,8 @@ class Bus {
   const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
   /// Controllers: whether this process's commands are the applied ones (shown in Status).
   void set_active(bool active) { active_ = active; }
+  /// Wall seconds since the last Status sample of (role, pid) arrived (infinity if never).
+  double AgeOf(const std::pair<std::int32_t, std::int32_t>& key) const;
   /// The latest status of a role (any pid) for this vehicle, or null.
   const quadsmc_msg_Status* PeerOf(Role role);
 
@@ -82,6 +84,8 @@ class Bus {
   dds::Topic<quadsmc_msg_Command> command_topic;
   dds::Topic<quadsmc_msg_Telemetry> telemetry_topic;
   dds::Topic<quadsmc_msg_Status> status_topic;
+  dds::Topic<quadsmc_msg_SwapRequest> swap_request_topic;
+  dds::Topic<quadsmc_msg_SwapResult> swap_result_topic;
 
  private:
   Role role_;
@@ -91,6 +95,7 @@ class Bus {
   dds::Writer<quadsmc_msg_Status> status_writer_;
   dds::Reader<quadsmc_msg_Status> status_reader_;
   std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status> peers_;
+  std::map<std::pair<std::int32_t, std::int32_t>, std::chrono::steady_clock::time_point> seen_;
   std::vector<quadsmc_msg_Status> buf_;
 };
 

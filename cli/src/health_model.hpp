@@ -1,0 +1,388 @@
+#pragma once
+// Internal to the health verbs (cli/src/health*.cpp): the DDS observer (built-in topics, the
+// Status heartbeats, light data taps), the snapshot it produces, the assessment of a snapshot
+// into levels and reasons, and the field tables used by echo.
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "quadsmc/dds/builtin.hpp"
+#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/dds/wrapper.hpp"
+
+namespace quadsmc::app::health {
+
+// ------------------------------------------------------------------------------ constants
+
+/// Every role but the plant publishes Status every 0.25 s while it runs (common/node); the plant
+/// every 128 steps and at least every 0.25 s while it steps.
+inline constexpr double kHeartbeatS = 0.25;
+/// No Status for this long from a running process: STALE (3 heartbeats).
+inline constexpr double kStaleS = 0.75;
+/// A running plant without progress for this long: the lockstep is stalled.
+inline constexpr double kStallS = 0.5;
+/// A role whose Status shows it this far (wall seconds of plant progress) behind the plant: WARN.
+inline constexpr double kLagWarnS = 0.5;
+/// Misses above this share of steps (real-time mode): WARN.
+inline constexpr double kMissWarn = 0.05;
+/// Achieved step rate off the configured one by more than this (real-time mode): WARN.
+inline constexpr double kRateTolerance = 0.05;
+/// |clock offset| between hosts above this: WARN.
+inline constexpr double kSkewWarnS = 0.02;
+
+// ------------------------------------------------------------------------------ topics
+
+enum class TopicId { kPlantState, kReference, kDisturbance, kCommand, kTelemetry, kStatus };
+inline constexpr TopicId kAllTopics[] = {TopicId::kPlantState, TopicId::kReference,
+                                         TopicId::kDisturbance, TopicId::kCommand,
+                                         TopicId::kTelemetry, TopicId::kStatus};
+/// "PlantState", "quadsmc_PlantState" or "plantstate" -> kPlantState.
+std::optional<TopicId> ParseTopic(const std::string& name);
+/// The DDS topic name, e.g. "quadsmc_PlantState".
+const char* TopicName(TopicId id);
+/// The short name, e.g. "PlantState".
+const char* ShortName(TopicId id);
+
+// ------------------------------------------------------------------------------ levels
+
+enum class Level { kOk = 0, kWarn = 1, kError = 2, kStale = 3 };
+const char* LevelName(Level l);
+/// Error and stale are equally severe for exit codes; stale sorts after error for display.
+inline Level Worse(Level a, Level b) { return static_cast<int>(a) >= static_cast<int>(b) ? a : b; }
+inline bool IsBad(Level l) { return l == Level::kError || l == Level::kStale; }
+
+// ------------------------------------------------------------------------------ connection
+
+/// Options shared by every verb.
+struct CommonArgs {
+  std::string tag;             // join this launch's isolated loopback domain
+  int domain{0};
+  double timeout_s{-1};        // discovery timeout; < 0: the verb's default
+  std::string config;          // optional scenario (configured rates, thresholds)
+  std::vector<std::string> sets;
+  bool json{false};
+  bool use_proc{true};         // use /proc for processes on this host (false: judge as remote)
+};
+
+/// How the tool joined DDS, for messages ("tag T (loopback), domain 0").
+std::string DescribeConnection(const CommonArgs& a);
+
+/// The participant of the tool. Throws std::runtime_error with an explanation (and the
+/// Cyclone error) when the domain cannot be joined.
+std::unique_ptr<dds::Participant> Join(const CommonArgs& a);
+
+// ------------------------------------------------------------------------------ config
+
+/// What the tool knows of the scenario: from --config, or from the plant's own command line
+/// when the plant runs on this host (checked against the config hash in its Status).
+struct RunConfig {
+  bool known{false};
+  std::string source;          // "--config FILE" or "plant pid N: FILE"
+  std::string hash;
+  bool lockstep{true};
+  double dt{1e-3};
+  double speed_factor{1.0};
+  double reach_threshold{1e-3};
+  std::int64_t last_tick{-1};
+  double watchdog_s{2.0};
+};
+
+// ------------------------------------------------------------------------------ local host
+
+/// /proc facts about a pid on this host.
+struct ProcInfo {
+  bool exists{false};
+  char state{'?'};        // R S D T t Z X ...
+  std::string comm;       // /proc/PID/comm
+  std::vector<std::string> cmdline;
+  std::string cwd;
+  double age_s{-1};       // since the process started
+};
+ProcInfo ReadProc(int pid);
+std::string LocalHostName();
+/// Local processes whose command line carries "--tag T" for a quadsmc executable: tag -> pids.
+std::map<std::string, std::vector<int>> LocalTags();
+
+// ------------------------------------------------------------------------------ snapshot
+
+struct StatusPoint {
+  std::int64_t src_ns{0};
+  std::int64_t recv_ns{0};
+  std::int64_t tick{0};
+  double t{0};
+  std::int64_t misses{0};
+  std::int32_t state{0};
+};
+
+/// One process as seen through its Status instance (vehicle, role, pid).
+struct ProcessTrack {
+  quadsmc_msg_Status last{};
+  std::int64_t last_src_ns{0};
+  std::int64_t last_recv_ns{0};
+  std::int64_t first_recv_ns{0};
+  int samples{0};
+  std::deque<StatusPoint> history;  // newest last, bounded
+  bool gone{false};                 // the instance became not alive (left / lease expired)
+  std::int64_t gone_ns{0};
+  std::optional<dds::Guid> participant;
+};
+using ProcessKey = std::tuple<std::int32_t, std::int32_t, std::int32_t>;  // vehicle, role, pid
+
+struct TelemetryPoint {
+  std::int64_t recv_ns{0};
+  std::int64_t src_ns{0};
+  std::int64_t tick{0};
+  double t{0};
+  double s1{0};
+  double s2{0};
+  std::int32_t phase{0};
+  std::int32_t variant{0};
+};
+
+/// Statistics of one topic as received by the tool's own (light) reader.
+struct TopicTrack {
+  TopicId id{TopicId::kStatus};
+  bool subscribed{false};
+  std::uint64_t samples{0};
+  std::deque<std::pair<std::int64_t, std::int64_t>> recent;  // (source, received) ns, ~2 s
+  std::map<std::int32_t, std::int64_t> last_tick;            // per vehicle
+  std::uint64_t gaps{0};        // missing ticks (this reader's view: lost or not yet sent)
+  std::uint64_t out_of_order{0};
+  std::uint32_t sample_lost{0};  // SAMPLE_LOST status of the tool's reader
+  std::uint32_t incompatible{0}; // REQUESTED_INCOMPATIBLE_QOS of the tool's reader
+};
+
+struct Snapshot {
+  std::int64_t now_ns{0};
+  std::string local_host;
+  dds::Guid self;
+  std::map<dds::Guid, dds::ParticipantInfo> participants;
+  std::map<dds::Guid, dds::EndpointInfo> writers;
+  std::map<dds::Guid, dds::EndpointInfo> readers;
+  std::map<ProcessKey, ProcessTrack> processes;
+  std::map<std::int32_t, std::deque<TelemetryPoint>> telemetry;  // per vehicle, newest last
+  std::map<TopicId, TopicTrack> topics;
+  std::map<int, ProcInfo> local;  // pid -> /proc facts for processes on this host
+  /// quadsmc-ROLE processes on this host started with the tool's --tag (whether or not DDS
+  /// sees them: a stopped or dead process does not answer discovery).
+  std::map<int, ProcInfo> tagged;
+  RunConfig config;
+  std::string connection;
+  double observed_s{0};           // how long the tool has been listening
+};
+
+// ------------------------------------------------------------------------------ observer
+
+class Observer {
+ public:
+  struct Options {
+    bool telemetry{false};    // subscribe to Telemetry (best effort, latest only)
+    bool all_topics{false};   // top: best-effort taps on every data topic
+    int tap_depth{4096};      // KEEP_LAST depth of the data taps
+    bool taps_on_start{true}; // false: the taps start off (see SetTaps)
+  };
+  Observer(const CommonArgs& args, const Options& options);
+  ~Observer();
+  Observer(const Observer&) = delete;
+  Observer& operator=(const Observer&) = delete;
+
+  /// Takes everything that arrived.
+  void Poll();
+  /// Polls for `seconds` (waking on Status samples); false when interrupted (Ctrl-C).
+  bool Spin(double seconds);
+  /// Waits until discovery looks complete (participants and their Status seen, nothing new
+  /// for a moment) or `timeout_s` passes; false when no quadsmc process was found.
+  bool WaitDiscovery(double timeout_s);
+  /// The current picture (with /proc facts for local processes and the run config).
+  Snapshot Snap();
+  /// Creates (true) or deletes (false) the data taps. Deleted taps cost the writers nothing;
+  /// top samples the data topics in short slices this way.
+  void SetTaps(bool on);
+
+  dds::Participant& participant() { return *participant_; }
+  dds::Discovery& discovery() { return *discovery_; }
+  const CommonArgs& args() const { return args_; }
+
+ private:
+  struct Taps;
+  void PollStatus(std::int64_t now);
+  void PollTaps(std::int64_t now);
+  void ApplyTaps();
+  void ResolveConfig(const Snapshot& s, RunConfig* out);
+  CommonArgs args_;
+  Options options_;
+  std::int64_t start_ns_{0};
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Discovery> discovery_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Status>> status_topic_;
+  std::unique_ptr<dds::Reader<quadsmc_msg_Status>> status_reader_;
+  std::unique_ptr<dds::WaitSet> waitset_;
+  std::unique_ptr<Taps> taps_;
+  bool taps_on_{false};
+  bool want_taps_{false};
+  std::vector<quadsmc_msg_Status> status_buf_;
+  std::vector<dds::SampleMeta> meta_buf_;
+  std::map<dds::InstanceHandle, ProcessKey> instance_keys_;
+  std::map<ProcessKey, ProcessTrack> processes_;
+  std::map<std::int32_t, std::deque<TelemetryPoint>> telemetry_;
+  std::map<TopicId, TopicTrack> topics_;
+  std::optional<RunConfig> config_cache_;
+  std::string config_cache_key_;
+};
+
+/// True when a tool may subscribe to the data topics: a plant is running and no process is in
+/// its start-up handshake (states starting/ready), in which the nodes count matched readers.
+bool TapsAreSafe(const std::map<ProcessKey, ProcessTrack>& processes);
+/// Waits (Status only) until TapsAreSafe; false after `timeout_s` or on Ctrl-C.
+bool WaitUntilSafeToSubscribe(const dds::Participant& participant, double timeout_s);
+
+// ------------------------------------------------------------------------------ assessment
+
+struct Convergence {
+  std::string state{"unknown"};  // reached / converging / diverging / unknown
+  double s1{0};
+  double s2{0};
+  std::int32_t phase{-1};
+  std::int64_t tick{-1};
+  int samples{0};
+};
+
+struct ProcessReport {
+  ProcessKey key;
+  std::string role;
+  std::string host;
+  std::string version;
+  std::string config_hash;
+  std::string detail;
+  std::int32_t state{0};
+  std::int32_t variant{-1};
+  bool active{false};
+  std::int64_t tick{-1};
+  double t{0};
+  double uptime_s{0};
+  double age_s{0};               // since its last Status (local clock, skew corrected)
+  double interval_s{-1};         // measured Status period (-1 unknown)
+  std::optional<std::int64_t> lag_steps;  // > 0: behind the plant; feeders: < 0 ahead
+  char proc_state{'?'};          // local /proc state, '?' remote/unknown, 'X' gone
+  bool gone{false};
+  Level level{Level::kOk};
+  std::vector<std::string> reasons;
+};
+
+struct VehicleReport {
+  std::int32_t vehicle{0};
+  Level level{Level::kOk};
+  std::vector<std::string> reasons;
+  std::int32_t active_variant{-1};
+  std::int32_t active_pid{-1};
+  std::int64_t tick{-1};
+  double t{0};
+  double rtf{-1};
+  double rate_hz{-1};
+  std::string mode{"unknown"};
+  std::int64_t last_tick{-1};
+  Convergence convergence;
+  std::string stall;            // who holds the step, when stalled
+};
+
+struct Finding {
+  Level level{Level::kOk};
+  std::string area;    // roles, process, lockstep, qos, topics, discovery, clock, config
+  std::string what;    // one line
+  std::string why;     // explanation
+  std::string hint;    // what to do
+};
+
+struct OtherParticipant {
+  dds::Guid guid;
+  std::string process;
+  std::string host;
+  int pid{-1};
+  std::string kind;    // "launcher", "tool", "foreign"
+};
+
+struct Report {
+  std::vector<ProcessReport> processes;
+  std::vector<VehicleReport> vehicles;
+  std::vector<Finding> findings;  // doctor
+  std::vector<OtherParticipant> others;
+  std::map<std::string, double> clock_offset_s;  // per remote host
+  Level worst{Level::kOk};
+  bool nothing{true};   // no quadsmc process found
+};
+
+/// Levels and reasons for every process and vehicle; with `deep` also the doctor's findings
+/// (QoS matrix, endpoints without peers, discovery configuration, clock skew, stall analysis).
+Report Assess(const Snapshot& s, bool deep);
+/// QoS mismatches (writer/reader pairs, the tool's own endpoints excluded) per topic name.
+std::map<std::string, int> QosMismatchesByTopic(const Snapshot& s);
+/// 0 OK, 1 WARN, 4 ERROR/STALE, 5 nothing found.
+int ExitCodeOf(const Report& r);
+/// The role a participant plays (from the processes' Status), or "" when none.
+std::string RoleOfParticipant(const Snapshot& s, const dds::Guid& participant);
+/// The role id of a quadsmc-ROLE executable path, -1 otherwise.
+int RoleOfExecutable(const std::string& path);
+/// The report as JSON (status --json, top --json).
+std::string ReportJson(const Snapshot& s, const Report& r, double answered_s);
+/// "controller pid 123 (vm)" for a participant, or its process name / GUID.
+std::string DescribeParticipant(const Snapshot& s, const dds::Guid& participant);
+
+// ------------------------------------------------------------------------------ fields (echo)
+
+enum class FieldKind { kI32, kI64, kF64, kText };
+struct Field {
+  std::string name;   // "x", "start.tau_d1", "host"
+  FieldKind kind;
+  std::size_t offset;
+  std::size_t size;   // kText: the char array size
+};
+const std::vector<Field>& FieldsOf(TopicId id);
+/// The value of `f` in the sample at `base`, as text (doubles in shortest round-trip form).
+std::string FormatField(const void* base, const Field& f);
+/// Shortest round-trip text of a double.
+std::string Num17(double v);
+
+// ------------------------------------------------------------------------------ verbs
+
+int ListMain(const CommonArgs& a);
+int StatusMain(const CommonArgs& a, double window_s);
+int DoctorMain(const CommonArgs& a, double window_s);
+/// slice_s: listen to the data topics this long per refresh (0: not at all, >= period: always).
+int TopMain(const CommonArgs& a, int iterations, double period_s, double slice_s);
+struct EchoArgs {
+  std::string topic;
+  bool csv{false};
+  bool once{false};
+  std::vector<std::string> fields;
+  std::string qos;
+  long count{-1};
+  int vehicle{-1};
+  double duration_s{-1};
+  bool now{false};
+};
+int EchoMain(const CommonArgs& a, const EchoArgs& e);
+struct HzArgs {
+  std::string topic;
+  int window{1000};
+  double duration_s{-1};
+  int vehicle{-1};
+  bool now{false};
+};
+int HzMain(const CommonArgs& a, const HzArgs& h);
+/// Parses echo's --qos spec ("reliable,transient-local,deadline=10ms,keep-last=8"); throws
+/// std::invalid_argument naming the bad item.
+dds::Qos ParseQosSpec(const std::string& spec, const dds::Qos& base);
+
+/// Human formatting helpers.
+std::string Seconds(double s);        // "0.31 s", "12 ms"
+std::string RoleLabel(std::int32_t role);
+std::string StateLabel(std::int32_t state);
+
+}  // namespace quadsmc::app::health

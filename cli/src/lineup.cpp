@@ -1,0 +1,24 @@
+#include "quadsmc/app/lineup.hpp"
+
+namespace quadsmc::app {
+
+ControllerLineup LineupOf(const Scenario& sc) {
+  ControllerLineup l;
+  for (const controller::VariantKind k : sc.HotVariants()) {
+    l.variants.push_back(controller::VariantId(k));
+    l.names.emplace_back(controller::VariantName(k));
+  }
+  for (const SwapAt& s : sc.SwapSchedule()) l.schedule.push_back({s.step, controller::VariantId(s.to)});
+  return l;
+}
+
+plant::ArbiterConfig ArbiterConfigOf(const Scenario& sc) {
+  const ControllerLineup l = LineupOf(sc);
+  plant::ArbiterConfig c;
+  c.priority = l.variants;
+  c.schedule = l.schedule;
+  c.failover_timeout_s = sc.dds.failover_timeout_s;
+  return c;
+}
+
+}  // namespace quadsmc::app

@@ -1,0 +1,343 @@
+#include "quadsmc/controller/variants.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "quadsmc/controller/chained.hpp"
+
+namespace quadsmc::controller {
+namespace {
+
+constexpr const char* kNames[kVariantCount] = {"amsmc-ssosm", "amsmc-fosm", "amsmc-sta", "pid",
+                                               "hover"};
+// Transfer offsets below this are dropped (m/s^2, rad/s): far under any command resolution, and it
+// ends the per-step exp() once a transfer is over.
+constexpr double kOffsetFloor = 1e-15;
+
+double Clamp(double v, double limit) { return std::max(-limit, std::min(limit, v)); }
+
+bool IsAmsmc(VariantKind k) {
+  return k == VariantKind::kAmsmcSsosm || k == VariantKind::kAmsmcFosm ||
+         k == VariantKind::kAmsmcSta;
+}
+
+RobustTerm RobustFor(VariantKind kind, const VariantsParams& v) {
+  RobustTerm r;
+  if (kind == VariantKind::kAmsmcFosm) {
+    r.law = RobustLaw::kFirstOrder;
+    r.gain = v.fosm.gain;
+    r.boundary_layer = v.fosm.boundary_layer;
+  } else if (kind == VariantKind::kAmsmcSta) {
+    r.law = RobustLaw::kSuperTwisting;
+    r.gain = v.sta.k_a;
+    r.integral_gain = v.sta.k_b;
+  }
+  return r;
+}
+
+/// Validates the variants' parameters before the AMSMC part is built (which validates its own).
+const AmsmcParams& Checked(const AmsmcParams& amsmc, const VariantsParams& variants) {
+  ThrowIfAny(variants.Validate(), "variants");
+  return amsmc;
+}
+
+}  // namespace
+
+const char* VariantName(VariantKind kind) {
+  const auto i = static_cast<std::size_t>(kind);
+  return i < static_cast<std::size_t>(kVariantCount) ? kNames[i] : "unknown";
+}
+
+std::optional<VariantKind> ParseVariant(std::string_view name) {
+  for (VariantKind k : kAllVariants) {
+    if (name == VariantName(k)) return k;
+  }
+  return std::nullopt;
+}
+
+std::optional<VariantKind> VariantFromId(std::int32_t id) {
+  if (id < 0 || id >= kVariantCount) return std::nullopt;
+  return static_cast<VariantKind>(id);
+}
+
+std::string VariantNameList() {
+  std::string s;
+  for (VariantKind k : kAllVariants) s += (s.empty() ? "" : ", ") + std::string(VariantName(k));
+  return s;
+}
+
+std::vector<FieldError> VariantsParams::Validate() const {
+  std::vector<FieldError> e;
+  Require(&e, bumpless.offset_tau_s > 0, "bumpless.offset_tau_s", "> 0", bumpless.offset_tau_s);
+  Require(&e, fosm.gain >= 0, "fosm.gain", ">= 0", fosm.gain);
+  Require(&e, fosm.boundary_layer > 0, "fosm.boundary_layer", "> 0", fosm.boundary_layer);
+  Require(&e, sta.k_a >= 0, "sta.k_a", ">= 0", sta.k_a);
+  Require(&e, sta.k_b >= 0, "sta.k_b", ">= 0", sta.k_b);
+  Require(&e, pid.heading_kp > 0, "pid.heading_kp", "> 0", pid.heading_kp);
+  Require(&e, pid.heading_kd >= 0, "pid.heading_kd", ">= 0", pid.heading_kd);
+  Require(&e, pid.derivative_tau_s > 0, "pid.derivative_tau_s", "> 0", pid.derivative_tau_s);
+  Require(&e, pid.lateral_gain >= 0, "pid.lateral_gain", ">= 0", pid.lateral_gain);
+  Require(&e, pid.yaw_rate_limit > 0, "pid.yaw_rate_limit", "> 0", pid.yaw_rate_limit);
+  Require(&e, pid.speed_kp > 0, "pid.speed_kp", "> 0", pid.speed_kp);
+  Require(&e, pid.speed_ki >= 0, "pid.speed_ki", ">= 0", pid.speed_ki);
+  Require(&e, pid.integral_limit >= 0, "pid.integral_limit", ">= 0", pid.integral_limit);
+  Require(&e, pid.accel_limit > 0, "pid.accel_limit", "> 0", pid.accel_limit);
+  Require(&e, hover.heading_gain > 0, "hover.heading_gain", "> 0", hover.heading_gain);
+  Require(&e, hover.yaw_rate_limit > 0, "hover.yaw_rate_limit", "> 0", hover.yaw_rate_limit);
+  Require(&e, hover.speed_gain > 0, "hover.speed_gain", "> 0", hover.speed_gain);
+  Require(&e, hover.accel_limit > 0, "hover.accel_limit", "> 0", hover.accel_limit);
+  return e;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+VariantController::VariantController(VariantKind kind, AmsmcParams amsmc, VariantsParams variants,
+                                     VehicleConstants vehicle)
+    : kind_(kind),
+      variants_(variants),
+      amsmc_(Checked(amsmc, variants), vehicle, RobustFor(kind, variants)) {}
+
+VariantState VariantController::MakeInitialState(const AmsmcInput& first) const {
+  VariantState st;
+  if (IsAmsmc(kind_)) {
+    st.amsmc = amsmc_.MakeInitialState(first);
+  } else {
+    const Chained c = ToChained(first.measured, first.reference);
+    st.base.x0_prev = c.x0;
+  }
+  return st;
+}
+
+AmsmcOutput VariantController::StepBaseline(const AmsmcInput& in, double dt,
+                                            VariantState* vs) const {
+  const AmsmcParams& p = amsmc_.params();
+  const VehicleConstants& vehicle = amsmc_.vehicle();
+  const Reference& r = in.reference;
+  BaselineState* st = &vs->base;
+  const Chained c = ToChained(in.measured, r);
+
+  // The paper's surfaces, with the AMSMC's terminal rule, for the telemetry and the monitor.
+  if (st->phase == Phase::kNormal && p.terminal.enabled &&
+      (std::fabs(c.x0) < p.terminal.eps0 || c.x0 * st->x0_prev <= 0.0)) {
+    st->phase = Phase::kTerminal;
+  }
+  const double z1 = (c.x0 != 0.0) ? c.x1 / c.x0 : 0.0;
+  double s1 = 0.0;
+  double alpha1 = 0.0;
+  if (st->phase == Phase::kNormal) {
+    s1 = z1;
+    const double k1_eff = p.options.o1_k0z1_compensation ? p.k1 + p.k0 : p.k1;
+    alpha1 = k1_eff * s1 / p.k0;
+  }
+  const double s2 = c.x2 - alpha1;
+
+  double u0 = 0.0;
+  double u0_dot_desired = 0.0;
+  double u1 = 0.0;
+  double u1_bar = 0.0;
+  double u1_tilde = 0.0;
+  double nu = 0.0;
+  const double u0_measured = in.measured.psi_rate - r.psi_rate;
+  if (kind_ == VariantKind::kPid) {
+    const PidParams& q = variants_.pid;
+    const double raw_rate = st->has_prev ? WrapAngle(c.x0 - st->x0_prev) / dt : 0.0;
+    st->x0_dot += (dt / (q.derivative_tau_s + dt)) * (raw_rate - st->x0_dot);
+    u0 = Clamp(-(q.heading_kp * c.x0 + q.heading_kd * st->x0_dot) - q.lateral_gain * c.x1 * c.x2,
+               q.yaw_rate_limit);
+    // Forward: feed-forward of the reference acceleration along the x2 direction (delta2 of (7a)),
+    // then PI on x2 through the known gain d2.
+    const double ff =
+        (r.ax * std::cos(c.x0) + r.ay * std::sin(c.x0)) / c.d2;
+    u1_bar = ff - q.speed_kp * c.x2 / c.d2;
+    u1_tilde = st->integral / c.d2;
+    const double unsat = u1_bar + u1_tilde;
+    u1 = Clamp(unsat, q.accel_limit);
+    // Anti-windup: conditional integration, then the integrator's own clamp.
+    const double d_integral = -dt * q.speed_ki * c.x2;
+    const double push = d_integral / c.d2;
+    const bool deepens = (unsat > q.accel_limit && push > 0.0) ||
+                         (unsat < -q.accel_limit && push < 0.0);
+    if (!deepens) {
+      st->integral = Clamp(st->integral + d_integral, q.integral_limit);
+      nu = push / dt;
+    }
+  } else {  // hover
+    const HoverParams& q = variants_.hover;
+    u0 = Clamp(-q.heading_gain * c.x0, q.yaw_rate_limit);
+    u0_dot_desired = -q.heading_gain * u0_measured;
+    u1 = Clamp(-q.speed_gain * c.x2 / c.d2, q.accel_limit);
+    u1_bar = u1;
+  }
+
+  AmsmcOutput out;
+  SlidingTelemetry& tel = out.surfaces;
+  tel.tick = in.measured.tick;
+  tel.x0 = c.x0;
+  tel.x1 = c.x1;
+  tel.x2 = c.x2;
+  tel.z1 = z1;
+  tel.s1 = s1;
+  tel.s2 = s2;
+  tel.s2dot = st->has_prev ? (s2 - st->s2_prev) / dt : 0.0;
+  tel.alpha1 = alpha1;
+  tel.u0 = u0;
+  tel.u1 = u1;
+  tel.u1_bar = u1_bar;
+  tel.u1_tilde = u1_tilde;
+  tel.nu = nu;
+  tel.d2 = c.d2;
+  tel.phase = st->phase;
+  st->s2_prev = s2;
+  st->has_prev = true;
+  st->x0_prev = c.x0;
+
+  Command& cmd = out.command;
+  cmd.tick = in.measured.tick;
+  cmd.forward_accel = u1;
+  PitchAndAltitude(p, vehicle, in, dt, &st->pitch_q, &cmd);
+  cmd.yaw_rate = r.psi_rate + u0;
+  if (vehicle.yaw_through_tau4) cmd.tau4 = YawMoment(p, vehicle, in, u0, u0_dot_desired);
+  return out;
+}
+
+AmsmcOutput VariantController::Step(const AmsmcInput& in, double dt, VariantState* st) const {
+  AmsmcOutput out = IsAmsmc(kind_) ? amsmc_.Step(in, dt, &st->amsmc) : StepBaseline(in, dt, st);
+  if (st->u1_offset == 0.0 && st->yaw_offset == 0.0) return out;  // the usual case
+
+  // A transfer is under way: add the decaying offsets (after the law's own limits).
+  out.command.forward_accel += st->u1_offset;
+  out.surfaces.u1 = out.command.forward_accel;
+  if (st->yaw_offset != 0.0) {
+    out.command.yaw_rate += st->yaw_offset;
+    out.surfaces.u0 += st->yaw_offset;
+    const VehicleConstants& vehicle = amsmc_.vehicle();
+    if (vehicle.yaw_through_tau4) {
+      const AmsmcParams& p = amsmc_.params();
+      const double u0_measured = in.measured.psi_rate - in.reference.psi_rate;
+      double u0_dot_desired = 0.0;
+      if (IsAmsmc(kind_) && st->amsmc.phase != Phase::kPreliminary) {
+        u0_dot_desired = -p.k0 * u0_measured;
+      } else if (kind_ == VariantKind::kHover) {
+        u0_dot_desired = -variants_.hover.heading_gain * u0_measured;
+      }
+      out.command.tau4 = YawMoment(p, vehicle, in, out.surfaces.u0, u0_dot_desired);
+    }
+  }
+  const double decay = std::exp(-dt / variants_.bumpless.offset_tau_s);
+  st->u1_offset *= decay;
+  st->yaw_offset *= decay;
+  if (std::fabs(st->u1_offset) < kOffsetFloor) st->u1_offset = 0.0;
+  if (std::fabs(st->yaw_offset) < kOffsetFloor) st->yaw_offset = 0.0;
+  return out;
+}
+
+void VariantController::AlignTo(const AmsmcInput& at_k, const Command& applied_prev, double dt,
+                                VariantState* st) const {
+  st->u1_offset = 0.0;
+  st->yaw_offset = 0.0;
+  // Dry run on a copy (value types with inline storage: no allocation).
+  VariantState dry = *st;
+  const AmsmcOutput first = Step(at_k, dt, &dry);
+  const double du1 = applied_prev.forward_accel - first.command.forward_accel;
+  const double d2 = first.surfaces.d2;
+
+  // Integrators absorb the difference where the law has one (and it is running).
+  bool integrated = false;
+  switch (kind_) {
+    case VariantKind::kAmsmcSsosm:
+      if (st->amsmc.phase != Phase::kPreliminary) {
+        st->amsmc.ssosm = MakeSsosmState(first.surfaces.s2, st->amsmc.ssosm.u_tilde + du1);
+        integrated = true;
+      }
+      break;
+    case VariantKind::kAmsmcSta:
+      if (st->amsmc.phase != Phase::kPreliminary) {
+        st->amsmc.sta_v += du1 * d2;
+        integrated = true;
+      }
+      break;
+    case VariantKind::kPid:
+      st->base.integral =
+          Clamp(st->base.integral + du1 * d2, variants_.pid.integral_limit);
+      integrated = true;
+      break;
+    case VariantKind::kAmsmcFosm:
+    case VariantKind::kHover:
+      break;
+  }
+  // Whatever is left (no integrator, a clamp, a limit, a phase change): a decaying offset.
+  double residual = du1;
+  if (integrated) {
+    dry = *st;
+    residual = applied_prev.forward_accel - Step(at_k, dt, &dry).command.forward_accel;
+    if (std::fabs(residual) <= 1e-12 * std::max(1.0, std::fabs(applied_prev.forward_accel))) {
+      residual = 0.0;  // rounding of the integrator shift
+    }
+  }
+  st->u1_offset = residual;
+  st->yaw_offset = applied_prev.yaw_rate - first.command.yaw_rate;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+VariantBank::VariantBank(const std::vector<VariantKind>& hot, const AmsmcParams& amsmc,
+                         const VariantsParams& variants, const VehicleConstants& vehicle)
+    : hot_(hot), bumpless_(variants.bumpless.enabled) {
+  std::vector<FieldError> e;
+  if (hot_.empty()) e.push_back({"hot", "at least one variant is needed"});
+  for (std::size_t i = 0; i < hot_.size(); ++i) {
+    if (!VariantFromId(VariantId(hot_[i]))) {
+      e.push_back({"hot." + std::to_string(i), "unknown variant id " +
+                                                   std::to_string(VariantId(hot_[i]))});
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (hot_[j] == hot_[i]) {
+        e.push_back({"hot." + std::to_string(i),
+                     std::string(VariantName(hot_[i])) + " is listed twice"});
+      }
+    }
+  }
+  ThrowIfAny(e, "variants");
+  members_.reserve(hot_.size());
+  for (VariantKind k : hot_) members_.emplace_back(k, amsmc, variants, vehicle);
+}
+
+int VariantBank::IndexOf(VariantKind kind) const {
+  for (std::size_t i = 0; i < hot_.size(); ++i) {
+    if (hot_[i] == kind) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+BankState VariantBank::MakeInitialState(const AmsmcInput& first) const {
+  BankState st;
+  st.members.reserve(members_.size());
+  for (const VariantController& m : members_) st.members.push_back(m.MakeInitialState(first));
+  return st;
+}
+
+AmsmcOutput VariantBank::Step(const AmsmcInput& in, double dt,
+                              std::optional<VariantKind> take_over, BankState* st) const {
+  int next = st->active;
+  if (take_over) {
+    const int i = IndexOf(*take_over);
+    if (i >= 0) next = i;
+  }
+  const bool swap = next != st->active;
+  AmsmcOutput result;
+  for (std::size_t i = 0; i < members_.size(); ++i) {
+    VariantState* ms = &st->members[i];
+    if (static_cast<int>(i) == next) {
+      if (swap && bumpless_ && st->has_applied) members_[i].AlignTo(in, st->applied, dt, ms);
+      result = members_[i].Step(in, dt, ms);
+    } else {
+      (void)members_[i].Step(in, dt, ms);  // hot standby: tracks the plant, output discarded
+    }
+  }
+  st->active = next;
+  st->applied = result.command;
+  st->has_applied = true;
+  return result;
+}
+
+}  // namespace quadsmc::controller

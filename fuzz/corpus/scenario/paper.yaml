@@ -1,0 +1,130 @@
+scenario:
+  name: paper
+  random_seed: 1
+  tick_ns: 1000000
+  duration_s: 30.0
+  vehicle_id: 1
+  mode: lockstep
+  speed_factor: 1.0
+plant:
+  model: level_k
+  mass: 0.5
+  ix: 1.5e-3
+  iy: 1.5e-3
+  iz: 2.8e-3
+  arm_length: 8.84e-2
+  gravity: 9.81
+initial:
+  position: [2.5, 0.0, 6.0]
+  theta: 0.2617993877991494
+  psi: -0.7853981633974483
+  x1: 0.5
+  x2: 0.5
+  vz: 0.0
+  theta_rate: 0.0
+  psi_rate: 0.0
+guidance:
+  law: constant
+  constant:
+    vx: 1.5707963267948966
+    vy: 0.0
+    psi: 0.0
+    theta: 0.0
+  sine_heading:
+    speed: 1.0
+    psi0: 0.0
+    amplitude: 0.3
+    frequency_hz: 0.05
+disturbance:
+  tau_d1:
+    - {amplitude: 0.5, frequency_hz: 0.1, phase: 0.0}
+  tau_d2: []
+  tau_d3:
+    - {amplitude: 2.0e-5, frequency_hz: 0.1, phase: 0.0}
+  tau_d4: []
+  wind_x: []
+  wind_y: []
+  wind_z: []
+  random_phases: false
+controller:
+  k0: 5.0
+  k1: 100.0
+  k2: 200.0
+  gamma: 10.0
+  alpha_star: 1.0
+  d2_min: 0.2
+  fourier:
+    harmonics: 5
+    period_s: 30.0
+  adaptation:
+    gain1: 100.0
+    gain2: 100.0
+    leakage: 0.0
+  terminal:
+    enabled: true
+    eps0: 1.0e-6
+  preliminary:
+    u0: 0.5
+    duration_s: 0.2
+  options:
+    o1_k0z1_compensation: false
+    o2_delta1_dot_compensation: false
+    dsc_tau_s: 0.0
+    u1_tilde_limit: 0.0
+    u1_limit: 0.0
+    detector_deadband: 0.0
+  pitch:
+    gain_over_iy: 0.09
+    zero_s: 10.0
+    pole_s: 0.1
+  altitude:
+    z_ref: 6.0
+    kp: 4.0
+    kd: 4.0
+  yaw_rate_gain: 50.0
+monitor:
+  reach_threshold: 1.0e-3
+  max_reaching_time_s: 2.0
+  s2_bound_after_reach: 1.0e-2
+  states_after_s: 0.5
+  x0_bound: 0.07
+  x1_bound: 1.0e-3
+  x2_bound: 1.0e-2
+  rms_after_s: 5.0
+  rms_s2_bound: 1.0e-3
+  u1_transient_s: 0.5
+  max_du1: 0.1
+variants:
+  initial: amsmc-ssosm
+  standbys: [hover]
+  schedule: []
+  bumpless:
+    enabled: true
+    offset_tau_s: 0.5
+  fosm:
+    gain: 3.0
+    boundary_layer: 2.0e-3
+  sta:
+    k_a: 3.3541019662496847
+    k_b: 5.5
+  pid:
+    heading_kp: 5.0
+    heading_kd: 0.02
+    derivative_tau_s: 0.01
+    lateral_gain: 1.0
+    yaw_rate_limit: 10.0
+    speed_kp: 20.0
+    speed_ki: 100.0
+    integral_limit: 5.0
+    accel_limit: 50.0
+  hover:
+    heading_gain: 2.0
+    yaw_rate_limit: 1.0
+    speed_gain: 25.0
+    accel_limit: 2.0
+dds:
+  domain: 0
+  window: 1024
+  watchdog_s: 2.0
+  discovery_timeout_s: 15.0
+  failover_timeout_s: 0.1

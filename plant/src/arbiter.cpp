@@ -1,0 +1,77 @@
+#include "quadsmc/plant/arbiter.hpp"
+
+#include <algorithm>
+
+namespace quadsmc::plant {
+
+Arbiter::Arbiter(ArbiterConfig config)
+    : config_(std::move(config)), active_(config_.priority.empty() ? 0 : config_.priority[0]) {
+  for (const auto& [step, variant] : config_.schedule) pending_[step] = {variant, -1};
+}
+
+std::optional<SwapEvent> Arbiter::BeginStep(Tick k) {
+  const auto it = pending_.find(k);
+  if (it == pending_.end()) return std::nullopt;
+  SwapEvent e;
+  e.request_id = it->second.second;
+  e.from = active_;
+  e.to = it->second.first;
+  e.step = k;
+  pending_.erase(pending_.begin(), std::next(it));
+  active_ = e.to;
+  return e;
+}
+
+Tick Arbiter::Request(std::int64_t request_id, std::int32_t variant, Tick at_step, Tick current,
+                      const std::map<std::int32_t, Tick>& last_command_tick, std::string* refusal) {
+  const bool known = std::find(config_.priority.begin(), config_.priority.end(), variant) !=
+                     config_.priority.end();
+  if (!known) {
+    *refusal = "variant " + std::to_string(variant) + " is not among the running controllers";
+    return -1;
+  }
+  const auto seen = last_command_tick.find(variant);
+  if (seen == last_command_tick.end() || seen->second < current - 1) {
+    *refusal = "variant " + std::to_string(variant) + " is not producing commands (last at step " +
+               (seen == last_command_tick.end() ? std::string("none") : std::to_string(seen->second)) +
+               ", now " + std::to_string(current) + ")";
+    return -1;
+  }
+  if (variant == active_ && pending_.empty()) {
+    *refusal = "variant " + std::to_string(variant) + " is already active";
+    return -1;
+  }
+  const Tick effective = at_step >= 0 ? at_step : current + 2;
+  if (effective <= current) {
+    *refusal = "step " + std::to_string(at_step) + " has passed (now " + std::to_string(current) + ")";
+    return -1;
+  }
+  pending_[effective] = {variant, request_id};
+  return effective;
+}
+
+std::optional<std::int32_t> Arbiter::Choose(Tick k, const std::map<std::int32_t, bool>& have,
+                                            double waited_s,
+                                            std::optional<SwapEvent>* failover) {
+  const auto mine = have.find(active_);
+  if (mine != have.end() && mine->second) return active_;
+  if (waited_s < config_.failover_timeout_s) return std::nullopt;
+  for (std::int32_t v : config_.priority) {
+    if (v == active_) continue;
+    const auto it = have.find(v);
+    if (it != have.end() && it->second) {
+      SwapEvent e;
+      e.from = active_;
+      e.to = v;
+      e.step = k;
+      e.failover = true;
+      e.detection_s = waited_s;
+      *failover = e;
+      active_ = v;
+      return v;
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace quadsmc::plant
