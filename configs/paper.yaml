@@ -139,3 +139,6 @@ dds:                         # distributed runs only (quadsmc launch / the quads
   watchdog_s: 2.0            # lockstep: no progress for this long -> error naming the role
   discovery_timeout_s: 15.0
   failover_timeout_s: 0.05   # real time: active controller late this long -> next standby takes over
+
+security:                    # DDS Security (authentication, access control, encryption)
+  dir: ""                    # "" = off; a directory from `quadsmc security init DIR` = on

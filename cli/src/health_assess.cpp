@@ -783,9 +783,11 @@ Report Assess(const Snapshot& s, bool deep) {
 
   // QoS.
   if (qos.empty()) {
-    find(Level::kOk, "qos", "offered and requested QoS agree on every topic (" +
-                                std::to_string(s.writers.size()) + " writers, " +
-                                std::to_string(s.readers.size()) + " readers)");
+    std::size_t nw = 0, nr = 0;
+    for (const auto& [g, w] : s.writers) nw += w.participant == s.self ? 0 : 1;
+    for (const auto& [g, r] : s.readers) nr += r.participant == s.self ? 0 : 1;
+    find(Level::kOk, "qos", "offered and requested QoS agree on every topic (" + std::to_string(nw) +
+                                " writers, " + std::to_string(nr) + " readers)");
   }
   for (const QosIssue& q : qos) {
     const bool both_roles = !RoleOfParticipant(s, q.writer->participant).empty() &&

@@ -195,6 +195,7 @@ struct Root {
     a("monitor", s->monitor);
     a("variants", s->variants);
     a("dds", s->dds);
+    a("security", s->security);
   }
 };
 

@@ -21,13 +21,13 @@ int main(int argc, char** argv) {
     const controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
     const bool bumpless = sc.variants.params.bumpless.enabled;
     const std::int32_t me = args.variant;
-    dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic,
+    dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic(),
                                                node::Bus::DataQos());
-    dds::Reader<quadsmc_msg_Reference> refs(bus.participant, bus.reference_topic,
+    dds::Reader<quadsmc_msg_Reference> refs(bus.participant, bus.reference_topic(),
                                             node::Bus::DataQos());
-    dds::Writer<quadsmc_msg_Command> commands(bus.participant, bus.command_topic,
+    dds::Writer<quadsmc_msg_Command> commands(bus.participant, bus.command_topic(),
                                               node::Bus::DataQos());
-    dds::Writer<quadsmc_msg_Telemetry> telemetry(bus.participant, bus.telemetry_topic,
+    dds::Writer<quadsmc_msg_Telemetry> telemetry(bus.participant, bus.telemetry_topic(),
                                                  node::Bus::DataQos());
     bus.PublishStatus(node::kStarting, -1, "waiting for discovery");
     node::WaitUntil([&] {

@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
     node::Bus bus(sc, args, node::kDisturbance);
     const disturbance::Disturbance injector(sc.disturbance);
     disturbance::DisturbanceState state = injector.MakeInitialState();
-    dds::Writer<quadsmc_msg_Disturbance> out(bus.participant, bus.disturbance_topic,
+    dds::Writer<quadsmc_msg_Disturbance> out(bus.participant, bus.disturbance_topic(),
                                              node::Bus::DataQos());
     return node::RunFeeder(&bus, node::kDisturbance, &out, /*readers=*/2,  // plant, monitor
                            [&](Tick k) {

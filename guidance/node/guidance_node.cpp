@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
     node::Bus bus(sc, args, node::kGuidance);
     const guidance::Guidance law(sc.guidance);
     guidance::GuidanceState state;
-    dds::Writer<quadsmc_msg_Reference> out(bus.participant, bus.reference_topic,
+    dds::Writer<quadsmc_msg_Reference> out(bus.participant, bus.reference_topic(),
                                            node::Bus::DataQos());
     const auto controllers = static_cast<std::uint32_t>(app::LineupOf(sc).variants.size());
     return node::RunFeeder(&bus, node::kGuidance, &out, controllers,

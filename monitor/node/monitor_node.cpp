@@ -16,11 +16,11 @@ int main(int argc, char** argv) {
     node::Bus bus(sc, args, node::kMonitor);
     const monitor::Monitor judge(sc.monitor);
     app::MakeDirs(args.out);
-    dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic,
+    dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic(),
                                                node::Bus::DataQos());
-    dds::Reader<quadsmc_msg_Telemetry> tel(bus.participant, bus.telemetry_topic,
+    dds::Reader<quadsmc_msg_Telemetry> tel(bus.participant, bus.telemetry_topic(),
                                            node::Bus::DataQos());
-    dds::Reader<quadsmc_msg_Disturbance> dist(bus.participant, bus.disturbance_topic,
+    dds::Reader<quadsmc_msg_Disturbance> dist(bus.participant, bus.disturbance_topic(),
                                               node::Bus::DataQos());
     bus.PublishStatus(node::kStarting, -1, "waiting for discovery");
     node::WaitUntil([&] {

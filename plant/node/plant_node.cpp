@@ -94,15 +94,15 @@ int main(int argc, char** argv) {
     const app::ControllerLineup lineup = app::LineupOf(sc);
     plant::Arbiter arbiter(app::ArbiterConfigOf(sc));
     const std::uint32_t n_controllers = static_cast<std::uint32_t>(lineup.variants.size());
-    dds::Writer<quadsmc_msg_PlantState> out(bus.participant, bus.plant_state_topic,
+    dds::Writer<quadsmc_msg_PlantState> out(bus.participant, bus.plant_state_topic(),
                                             node::Bus::DataQos());
-    dds::Reader<quadsmc_msg_Command> commands(bus.participant, bus.command_topic,
+    dds::Reader<quadsmc_msg_Command> commands(bus.participant, bus.command_topic(),
                                               node::Bus::DataQos());
-    dds::Reader<quadsmc_msg_Disturbance> disturbances(bus.participant, bus.disturbance_topic,
+    dds::Reader<quadsmc_msg_Disturbance> disturbances(bus.participant, bus.disturbance_topic(),
                                                       node::Bus::DataQos());
-    dds::Reader<quadsmc_msg_SwapRequest> requests(bus.participant, bus.swap_request_topic,
+    dds::Reader<quadsmc_msg_SwapRequest> requests(bus.participant, bus.swap_request_topic(),
                                                   node::Bus::DataQos());
-    dds::Writer<quadsmc_msg_SwapResult> results(bus.participant, bus.swap_result_topic,
+    dds::Writer<quadsmc_msg_SwapResult> results(bus.participant, bus.swap_result_topic(),
                                                 node::Bus::DataQos());
     bus.PublishStatus(node::kStarting, -1, "waiting for every role");
     auto all_ready = [&] {

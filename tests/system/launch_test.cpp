@@ -236,6 +236,20 @@ TEST(Launch, RealtimeModePacesToTheWallClockAndReportsMisses) {
   EXPECT_NE(Slurp(p.log).find("real time: "), std::string::npos);
 }
 
+TEST(Launch, SecuredRunIsByteIdenticalToTheUnsecuredOne) {
+  // DDS Security on (authentication, access control, encryption): same numbers, bit for bit.
+  const std::string pki = Tmp("pki");
+  ASSERT_EQ(Wait(Start({kBin, "security", "init", pki}, pki + ".log"), 60), 0) << Slurp(pki + ".log");
+  const std::vector<std::string> sets = {"scenario.duration_s=5"};
+  const std::string plain = Tmp("plain5");
+  ASSERT_EQ(Sim(plain, sets), 0);
+  const std::string sec = Tmp("secured");
+  const Proc p = Launch(sec, {"scenario.duration_s=5", "security.dir=" + pki});
+  KillOnExit guard_p{p.pid};
+  ASSERT_EQ(Wait(p, 120), 0) << Slurp(p.log);
+  EXPECT_TRUE(Slurp(plain + "/telemetry.csv") == Slurp(sec + "/telemetry.csv"));
+}
+
 TEST(Launch, BadConfigStartsNothing) {
   const std::string out = Tmp("badcfg");
   const Proc p = Launch(out, {"controller.k0=-1"});

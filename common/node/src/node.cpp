@@ -1,6 +1,7 @@
 #include "quadsmc/node/node.hpp"
 
 #include "quadsmc/controller/variants.hpp"
+#include "quadsmc/dds/security.hpp"
 
 #include <unistd.h>
 
@@ -38,9 +39,13 @@ const char* StateName(std::int32_t state) {
 }
 
 namespace {
-std::string ParticipantXml(const NodeArgs& a) {
+std::string ParticipantXml(const app::Scenario& sc, const NodeArgs& a, Role role) {
   if (a.tag.empty()) return {};
-  return dds::LoopbackConfigXml(a.tag);
+  dds::LoopbackOptions options;
+  if (!sc.security.dir.empty()) {
+    options.security_xml = dds::SecurityConfigXml(sc.security.dir, RoleName(role));
+  }
+  return dds::LoopbackConfigXml(a.tag, options);
 }
 std::string HostName() {
   char buf[64] = {};
@@ -60,19 +65,13 @@ dds::Qos Bus::StatusQos() {
 Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
     : sc(scenario),
       vehicle(scenario.scenario.vehicle_id),
-      participant(static_cast<std::uint32_t>(scenario.dds.domain), ParticipantXml(args)),
-      plant_state_topic(participant),
-      reference_topic(participant),
-      disturbance_topic(participant),
-      command_topic(participant),
-      telemetry_topic(participant),
-      status_topic(participant),
-      swap_request_topic(participant),
-      swap_result_topic(participant),
+      participant(static_cast<std::uint32_t>(scenario.dds.domain),
+                  ParticipantXml(scenario, args, role)),
+      status_topic_(participant),
       role_(role),
       variant_(role == kController ? args.variant : -1),
-      status_writer_(participant, status_topic, StatusQos()),
-      status_reader_(participant, status_topic, StatusQos()) {
+      status_writer_(participant, status_topic_, StatusQos()),
+      status_reader_(participant, status_topic_, StatusQos()) {
   buf_.reserve(64);
 }
 

@@ -123,6 +123,15 @@ struct SwapAt {
   controller::VariantKind to{controller::VariantKind::kAmsmcSsosm};
 };
 
+/// DDS Security: `dir` written by `quadsmc security init DIR`; empty: security off.
+struct SecurityBlock {
+  std::string dir;
+  template <class A>
+  void Visit(A& a) {
+    a("dir", dir);
+  }
+};
+
 struct Scenario {
   std::string source;        // file path
   std::string config_hash;   // FNV-1a 64 of the effective YAML (after --set), hex
@@ -136,6 +145,7 @@ struct Scenario {
   monitor::MonitorParams monitor;
   VariantsBlock variants;
   DdsBlock dds;
+  SecurityBlock security;
 
   [[nodiscard]] double dt() const { return static_cast<double>(scenario.tick_ns) * 1e-9; }
   [[nodiscard]] Tick last_tick() const;  // steps 0..last_tick are logged

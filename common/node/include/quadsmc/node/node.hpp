@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -78,16 +79,30 @@ class Bus {
   const app::Scenario& sc;
   const std::int32_t vehicle;
   dds::Participant participant;
-  dds::Topic<quadsmc_msg_PlantState> plant_state_topic;
-  dds::Topic<quadsmc_msg_Reference> reference_topic;
-  dds::Topic<quadsmc_msg_Disturbance> disturbance_topic;
-  dds::Topic<quadsmc_msg_Command> command_topic;
-  dds::Topic<quadsmc_msg_Telemetry> telemetry_topic;
-  dds::Topic<quadsmc_msg_Status> status_topic;
-  dds::Topic<quadsmc_msg_SwapRequest> swap_request_topic;
-  dds::Topic<quadsmc_msg_SwapResult> swap_result_topic;
+  // Topics are created on first use: with DDS Security a role may only create the topics its
+  // permissions grant (least privilege), so nobody creates all of them.
+  const dds::Topic<quadsmc_msg_PlantState>& plant_state_topic() { return Get(&plant_state_); }
+  const dds::Topic<quadsmc_msg_Reference>& reference_topic() { return Get(&reference_); }
+  const dds::Topic<quadsmc_msg_Disturbance>& disturbance_topic() { return Get(&disturbance_); }
+  const dds::Topic<quadsmc_msg_Command>& command_topic() { return Get(&command_); }
+  const dds::Topic<quadsmc_msg_Telemetry>& telemetry_topic() { return Get(&telemetry_); }
+  const dds::Topic<quadsmc_msg_SwapRequest>& swap_request_topic() { return Get(&swap_request_); }
+  const dds::Topic<quadsmc_msg_SwapResult>& swap_result_topic() { return Get(&swap_result_); }
 
  private:
+  template <class T>
+  const dds::Topic<T>& Get(std::unique_ptr<dds::Topic<T>>* t) {
+    if (!*t) *t = std::make_unique<dds::Topic<T>>(participant);
+    return **t;
+  }
+  std::unique_ptr<dds::Topic<quadsmc_msg_PlantState>> plant_state_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Reference>> reference_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Disturbance>> disturbance_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Command>> command_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Telemetry>> telemetry_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_SwapRequest>> swap_request_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_SwapResult>> swap_result_;
+  dds::Topic<quadsmc_msg_Status> status_topic_;
   Role role_;
   std::int32_t variant_;
   bool active_{false};
