@@ -139,6 +139,17 @@ dds:                         # distributed runs only (quadsmc launch / the quads
   watchdog_s: 2.0            # lockstep: no progress for this long -> error naming the role
   discovery_timeout_s: 15.0
   failover_timeout_s: 0.05   # real time: active controller late this long -> next standby takes over
+  invalid_hold_steps: 10     # plant: an invalid command is replaced by the last valid one this
+                             # many steps in a row, then the run stops naming the sender
 
 security:                    # DDS Security (authentication, access control, encryption)
   dir: ""                    # "" = off; a directory from `quadsmc security init DIR` = on
+
+hosts: []                    # [] = every process on this machine (quadsmc launch, loopback); else
+                             # [{name: a, address: 10.0.0.1, interface: eth0}, ...] (docs/multihost.md)
+placement:                   # which host runs which process (hosts[].name); all "" / [] with hosts: []
+  plant: ""
+  guidance: ""
+  disturbance: ""
+  monitor: ""
+  controllers: []            # [{variant: amsmc-ssosm, host: b}, {variant: hover, host: c}]: every hot variant once

@@ -1,6 +1,8 @@
 // Turns a Snapshot into levels and reasons (status, top) and findings (doctor). Pure: no DDS
 // calls, the Snapshot holds everything (times are the local wall clock, ns).
+#include <arpa/inet.h>
 #include <netdb.h>
+#include <netinet/in.h>
 
 #include <algorithm>
 #include <cmath>
@@ -743,11 +745,33 @@ Report Assess(const Snapshot& s, bool deep) {
         std::string host = (*i)[1].str();
         const auto colon = host.rfind(':');
         if (colon != std::string::npos && host.find(']') == std::string::npos && host.find(':') == colon) host = host.substr(0, colon);
+        addrinfo hints{};
+        hints.ai_family = AF_INET;
         addrinfo* res = nullptr;
-        if (::getaddrinfo(host.c_str(), nullptr, nullptr, &res) != 0) {
+        if (::getaddrinfo(host.c_str(), nullptr, &hints, &res) != 0) {
           find(Level::kError, "discovery", "peer " + host + " does not resolve", "SPDP cannot reach it", "fix the <Peer> address");
+          continue;
         }
-        if (res != nullptr) ::freeaddrinfo(res);
+        // A peer none of whose addresses appears in a discovered participant's locators.
+        bool seen = false;
+        bool local = false;
+        for (addrinfo* ai = res; ai != nullptr; ai = ai->ai_next) {
+          char ip[64] = {};
+          const auto* sin = reinterpret_cast<const sockaddr_in*>(ai->ai_addr);
+          ::inet_ntop(AF_INET, &sin->sin_addr, ip, sizeof ip);
+          const std::string addr = ip;
+          if (addr.rfind("127.", 0) == 0) local = true;
+          for (const auto& [g, p] : s.participants) {
+            if (g != s.self && p.addresses.find("/" + addr + ":") != std::string::npos) seen = true;
+          }
+        }
+        ::freeaddrinfo(res);
+        if (!seen && !local && remote > 0) {
+          find(Level::kWarn, "discovery", "no participant discovered at peer " + host,
+               "it is configured in <Peers> but nothing answered from its addresses: unreachable "
+               "(routing, firewall on UDP 7400+), nothing running there, or a different domain id/tag",
+               "check the network path and the remote processes' domain");
+        }
       }
     }
   }

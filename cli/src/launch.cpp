@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <random>
 #include <thread>
 
@@ -96,6 +97,26 @@ void StopAll(std::vector<Child>* kids, double grace_s) {
   }
 }
 
+/// When the monitor dies, its summary is never written: record that the run was cut short and
+/// how far telemetry.csv got (it holds complete rows only: the monitor writes row by row).
+void WriteCutShortSummary(const std::string& out, const Scenario& sc, const std::string& reason) {
+  std::ifstream csv(out + "/telemetry.csv");
+  long long rows = -1;  // the header line does not count
+  for (std::string line; std::getline(csv, line);) ++rows;
+  std::ofstream j(out + "/summary.json");
+  std::string why;
+  for (char ch : reason) {
+    if (ch == '"' || ch == '\\') why += '\\';
+    if (ch >= 0x20) why += ch;
+  }
+  j << "{\n  \"scenario\": \"" << sc.scenario.name << "\",\n  \"config_hash\": \""
+    << sc.config_hash << "\",\n  \"run\": \"distributed\",\n  \"cut_short\": true,\n"
+    << "  \"reason\": \"" << why << "\",\n  \"rows_logged\": " << (rows < 0 ? 0 : rows)
+    << ",\n  \"last_logged_step\": " << (rows <= 0 ? -1 : rows - 1)
+    << ",\n  \"verdict\": {\"pass\": false, \"failures\": [\"run cut short: " << why
+    << "\"]}\n}\n";
+}
+
 std::string FreshTag() {
   std::random_device rd;  // launcher only: the tag just has to differ between launches
   char buf[64];
@@ -108,6 +129,7 @@ std::string FreshTag() {
 int Launch(const LaunchArgs& a) {
   const Scenario sc = LoadScenario(a.config, a.sets);  // bad input: nothing is started
   MakeDirs(a.out);
+  std::remove((a.out + "/summary.json").c_str());  // a stale one must not pass for this run's
   const std::string tag = a.tag.empty() ? FreshTag() : a.tag;
   const std::string bin = SelfDir();
   dds::InstallSignalHandlers();
@@ -202,6 +224,10 @@ int Launch(const LaunchArgs& a) {
                    static_cast<int>(c.pid), Describe(c.status).c_str(), where.c_str(),
                    reason.c_str());
       StopAll(&kids, 1.5);
+      // The monitor writes summary.json only when it reaches the last step.
+      if (!std::ifstream(a.out + "/summary.json").good() || c.role == node::kMonitor) {
+        WriteCutShortSummary(a.out, sc, c.name + " " + Describe(c.status) + where + reason);
+      }
       return 3;
     }
     if (a.progress && progress.seconds() >= 1.0) {

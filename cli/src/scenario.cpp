@@ -196,6 +196,8 @@ struct Root {
     a("variants", s->variants);
     a("dds", s->dds);
     a("security", s->security);
+    a("hosts", s->hosts);
+    a("placement", s->placement);
   }
 };
 
@@ -316,6 +318,110 @@ void ValidateVariants(const Scenario& s, std::vector<FieldError>* e) {
   }
 }
 
+bool IsIpv4(const std::string& text) {
+  int parts = 0;
+  std::size_t i = 0;
+  while (i <= text.size()) {
+    std::size_t j = i;
+    while (j < text.size() && text[j] >= '0' && text[j] <= '9') ++j;
+    if (j == i || j - i > 3 || std::stoi(text.substr(i, j - i)) > 255) return false;
+    ++parts;
+    if (j == text.size()) break;
+    if (text[j] != '.') return false;
+    i = j + 1;
+  }
+  return parts == 4;
+}
+
+/// hosts: names and addresses unique, addresses IPv4; placement: known hosts, every hot
+/// variant placed exactly once and nothing else. With hosts: [] the placement must be empty.
+void ValidateHosts(const Scenario& s, std::vector<FieldError>* e) {
+  const PlacementBlock& p = s.placement;
+  const std::pair<const char*, const std::string*> roles[] = {
+      {"plant", &p.plant}, {"guidance", &p.guidance}, {"disturbance", &p.disturbance},
+      {"monitor", &p.monitor}};
+  if (s.hosts.empty()) {
+    for (const auto& [key, value] : roles) {
+      if (!value->empty()) {
+        e->push_back({std::string("placement.") + key,
+                      "must be \"\" with hosts: [] (everything runs on this machine); got '" +
+                          *value + "'"});
+      }
+    }
+    if (!p.controllers.empty()) {
+      e->push_back({"placement.controllers", "must be [] with hosts: [] (got " +
+                                                 std::to_string(p.controllers.size()) +
+                                                 " entries)"});
+    }
+    return;
+  }
+  if (!s.security.dir.empty()) {
+    e->push_back({"hosts", "multi-host runs do not support DDS Security yet: use security.dir: \"\" "
+                           "or hosts: []"});
+  }
+  std::map<std::string, std::string> names;      // name -> path
+  std::map<std::string, std::string> addresses;  // address -> path
+  for (std::size_t i = 0; i < s.hosts.size(); ++i) {
+    const HostEntry& h = s.hosts[i];
+    const std::string path = "hosts." + std::to_string(i);
+    if (h.name.empty() || h.name.size() > 31 ||
+        h.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") !=
+            std::string::npos) {
+      e->push_back({path + ".name", "1 to 31 characters of [A-Za-z0-9_-] (got '" + h.name + "')"});
+    } else if (names.count(h.name) != 0) {
+      e->push_back({path + ".name", "duplicate host name '" + h.name + "' (" + names[h.name] + ")"});
+    } else {
+      names[h.name] = path;
+    }
+    if (!IsIpv4(h.address)) {
+      e->push_back({path + ".address", "an IPv4 address like 192.168.1.10 (got '" + h.address + "')"});
+    } else if (addresses.count(h.address) != 0) {
+      e->push_back({path + ".address", "duplicate address " + h.address + " (" +
+                                           addresses[h.address] + ")"});
+    } else {
+      addresses[h.address] = path;
+    }
+    if (h.interface.size() > 15 || h.interface.find_first_of(" \t<>&\"'/") != std::string::npos) {
+      e->push_back({path + ".interface", "a network interface name of at most 15 characters, or \"\" "
+                                         "(got '" + h.interface + "')"});
+    }
+  }
+  auto known = [&](const std::string& path, const std::string& host) {
+    if (names.count(host) != 0) return;
+    std::string list;
+    for (const auto& [n, unused] : names) list += (list.empty() ? "" : ", ") + n;
+    e->push_back({path, "unknown host '" + host + "' (hosts: " + list + ")"});
+  };
+  for (const auto& [key, value] : roles) known(std::string("placement.") + key, *value);
+  const std::vector<controller::VariantKind> hot = s.HotVariants();
+  std::map<controller::VariantKind, std::string> placed;
+  for (std::size_t i = 0; i < p.controllers.size(); ++i) {
+    const ControllerPlacement& c = p.controllers[i];
+    const std::string path = "placement.controllers." + std::to_string(i);
+    known(path + ".host", c.host);
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(c.variant);
+    if (!k) {
+      e->push_back({path + ".variant", UnknownVariant(c.variant)});
+    } else if (std::find(hot.begin(), hot.end(), *k) == hot.end()) {
+      e->push_back({path + ".variant", c.variant +
+                                           " is not hot (variants.initial, variants.standbys or "
+                                           "variants.schedule): nothing would run it"});
+    } else if (placed.count(*k) != 0) {
+      e->push_back({path + ".variant", c.variant + " is already placed (" + placed[*k] + ")"});
+    } else {
+      placed[*k] = path;
+    }
+  }
+  for (const controller::VariantKind k : hot) {
+    if (placed.count(k) == 0) {
+      e->push_back({"placement.controllers",
+                    std::string("hot variant ") + controller::VariantName(k) +
+                        " has no host: add {variant: " + controller::VariantName(k) +
+                        ", host: NAME}"});
+    }
+  }
+}
+
 void Validate(const Scenario& s, Context* ctx) {
   std::vector<FieldError> e;
   AppendPrefixed(&e, "plant", s.plant.Validate());
@@ -336,6 +442,8 @@ void Validate(const Scenario& s, Context* ctx) {
           s.dds.discovery_timeout_s);
   Require(&e, s.dds.failover_timeout_s > 0 && s.dds.failover_timeout_s < s.dds.watchdog_s,
           "dds.failover_timeout_s", "in (0, dds.watchdog_s)", s.dds.failover_timeout_s);
+  Require(&e, s.dds.invalid_hold_steps >= 0, "dds.invalid_hold_steps", ">= 0",
+          s.dds.invalid_hold_steps);
   if (b.tick_ns > 0 && b.duration_s > 0) {
     const double steps = b.duration_s * 1e9 / static_cast<double>(b.tick_ns);
     Require(&e, std::fabs(steps - std::round(steps)) < 1e-6 && steps <= 1e9, "scenario.duration_s",
@@ -348,6 +456,7 @@ void Validate(const Scenario& s, Context* ctx) {
                                  " (d2 = cos psi* divides u1_bar in (18))"});
   }
   ValidateVariants(s, &e);
+  ValidateHosts(s, &e);
   for (const FieldError& fe : e) ctx->errors.push_back(ctx->Locate(fe.path) + ": " + fe.path +
                                                         ": " + fe.message);
 }
@@ -399,6 +508,13 @@ std::vector<controller::VariantKind> Scenario::HotVariants() const {
   for (const std::string& n : variants.standbys) add(n);
   for (const ScheduleEntry& e : variants.schedule) add(e.variant);
   return hot;
+}
+
+const HostEntry* Scenario::HostNamed(const std::string& name) const {
+  for (const HostEntry& h : hosts) {
+    if (h.name == name) return &h;
+  }
+  return nullptr;
 }
 
 std::vector<SwapAt> Scenario::SwapSchedule() const {

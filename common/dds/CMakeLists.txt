@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 add_library(quadsmc_dds STATIC
   src/builtin.cpp
   src/codec.cpp
+  src/validate.cpp
   src/endpoint.cpp
   src/entity.cpp
   src/error.cpp

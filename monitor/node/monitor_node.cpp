@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
     bus.PublishStatus(node::kReady, -1);
 
     monitor::TelemetryWriter writer(args.out + "/telemetry.csv");
+    writer.set_flush_every_row(true);  // a kill -9 of the monitor loses no logged row
     app::RunResult res;
     // PlantState(k+1).applied_variant says whose Command(k) was applied: row k logs that
     // variant's Telemetry(k) (the standbys' are dropped).

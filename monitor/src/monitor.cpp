@@ -230,6 +230,7 @@ void TelemetryWriter::Write(const TelemetryRow& r) {
   if (std::fwrite(buf, 1, n, f_) != n) {
     throw std::runtime_error("write failed: " + path_);
   }
+  if (flush_every_row_ && std::fflush(f_) != 0) throw std::runtime_error("write failed: " + path_);
 }
 
 void TelemetryWriter::Flush() {

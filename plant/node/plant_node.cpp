@@ -9,6 +9,8 @@
 #include <thread>
 
 #include "quadsmc/app/lineup.hpp"
+#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/dds/validate.hpp"
 #include "quadsmc/node/node.hpp"
 #include "quadsmc/plant/arbiter.hpp"
 #include "quadsmc/plant/plant.hpp"
@@ -22,37 +24,68 @@ constexpr double kLockstepHeartbeatStale_s = 0.6;
 struct Inputs {
   dds::Reader<quadsmc_msg_Command>* commands;
   dds::Reader<quadsmc_msg_Disturbance>* disturbances;
+  std::int32_t vehicle;
+  std::vector<std::int32_t> variants;  // the running controllers' ids
+  Tick window;                          // lookahead of the disturbance injector
   std::vector<quadsmc_msg_Command> cmd_buf;
   std::vector<quadsmc_msg_Disturbance> dist_buf;
   std::map<Tick, std::map<std::int32_t, Command>> cmd;  // step -> variant -> command
+  std::map<Tick, std::map<std::int32_t, std::string>> invalid;  // step -> variant -> reason
   std::map<Tick, DisturbanceSample> dist;
-  std::map<std::int32_t, Tick> last_command_tick;       // variant -> last step delivered
-  std::string why;
+  std::map<std::int32_t, Tick> last_command_tick;       // variant -> last valid step delivered
+  std::int64_t rejected{0};
+  std::string last_rejection;
 
-  // Takes what arrived; inputs for steps already integrated are dropped.
+  void Reject(const std::string& reason) {
+    ++rejected;
+    if (rejected <= 5) std::fprintf(stderr, "quadsmc-plant: rejected %s\n", reason.c_str());
+    last_rejection = reason;
+  }
+
+  // Takes what arrived. Every sample is validated (finite, vehicle, step window, sender,
+  // ranges); a rejected one is counted and never integrated. Inputs for past steps are dropped.
   void Poll(Tick k) {
+    const dds::Expectation cmd_expect{vehicle, k, k + 2};  // lockstep: commands answer step k
     while (commands->Take(&cmd_buf, 64) > 0) {
       for (const quadsmc_msg_Command& m : cmd_buf) {
+        if (m.tick < k) continue;  // a late answer to a step already integrated
         Command c;
-        if (!dds::Decode(m, &c, &why)) throw std::runtime_error("invalid Command: " + why);
+        const std::string why = dds::ValidateCommand(m, cmd_expect, variants, &c);
+        if (!why.empty()) {
+          Reject(why);
+          // Held in place of a valid one (see the main loop) when it is the active's.
+          if (m.vehicle_id == vehicle && m.tick <= k + 2) invalid[m.tick][m.variant] = why;
+          continue;
+        }
         Tick& last = last_command_tick[m.variant];
         last = std::max(last, c.tick);
-        if (c.tick >= k) cmd[c.tick][m.variant] = c;
+        cmd[c.tick][m.variant] = c;
       }
     }
+    const dds::Expectation dist_expect{vehicle, k, k + window + 1};
     while (disturbances->Take(&dist_buf, 64) > 0) {
       for (const quadsmc_msg_Disturbance& m : dist_buf) {
+        if (m.tick < k) continue;
         DisturbanceSample d;
-        if (!dds::Decode(m, &d, &why)) throw std::runtime_error("invalid Disturbance: " + why);
-        if (d.tick >= k) dist.emplace(d.tick, d);
+        const std::string why = dds::ValidateDisturbance(m, dist_expect, &d);
+        if (!why.empty()) {
+          Reject(why);
+          continue;
+        }
+        dist.emplace(d.tick, d);
       }
     }
   }
+  // Variants that answered step k, with a valid or an invalid command.
   std::map<std::int32_t, bool> Have(Tick k) const {
     std::map<std::int32_t, bool> have;
     const auto it = cmd.find(k);
     if (it != cmd.end()) {
       for (const auto& [variant, c] : it->second) have[variant] = true;
+    }
+    const auto bad = invalid.find(k);
+    if (bad != invalid.end()) {
+      for (const auto& [variant, why] : bad->second) have[variant] = true;
     }
     return have;
   }
@@ -126,7 +159,8 @@ int main(int argc, char** argv) {
       throw std::runtime_error(std::string(e.what()) + "; seen:" + node::DescribePeers(&bus));
     }
 
-    Inputs in{&commands, &disturbances, {}, {}, {}, {}, {}, {}};
+    Inputs in{&commands, &disturbances, bus.vehicle, lineup.variants, sc.dds.window};
+    std::int32_t invalid_in_a_row = 0;
     dds::WaitSet ws;
     ws.AttachReadCondition(commands);
     ws.AttachReadCondition(disturbances);
@@ -227,8 +261,24 @@ int main(int argc, char** argv) {
         in.Poll(k);
       }
       if (failover) announce(*failover, "failover");
-      if (chosen) {
-        applied = in.cmd[k][*chosen];
+      const auto cmd_k = in.cmd.find(k);
+      if (chosen && (cmd_k == in.cmd.end() || cmd_k->second.count(*chosen) == 0)) {
+        // The chosen variant's Command(k) was invalid: hold the last valid command, at most
+        // invalid_hold_steps in a row, then stop naming the sender.
+        const std::string why = in.invalid[k][*chosen];
+        if (++invalid_in_a_row > sc.dds.invalid_hold_steps) {
+          const auto kind = controller::VariantFromId(*chosen);
+          const std::string msg_text =
+              "controller " + std::string(kind ? controller::VariantName(*kind) : "?") + " sent " +
+              std::to_string(invalid_in_a_row) + " invalid commands in a row (held the last valid "
+              "one " + std::to_string(sc.dds.invalid_hold_steps) + " steps); last: " + why;
+          bus.PublishStatus(node::kFailed, k, msg_text);
+          throw std::runtime_error(msg_text);
+        }
+        applied_variant = -1;
+      } else if (chosen) {
+        invalid_in_a_row = 0;
+        applied = cmd_k->second[*chosen];
         applied_variant = *chosen;
         if (*chosen == arbiter.active()) active_last_seen = run_clock.seconds();
       } else {
@@ -238,10 +288,12 @@ int main(int argc, char** argv) {
       const auto d = in.dist.find(k);
       if (d != in.dist.end()) held_dist = d->second; else ++misses;
       in.cmd.erase(in.cmd.begin(), in.cmd.upper_bound(k));
+      in.invalid.erase(in.invalid.begin(), in.invalid.upper_bound(k));
       in.dist.erase(in.dist.begin(), in.dist.upper_bound(k));
       model.Step({applied, held_dist}, sc.dt(), &ps);
       if ((k + 1) % node::kProgressEvery == 0 || heartbeat.seconds() > 0.25) {
         heartbeat.Reset();
+        bus.set_rejected(in.rejected);
         bus.PublishStatus(node::kRunning, k + 1, "", -1, -1, -1, misses,
                           static_cast<double>(k + 1) / run_clock.seconds());
       }

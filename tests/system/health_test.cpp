@@ -731,6 +731,54 @@ TEST(HealthAssess, MissingRoleAndFrozenDisturbance) {
   EXPECT_NE(r.vehicles[0].stall.find("disturbance pid 12"), std::string::npos) << r.vehicles[0].stall;
 }
 
+TEST(HealthAssess, ClockSkewAndQosMismatchAreFindings) {
+  using namespace quadsmc::app::health;
+  Synthetic x;
+  for (int role = 0; role < 5; ++role) {
+    auto& p = x.Add(role, 10 + role, 0.05, role == 1 || role == 2 ? 6000 : 5000, role == 3 ? "far" : "remote");
+    // Two live samples from each host: "far" is received 80 ms after its source stamp.
+    const std::int64_t lag = role == 3 ? 80'000'000 : 200'000;
+    p.history.clear();
+    for (int i = 0; i < 2; ++i) {
+      const std::int64_t src = x.now - 500'000'000 + i * 250'000'000;
+      p.history.push_back({src, src + lag, 5000, 5.0, 0, 2});
+    }
+    p.samples = 3;
+    p.last_src_ns = p.history.back().src_ns;
+    p.participant = quadsmc::dds::Guid{};
+    p.participant->v[0] = static_cast<std::uint8_t>(role + 1);
+  }
+  // The plant's PlantState writer is volatile; a reader of the controller requests durability.
+  quadsmc::dds::EndpointInfo w;
+  w.writer = true;
+  w.topic = "quadsmc_PlantState";
+  w.type = "quadsmc::msg::PlantState";
+  w.qos = QosView::Defaults(true);
+  w.participant.v[0] = 1;
+  w.guid.v[0] = 1;
+  w.guid.v[15] = 2;
+  quadsmc::dds::EndpointInfo r = w;
+  r.writer = false;
+  r.qos = QosView::Defaults(false);
+  r.qos.durability = QosView::Durability::kTransientLocal;
+  r.participant.v[0] = 4;
+  r.guid.v[0] = 4;
+  x.s.writers[w.guid] = w;
+  x.s.readers[r.guid] = r;
+  const Report rep = Assess(x.s, true);
+  bool skew = false, qos = false;
+  for (const Finding& f : rep.findings) {
+    if (f.area == "clock" && f.level == Level::kWarn && f.what.find("far") != std::string::npos) skew = true;
+    if (f.area == "qos" && f.level == Level::kError && f.what.find("DURABILITY") != std::string::npos &&
+        f.what.find("controller pid 13") != std::string::npos && f.what.find("plant pid 10") != std::string::npos) {
+      qos = true;
+    }
+  }
+  EXPECT_TRUE(skew);
+  EXPECT_TRUE(qos);  // between two roles: the simulation itself is broken
+  EXPECT_NEAR(rep.clock_offset_s.at("far"), 0.08, 1e-9);
+}
+
 TEST(HealthAssess, HealthyRemoteRunIsOk) {
   using namespace quadsmc::app::health;
   Synthetic x;

@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <algorithm>
 #include <cstdlib>
 #include <fcntl.h>
 #include <fstream>
@@ -248,6 +249,63 @@ TEST(Launch, SecuredRunIsByteIdenticalToTheUnsecuredOne) {
   KillOnExit guard_p{p.pid};
   ASSERT_EQ(Wait(p, 120), 0) << Slurp(p.log);
   EXPECT_TRUE(Slurp(plain + "/telemetry.csv") == Slurp(sec + "/telemetry.csv"));
+}
+
+/// Fault behaviour of each role under kill -9 (docs/faults.md): the run stops with exit 3 naming
+/// the role, nothing is left behind, telemetry.csv holds complete rows only, and summary.json
+/// says the run was cut short.
+class KilledRole : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(KilledRole, StopsTheRunNamingItAndLosesNoLoggedRow) {
+  const std::string role = GetParam();
+  const std::string out = Tmp("kill_" + role);
+  const Proc p = Launch(out, {"variants.standbys=[]"});
+  KillOnExit guard_p{p.pid};
+  ASSERT_TRUE(WaitRunning(p.log, 30)) << Slurp(p.log);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const pid_t victim = PidOf(p.log, role);
+  ASSERT_GT(victim, 0);
+  const std::vector<pid_t> pids = AllPids(p.log);
+  ASSERT_EQ(::kill(victim, SIGKILL), 0);
+  const int rc = Wait(p, 15);
+  const std::string log = Slurp(p.log);
+  EXPECT_EQ(rc, 3) << log;
+  EXPECT_NE(log.find("error: quadsmc-" + role), std::string::npos) << log;
+  for (pid_t pid : pids) EXPECT_FALSE(Alive(pid)) << "orphan " << pid;
+  // Every row is complete: the header's column count, consecutive steps from 0.
+  std::ifstream csv(out + "/telemetry.csv");
+  std::string header;
+  std::getline(csv, header);
+  const auto cols = std::count(header.begin(), header.end(), ',');
+  long long rows = 0;
+  for (std::string line; std::getline(csv, line); ++rows) {
+    ASSERT_EQ(std::count(line.begin(), line.end(), ','), cols) << "row " << rows << ": " << line;
+    ASSERT_EQ(std::stoll(line.substr(0, line.find(','))), rows);
+  }
+  EXPECT_GT(rows, 100);
+  const std::string summary = Slurp(out + "/summary.json");
+  EXPECT_NE(summary.find("\"cut_short\": true"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"rows_logged\": " + std::to_string(rows)), std::string::npos) << summary;
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryRole, KilledRole,
+                         ::testing::Values("plant", "guidance", "disturbance", "monitor"));
+
+TEST(Launch, InvalidCommandsAreHeldThenTheRunStopsNamingTheSender) {
+  // A lateral force without the terminal guard drives u1 past 1e6 m/s^2 (E11): the plant rejects
+  // those commands, holds the last valid one 10 steps, then stops naming the controller.
+  const std::string out = Tmp("invalid");
+  const Proc p = Launch(out, {"variants.standbys=[]", "controller.terminal.enabled=false",
+                              "disturbance.wind_y=[{amplitude: 0.05, frequency_hz: 0, phase: 1.5707963267948966}]"});
+  KillOnExit guard_p{p.pid};
+  EXPECT_EQ(Wait(p, 60), 3);
+  const std::string log = Slurp(p.log);
+  EXPECT_NE(log.find("rejected Command("), std::string::npos) << log;
+  EXPECT_NE(log.find("controller amsmc-ssosm sent 11 invalid commands in a row"), std::string::npos)
+      << log;
+  // The held steps never integrated the invalid values: the state stayed finite.
+  EXPECT_EQ(Slurp(out + "/telemetry.csv").find("inf"), std::string::npos);
+  EXPECT_NE(Slurp(out + "/summary.json").find("\"cut_short\": true"), std::string::npos);
 }
 
 TEST(Launch, BadConfigStartsNothing) {

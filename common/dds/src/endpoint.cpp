@@ -40,6 +40,8 @@ QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Telemetry)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Status)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapRequest)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapResult)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentRequest)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentReport)
 #undef QUADSMC_DDS_DESCRIPTOR
 
 namespace {

@@ -2,6 +2,7 @@
 
 #include <dds/dds.h>
 
+#include <stdexcept>
 #include <string>
 
 namespace quadsmc::dds {
@@ -61,6 +62,38 @@ std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& opt
          "</Verbosity><OutputFile>stderr</OutputFile></Tracing>";
   xml += "</Domain></CycloneDDS>";
   return xml;
+}
+
+std::string UnicastConfigXml(const UnicastOptions& o) {
+  if (o.interface_name.empty() && o.interface_address.empty()) {
+    throw std::invalid_argument("UnicastConfigXml: no interface name or address");
+  }
+  if (o.peers.empty()) throw std::invalid_argument("UnicastConfigXml: no peers");
+  std::string xml;
+  xml += "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain id=\"any\">";
+  xml += "<General><Interfaces><NetworkInterface ";
+  xml += o.interface_name.empty() ? "address=\"" + XmlEscape(o.interface_address) + "\""
+                                  : "name=\"" + XmlEscape(o.interface_name) + "\"";
+  xml += "/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
+  xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex>";
+  xml += "<MaxAutoParticipantIndex>" + std::to_string(o.max_auto_participant_index) +
+         "</MaxAutoParticipantIndex><Peers>";
+  for (const std::string& p : o.peers) xml += "<Peer Address=\"" + XmlEscape(p) + "\"/>";
+  xml += "</Peers><Tag>" + XmlEscape(o.tag) + "</Tag>";
+  xml += "<LeaseDuration>" + std::to_string(o.lease.count()) + " ms</LeaseDuration></Discovery>";
+  if (o.fast_repair) {
+    xml += "<Internal><NackDelay>2 ms</NackDelay><HeartbeatInterval min=\"1 ms\" "
+           "minsched=\"5 ms\" max=\"100 ms\">10 ms</HeartbeatInterval></Internal>";
+  }
+  xml += "<Tracing><Verbosity>" + XmlEscape(o.verbosity) +
+         "</Verbosity><OutputFile>stderr</OutputFile></Tracing>";
+  xml += "</Domain></CycloneDDS>";
+  return xml;
+}
+
+ParticipantPorts PortsOf(int domain, int index) {
+  const int base = 7400 + 250 * domain;
+  return {base + 10 + 2 * index, base + 11 + 2 * index};
 }
 
 Participant::Participant(std::uint32_t domain_id, const std::string& config_xml, const Qos& qos)

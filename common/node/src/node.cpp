@@ -90,6 +90,7 @@ void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Ti
   s.misses = misses;
   s.wall_rate_hz = rate_hz;
   s.variant = variant_;
+  s.rejected = rejected_;
   s.active = active_ ? 1 : 0;
   s.uptime_s = uptime_.seconds();
   s.t = tick >= 0 ? sc.TimeOf(tick) : 0.0;
@@ -155,9 +156,19 @@ int Main(int argc, char** argv, Role role, const char* description,
   NodeArgs a;
   app.add_option("config", a.config, "scenario YAML (the same file for every role)")->required();
   app.add_option("--set", a.sets, "override a config value: key.path=value (repeatable)");
-  app.add_option("--tag", a.tag,
+  CLI::Option* tag_opt = app.add_option("--tag", a.tag,
                  "discovery tag: an isolated loopback-only domain (as quadsmc launch does); "
                  "without it CYCLONEDDS_URI configures DDS");
+  // Multi-host runs (docs/multihost.md): the Cyclone XML `quadsmc launch --print-dds-config
+  // HOST` prints; quadsmc agent passes it. Same as CYCLONEDDS_URI=file://FILE.
+  app.add_option("--dds-config", "Cyclone DDS XML file for this host (excludes --tag)")
+      ->check(CLI::ExistingFile)
+      ->excludes(tag_opt)
+      ->each([](const std::string& file) {
+        char* abs = ::realpath(file.c_str(), nullptr);  // CLI::ExistingFile checked it exists
+        ::setenv("CYCLONEDDS_URI", ("file://" + std::string(abs ? abs : file.c_str())).c_str(), 1);
+        std::free(abs);
+      });
   if (role == kMonitor) app.add_option("--out", a.out, "output directory")->required();
   std::string variant_name = "amsmc-ssosm";
   if (role == kController) {

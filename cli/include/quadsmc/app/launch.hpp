@@ -11,6 +11,8 @@ struct LaunchArgs {
   std::vector<std::string> sets;
   std::string tag;            // discovery tag; empty: a fresh one per launch
   bool progress{true};
+  std::string host;              // multi-host: this machine's hosts[].name ("" = by address)
+  std::string print_dds_config;  // multi-host: print this host's Cyclone XML and exit
 };
 
 /// Starts plant, guidance, disturbance, controller and monitor; returns the monitor's exit code

@@ -72,6 +72,7 @@ struct DdsBlock {
   double watchdog_s{2.0};          // lockstep: wall seconds without progress before a named error
   double discovery_timeout_s{15.0};  // wall seconds to wait for every role to match
   double failover_timeout_s{0.1};    // wait for the active controller before a standby takes over
+  std::int32_t invalid_hold_steps{10};  // plant: hold the last valid command this many steps
   template <class A>
   void Visit(A& a) {
     a("domain", domain);
@@ -79,6 +80,7 @@ struct DdsBlock {
     a("watchdog_s", watchdog_s);
     a("discovery_timeout_s", discovery_timeout_s);
     a("failover_timeout_s", failover_timeout_s);
+    a("invalid_hold_steps", invalid_hold_steps);
   }
 };
 
@@ -132,6 +134,48 @@ struct SecurityBlock {
   }
 };
 
+/// One machine of a multi-host run (docs/multihost.md).
+struct HostEntry {
+  std::string name;       // used by `placement` and `quadsmc agent --host NAME`
+  std::string address;    // IPv4 address the other hosts reach it at (unicast discovery peer)
+  std::string interface;  // network interface DDS uses on that host; "" = the one with `address`
+  template <class A>
+  void Visit(A& a) {
+    a("name", name);
+    a("address", address);
+    a("interface", interface);
+  }
+};
+
+/// Where a hot controller variant runs.
+struct ControllerPlacement {
+  std::string variant;  // one of Scenario::HotVariants()
+  std::string host;     // a hosts[].name
+  template <class A>
+  void Visit(A& a) {
+    a("variant", variant);
+    a("host", host);
+  }
+};
+
+/// Which host runs which process. With `hosts: []` every field must be empty ("" / []): the
+/// local launcher runs everything on this machine.
+struct PlacementBlock {
+  std::string plant;
+  std::string guidance;
+  std::string disturbance;
+  std::string monitor;
+  std::vector<ControllerPlacement> controllers;  // every hot variant exactly once
+  template <class A>
+  void Visit(A& a) {
+    a("plant", plant);
+    a("guidance", guidance);
+    a("disturbance", disturbance);
+    a("monitor", monitor);
+    a("controllers", controllers);
+  }
+};
+
 struct Scenario {
   std::string source;        // file path
   std::string config_hash;   // FNV-1a 64 of the effective YAML (after --set), hex
@@ -146,6 +190,8 @@ struct Scenario {
   VariantsBlock variants;
   DdsBlock dds;
   SecurityBlock security;
+  std::vector<HostEntry> hosts;  // empty: single machine (the local launcher)
+  PlacementBlock placement;
 
   [[nodiscard]] double dt() const { return static_cast<double>(scenario.tick_ns) * 1e-9; }
   [[nodiscard]] Tick last_tick() const;  // steps 0..last_tick are logged
@@ -154,6 +200,8 @@ struct Scenario {
   [[nodiscard]] PlantState InitialPlantState() const;
   /// initial, the standbys, then the scheduled variants not among them (validated: no repeats).
   [[nodiscard]] std::vector<controller::VariantKind> HotVariants() const;
+  /// The host entry named `name`, nullptr if none.
+  [[nodiscard]] const HostEntry* HostNamed(const std::string& name) const;
   /// The schedule as steps, in order.
   [[nodiscard]] std::vector<SwapAt> SwapSchedule() const;
 };

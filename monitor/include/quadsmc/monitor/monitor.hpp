@@ -139,11 +139,15 @@ class TelemetryWriter {
   /// Appends one row; the `swap` column is 1 when row.variant differs from the previous row's.
   void Write(const TelemetryRow& row);
   void Flush();
+  /// Hands every row to the kernel as it is written (one write(2) per whole row), so a process
+  /// killed with SIGKILL leaves a file of complete rows (the monitor node does this).
+  void set_flush_every_row(bool on) { flush_every_row_ = on; }
   static const char* Header();
 
  private:
   std::FILE* f_{nullptr};
   std::string path_;
+  bool flush_every_row_{false};
   std::int32_t variant_prev_{0};
   bool has_prev_{false};
 };

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "quadsmc/dds/entity.hpp"
 #include "quadsmc/dds/qos.hpp"
@@ -38,6 +39,40 @@ struct LoopbackOptions {
 /// warnings to stderr. `tag` is XML-escaped.
 [[nodiscard]] std::string LoopbackConfigXml(const std::string& tag,
                                             const LoopbackOptions& options = {});
+
+/// Knobs of UnicastConfigXml: one host of a multi-host run (docs/multihost.md).
+struct UnicastOptions {
+  /// Discovery/Tag: only participants with the same tag discover each other.
+  std::string tag;
+  /// The interface DDS uses: by name when set, else by `interface_address` (one of the two).
+  std::string interface_name;
+  std::string interface_address;
+  /// Discovery/Peers: every host's address, this host's included (processes on one host
+  /// discover each other through it too). Probed on participant indices 0..max below.
+  std::vector<std::string> peers;
+  /// Discovery/MaxAutoParticipantIndex: at least the participants of the busiest host - 1.
+  int max_auto_participant_index{20};
+  /// Discovery/LeaseDuration: a silent (killed, cut off) process is dropped after this.
+  std::chrono::milliseconds lease{1500};
+  /// Internal/NackDelay 2 ms and a 10 ms HeartbeatInterval (min 1 ms): lost packets are
+  /// repaired in milliseconds instead of the defaults' 100 ms (the lockstep streams are
+  /// reliable KEEP_ALL, so every loss stalls a step until its repair).
+  bool fast_repair{true};
+  std::string verbosity{"warning"};
+};
+
+/// Cyclone DDS 0.10 XML for one host of a multi-host domain: the given interface, no
+/// multicast, ParticipantIndex auto, unicast peers, Discovery Tag, lease and repair timing as in
+/// `options`. Throws std::invalid_argument without an interface or peers.
+[[nodiscard]] std::string UnicastConfigXml(const UnicastOptions& options);
+
+/// UDP ports of participant index `index` on `domain` (the 0.10 defaults PB 7400, DG 250,
+/// PG 2, d1 10, d3 11): unicast discovery and unicast data.
+struct ParticipantPorts {
+  int discovery;
+  int data;
+};
+[[nodiscard]] ParticipantPorts PortsOf(int domain, int index);
 
 class Participant {
  public:

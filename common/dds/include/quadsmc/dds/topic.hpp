@@ -31,6 +31,8 @@ struct quadsmc_msg_Telemetry;
 struct quadsmc_msg_Status;
 struct quadsmc_msg_SwapRequest;
 struct quadsmc_msg_SwapResult;
+struct quadsmc_msg_AgentRequest;
+struct quadsmc_msg_AgentReport;
 struct dds_topic_descriptor;  // Cyclone's dds_topic_descriptor_t
 
 namespace quadsmc::dds {
@@ -56,6 +58,8 @@ QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_Telemetry, "quadsmc_Telemetry")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_Status, "quadsmc_Status")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_SwapRequest, "quadsmc_SwapRequest")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_SwapResult, "quadsmc_SwapResult")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_AgentRequest, "quadsmc_AgentRequest")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_AgentReport, "quadsmc_AgentReport")
 #undef QUADSMC_DDS_TOPIC_TRAITS
 
 /// Untyped topic; use Topic<T>.

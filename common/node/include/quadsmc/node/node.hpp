@@ -71,6 +71,8 @@ class Bus {
   const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
   /// Controllers: whether this process's commands are the applied ones (shown in Status).
   void set_active(bool active) { active_ = active; }
+  /// Invalid samples this process rejected so far (shown in Status).
+  void set_rejected(std::int64_t n) { rejected_ = n; }
   /// Wall seconds since the last Status sample of (role, pid) arrived (infinity if never).
   double AgeOf(const std::pair<std::int32_t, std::int32_t>& key) const;
   /// The latest status of a role (any pid) for this vehicle, or null.
@@ -106,6 +108,7 @@ class Bus {
   Role role_;
   std::int32_t variant_;
   bool active_{false};
+  std::int64_t rejected_{0};
   Stopwatch uptime_;
   dds::Writer<quadsmc_msg_Status> status_writer_;
   dds::Reader<quadsmc_msg_Status> status_reader_;

@@ -1,0 +1,219 @@
+// quadsmc agent: starts and stops this host's quadsmc processes for multi-host launchers
+// (docs/multihost.md; protocol: AgentRequest / AgentReport in idl/quadsmc/msg.idl).
+#include "quadsmc/app/agent.hpp"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "quadsmc/app/multihost.hpp"
+#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/dds/topic.hpp"
+#include "quadsmc/dds/waitset.hpp"
+#include "quadsmc/node/node.hpp"
+
+namespace quadsmc::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Proc {
+  std::int64_t run_id;
+  int proc;
+  std::string name;
+  pid_t pid;
+  bool alive{true};
+  Clock::time_point kill_at{Clock::time_point::max()};  // SIGKILL after a SIGTERM's grace
+};
+
+constexpr double kLauncherSilentS = 3.0;  // a run's launcher keep-alives are 4 Hz
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+}  // namespace
+
+int RunAgent(const AgentArgs& a) {
+  const Scenario sc = LoadScenario(a.config);
+  if (sc.hosts.empty()) {
+    std::fprintf(stderr, "agent: error: %s has hosts: [] (a single-machine config): use quadsmc launch\n",
+                 a.config.c_str());
+    return 2;
+  }
+  const std::string tag = a.tag.empty() ? kMultiHostTag : a.tag;
+  const std::string xml = HostDdsConfigXml(sc, a.host, tag);  // ConfigError for an unknown host
+  // The generated config, for the processes this agent starts (--dds-config FILE).
+  char path[] = "/tmp/quadsmc-agent-XXXXXX.xml";
+  const int fd = ::mkstemps(path, 4);
+  if (fd < 0) throw std::runtime_error("agent: cannot create a temporary file in /tmp");
+  {
+    const std::string text = xml + "\n";
+    if (::write(fd, text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
+      ::close(fd);
+      ::unlink(path);
+      throw std::runtime_error(std::string("agent: cannot write ") + path);
+    }
+    ::close(fd);
+  }
+  const std::string dds_file = path;
+  struct Unlink {
+    std::string p;
+    ~Unlink() { ::unlink(p.c_str()); }
+  } unlink_guard{dds_file};
+
+  const std::string bin = ExecutableDir();
+  dds::InstallSignalHandlers();
+  dds::Participant participant(static_cast<std::uint32_t>(sc.dds.domain), xml);
+  dds::Topic<quadsmc_msg_AgentRequest> req_topic(participant);
+  dds::Topic<quadsmc_msg_AgentReport> rep_topic(participant);
+  dds::Reader<quadsmc_msg_AgentRequest> requests(participant, req_topic, node::Bus::DataQos());
+  dds::Writer<quadsmc_msg_AgentReport> reports(participant, rep_topic, node::Bus::DataQos());
+  std::fprintf(stderr,
+               "agent: host %s (%s) pid %d tag %s config %s hash %s; DDS config %s; "
+               "participant indices 0..%d\n",
+               a.host.c_str(), sc.HostNamed(a.host)->address.c_str(), static_cast<int>(::getpid()),
+               tag.c_str(), a.config.c_str(), sc.config_hash.c_str(), dds_file.c_str(),
+               MaxParticipantIndexOf(sc));
+
+  std::vector<Proc> procs;
+  std::map<std::int64_t, Clock::time_point> runs;  // run -> last request seen
+  auto report = [&](std::int64_t run, int kind, int proc, int pid, int status,
+                    const std::string& detail) {
+    quadsmc_msg_AgentReport r{};
+    r.run_id = run;
+    r.kind = kind;
+    r.proc = proc;
+    r.pid = pid;
+    r.wait_status = status;
+    int running = 0;
+    for (const Proc& p : procs) running += p.alive ? 1 : 0;
+    r.running = running;
+    dds::SetText(r.host, a.host);
+    dds::SetText(r.config_hash, sc.config_hash);
+    dds::SetText(r.detail, detail);
+    try {
+      reports.Write(r);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "agent: report not sent: %s\n", e.what());
+    }
+  };
+  auto stop_run = [&](std::int64_t run, const char* why) {
+    int n = 0;
+    for (Proc& p : procs) {
+      if (p.alive && p.run_id == run && p.kill_at == Clock::time_point::max()) {
+        ::kill(p.pid, SIGTERM);
+        p.kill_at = Clock::now() + std::chrono::milliseconds(1500);
+        ++n;
+      }
+    }
+    if (n > 0) std::fprintf(stderr, "agent: stopping %d process(es) of run %llx: %s\n", n,
+                            static_cast<unsigned long long>(run), why);
+  };
+  auto start = [&](const quadsmc_msg_AgentRequest& r) {
+    const std::string exe = std::string("quadsmc-") + node::RoleName(r.role);
+    std::vector<std::string> argv = {exe, a.config, "--dds-config", dds_file};
+    std::string name = exe;
+    if (r.role == node::kController) {
+      const auto kind = controller::VariantFromId(r.variant);
+      if (!kind) {
+        report(r.run_id, 3, r.proc, -1, 0, "unknown variant id " + std::to_string(r.variant));
+        return;
+      }
+      argv.push_back("--variant");
+      argv.push_back(controller::VariantName(*kind));
+      name += std::string("[") + controller::VariantName(*kind) + "]";
+    }
+    std::istringstream sets(dds::GetText(r.sets));
+    for (std::string s; std::getline(sets, s);) {
+      if (s.empty()) continue;
+      argv.push_back("--set");
+      argv.push_back(s);
+    }
+    if (r.role == node::kMonitor) {
+      argv.push_back("--out");
+      argv.push_back(dds::GetText(r.out));
+    }
+    if (r.role < node::kPlant || r.role > node::kMonitor) {
+      report(r.run_id, 3, r.proc, -1, 0, "unknown role " + std::to_string(r.role));
+      return;
+    }
+    try {
+      const pid_t pid = SpawnChild(bin + "/" + exe, argv);
+      procs.push_back({r.run_id, r.proc, name, pid});
+      std::fprintf(stderr, "agent: started %s pid %d (run %llx)\n", name.c_str(),
+                   static_cast<int>(pid), static_cast<unsigned long long>(r.run_id));
+      report(r.run_id, 1, r.proc, static_cast<int>(pid), 0, name);
+    } catch (const std::exception& e) {
+      report(r.run_id, 3, r.proc, -1, 0, e.what());
+    }
+  };
+
+  std::vector<quadsmc_msg_AgentRequest> buf;
+  auto last_beat = Clock::now() - std::chrono::seconds(1);
+  while (!dds::ShutdownRequested()) {
+    requests.Take(&buf, 16);
+    for (const quadsmc_msg_AgentRequest& r : buf) {
+      const std::string to = dds::GetText(r.host);
+      if (to != a.host && to != "*") continue;
+      runs[r.run_id] = Clock::now();
+      if (r.kind == 1) start(r);
+      if (r.kind == 2) stop_run(r.run_id, "the launcher asked");
+    }
+    for (auto it = runs.begin(); it != runs.end();) {
+      if (Since(it->second) > kLauncherSilentS) {
+        stop_run(it->first, "its launcher is silent (keep-alive lost)");
+        it = runs.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    for (Proc& p : procs) {
+      if (!p.alive) continue;
+      int status = 0;
+      if (::waitpid(p.pid, &status, WNOHANG) == p.pid) {
+        p.alive = false;
+        std::fprintf(stderr, "agent: %s (pid %d) %s\n", p.name.c_str(), static_cast<int>(p.pid),
+                     DescribeWaitStatus(status).c_str());
+        report(p.run_id, 2, p.proc, static_cast<int>(p.pid), status, DescribeWaitStatus(status));
+      } else if (Clock::now() >= p.kill_at) {
+        ::kill(p.pid, SIGKILL);
+        p.kill_at = Clock::now() + std::chrono::hours(1);
+      }
+    }
+    procs.erase(std::remove_if(procs.begin(), procs.end(), [](const Proc& p) { return !p.alive; }),
+                procs.end());
+    if (Since(last_beat) >= 0.25) {
+      last_beat = Clock::now();
+      report(0, 0, -1, static_cast<int>(::getpid()), 0, "");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::fprintf(stderr, "agent: shutting down\n");
+  for (Proc& p : procs) ::kill(p.pid, SIGTERM);
+  const auto deadline = Clock::now() + std::chrono::milliseconds(1500);
+  for (Proc& p : procs) {
+    int status = 0;
+    while (Clock::now() < deadline && ::waitpid(p.pid, &status, WNOHANG) != p.pid) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (Clock::now() >= deadline) {
+      ::kill(p.pid, SIGKILL);
+      ::waitpid(p.pid, &status, 0);
+    }
+  }
+  return 0;
+}
+
+}  // namespace quadsmc::app

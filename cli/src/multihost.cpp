@@ -1,0 +1,541 @@
+// quadsmc launch across hosts (docs/multihost.md): generated Cyclone configuration per host and
+// the launcher side of the agent protocol (AgentRequest / AgentReport, idl/quadsmc/msg.idl).
+#include "quadsmc/app/multihost.hpp"
+
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <climits>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <random>
+#include <set>
+#include <thread>
+
+#include "quadsmc/app/lineup.hpp"
+#include "quadsmc/app/runner.hpp"
+#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/node/node.hpp"
+
+namespace quadsmc::app {
+
+int ProcessesOn(const Scenario& sc, const std::string& host) {
+  const PlacementBlock& p = sc.placement;
+  int n = 0;
+  for (const std::string* r : {&p.plant, &p.guidance, &p.disturbance, &p.monitor}) {
+    n += *r == host ? 1 : 0;
+  }
+  for (const ControllerPlacement& c : p.controllers) n += c.host == host ? 1 : 0;
+  return n;
+}
+
+int MaxParticipantIndexOf(const Scenario& sc) {
+  int busiest = 0;
+  for (const HostEntry& h : sc.hosts) busiest = std::max(busiest, ProcessesOn(sc, h.name));
+  return busiest + 1 /*agent*/ + 1 /*launcher*/ + 6 /*tools*/ + 2 /*spare*/ - 1;
+}
+
+std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const std::string& tag) {
+  const HostEntry* me = sc.HostNamed(host);
+  if (me == nullptr) {
+    std::string list;
+    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
+    throw ConfigError(sc.source + ": hosts: no host named '" + host + "' (hosts: " +
+                      (list.empty() ? "none, hosts: []" : list) + ")\n");
+  }
+  dds::UnicastOptions o;
+  o.tag = tag.empty() ? kMultiHostTag : tag;
+  o.interface_name = me->interface;
+  o.interface_address = me->address;
+  for (const HostEntry& h : sc.hosts) o.peers.push_back(h.address);
+  o.max_auto_participant_index = MaxParticipantIndexOf(sc);
+  return dds::UnicastConfigXml(o);
+}
+
+int PrintDdsConfig(const LaunchArgs& a) {
+  const Scenario sc = LoadScenario(a.config, a.sets);
+  const std::string xml = HostDdsConfigXml(sc, a.print_dds_config, a.tag);
+  const int max_index = MaxParticipantIndexOf(sc);
+  const dds::ParticipantPorts first = dds::PortsOf(sc.dds.domain, 0);
+  const dds::ParticipantPorts last = dds::PortsOf(sc.dds.domain, max_index);
+  std::string pretty;
+  for (std::size_t i = 0; i < xml.size(); ++i) {
+    pretty += xml[i];
+    if (xml[i] == '>' && i + 1 < xml.size() && xml[i + 1] == '<') pretty += '\n';
+  }
+  std::printf("<!-- quadsmc: Cyclone DDS config of host %s (%s) for %s, domain %d, tag %s.\n"
+              "     Use: quadsmc-ROLE %s --dds-config FILE, or CYCLONEDDS_URI=file://FILE.\n"
+              "     %d process(es) placed here; participant indices 0..%d on every host.\n"
+              "     Firewall: accept UDP %d-%d from the other hosts (unicast discovery\n"
+              "     7400+250*domain+10+2*index, data +11+2*index); no multicast. -->\n%s\n",
+              a.print_dds_config.c_str(), sc.HostNamed(a.print_dds_config)->address.c_str(),
+              a.config.c_str(), sc.dds.domain, a.tag.empty() ? kMultiHostTag : a.tag.c_str(),
+              a.config.c_str(), ProcessesOn(sc, a.print_dds_config), max_index, first.discovery,
+              last.data, pretty.c_str());
+  return 0;
+}
+
+std::string LocalHostName(const Scenario& sc) {
+  ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) != 0) return "";
+  std::set<std::string> local;
+  for (ifaddrs* i = list; i != nullptr; i = i->ifa_next) {
+    if (i->ifa_addr == nullptr || i->ifa_addr->sa_family != AF_INET) continue;
+    char buf[INET_ADDRSTRLEN];
+    const auto* sin = reinterpret_cast<const sockaddr_in*>(i->ifa_addr);
+    if (::inet_ntop(AF_INET, &sin->sin_addr, buf, sizeof buf) != nullptr) local.insert(buf);
+  }
+  ::freeifaddrs(list);
+  for (const HostEntry& h : sc.hosts) {
+    if (local.count(h.address) != 0) return h.name;
+  }
+  return "";
+}
+
+pid_t SpawnChild(const std::string& exe, const std::vector<std::string>& argv) {
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);
+    std::vector<char*> args;
+    for (const std::string& s : argv) args.push_back(const_cast<char*>(s.c_str()));
+    args.push_back(nullptr);
+    ::execv(exe.c_str(), args.data());
+    std::fprintf(stderr, "cannot exec %s: %s\n", exe.c_str(), std::strerror(errno));
+    ::_exit(127);
+  }
+  return pid;
+}
+
+std::string DescribeWaitStatus(int status) {
+  if (WIFEXITED(status)) return "exited with code " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) {
+    return std::string("was killed by signal ") + std::to_string(WTERMSIG(status)) + " (" +
+           strsignal(WTERMSIG(status)) + ")";
+  }
+  return "stopped";
+}
+
+std::string ExecutableDir() {
+  char buf[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) throw std::runtime_error("cannot resolve /proc/self/exe");
+  std::string p(buf, static_cast<std::size_t>(n));
+  return p.substr(0, p.rfind('/'));
+}
+
+namespace {
+
+struct RemoteProc {
+  node::Role role;
+  std::string variant;  // controllers
+  std::string host;
+  std::string name;     // quadsmc-controller[hover]
+  int pid{-1};
+  bool started{false};
+  bool alive{false};
+  bool reported{false};  // a tolerated loss (a controller with others left)
+  int status{0};
+};
+
+struct AgentSeen {
+  std::chrono::steady_clock::time_point last;
+  int pid{0};
+  std::string hash;
+  bool lost{false};
+};
+
+double Since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+constexpr double kHostLostS = 2.0;  // agent heartbeats are 4 Hz
+
+class Remote {
+ public:
+  Remote(node::Bus* bus, std::int64_t run_id)
+      : run_id_(run_id),
+        req_topic_(bus->participant),
+        rep_topic_(bus->participant),
+        req_(bus->participant, req_topic_, node::Bus::DataQos()),
+        rep_(bus->participant, rep_topic_, node::Bus::DataQos()) {}
+
+  void Send(int kind, const std::string& host, int proc = -1, const RemoteProc* p = nullptr,
+            const std::string& out = "", const std::vector<std::string>& sets = {}) {
+    quadsmc_msg_AgentRequest r{};
+    r.run_id = run_id_;
+    r.kind = kind;
+    r.proc = proc;
+    r.role = p ? p->role : -1;
+    r.variant = -1;
+    if (p != nullptr && !p->variant.empty()) {
+      r.variant = controller::VariantId(*controller::ParseVariant(p->variant));
+    }
+    dds::SetText(r.host, host);
+    dds::SetText(r.out, out);
+    std::string joined;
+    for (const std::string& s : sets) joined += s + "\n";
+    if (joined.size() >= sizeof r.sets) throw std::runtime_error("--set overrides too long for AgentRequest");
+    dds::SetText(r.sets, joined);
+    req_.Write(r);
+  }
+  std::vector<quadsmc_msg_AgentReport>& Take() {
+    buf_.clear();
+    rep_.Take(&buf_, 64);
+    return buf_;
+  }
+  const dds::Writer<quadsmc_msg_AgentRequest>& writer() const { return req_; }
+
+ private:
+  std::int64_t run_id_;
+  dds::Topic<quadsmc_msg_AgentRequest> req_topic_;
+  dds::Topic<quadsmc_msg_AgentReport> rep_topic_;
+  dds::Writer<quadsmc_msg_AgentRequest> req_;
+  dds::Reader<quadsmc_msg_AgentReport> rep_;
+  std::vector<quadsmc_msg_AgentReport> buf_;
+};
+
+}  // namespace
+
+int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
+  const std::string host = a.host.empty() ? LocalHostName(sc) : a.host;
+  if (host.empty() || sc.HostNamed(host) == nullptr) {
+    std::fprintf(stderr,
+                 "launch: error: this machine is none of the hosts of %s (no local interface "
+                 "has one of their addresses); pass --host NAME\n",
+                 a.config.c_str());
+    return 2;
+  }
+  const std::string tag = a.tag.empty() ? kMultiHostTag : a.tag;
+  const std::string base_hash = LoadScenario(a.config).config_hash;  // what the agents load
+  MakeDirs(a.out);
+  std::string out = a.out;
+  if (char* abs = ::realpath(a.out.c_str(), nullptr)) {
+    out = abs;
+    std::free(abs);
+  }
+  ::setenv("CYCLONEDDS_URI", HostDdsConfigXml(sc, host, tag).c_str(), 1);
+  dds::InstallSignalHandlers();
+  node::NodeArgs watch_args;  // no tag: CYCLONEDDS_URI above
+  node::Bus bus(sc, watch_args, node::kTool);
+  std::random_device rd;
+  const std::int64_t run_id =
+      (static_cast<std::int64_t>(::getpid()) << 32) | static_cast<std::int64_t>(rd() & 0x7fffffffu);
+  Remote remote(&bus, run_id);
+  dds::Reader<quadsmc_msg_SwapResult> swaps(bus.participant, bus.swap_result_topic(),
+                                            node::Bus::DataQos());
+
+  // The processes, in the local launcher's order: consumers first, the clock owner last.
+  std::vector<RemoteProc> procs;
+  auto add = [&](node::Role r, const std::string& variant, const std::string& on) {
+    RemoteProc p;
+    p.role = r;
+    p.variant = variant;
+    p.host = on;
+    const std::string exe = std::string("quadsmc-") + node::RoleName(r);
+    p.name = variant.empty() ? exe : exe + "[" + variant + "]";
+    procs.push_back(p);
+  };
+  add(node::kMonitor, "", sc.placement.monitor);
+  for (const std::string& v : LineupOf(sc).names) {
+    for (const ControllerPlacement& c : sc.placement.controllers) {
+      if (controller::ParseVariant(c.variant) == controller::ParseVariant(v)) {
+        add(node::kController, v, c.host);
+      }
+    }
+  }
+  add(node::kGuidance, "", sc.placement.guidance);
+  add(node::kDisturbance, "", sc.placement.disturbance);
+  add(node::kPlant, "", sc.placement.plant);
+  std::set<std::string> needed;
+  for (const RemoteProc& p : procs) needed.insert(p.host);
+
+  std::fprintf(stderr, "launch: across hosts from %s (tag %s, run %llx): waiting for the agents of",
+               host.c_str(), tag.c_str(), static_cast<unsigned long long>(run_id));
+  for (const std::string& h : needed) std::fprintf(stderr, " %s", h.c_str());
+  std::fprintf(stderr, "\n");
+
+  std::map<std::string, AgentSeen> agents;
+  auto poll_reports = [&](const std::function<void(const quadsmc_msg_AgentReport&)>& on_event) {
+    for (const quadsmc_msg_AgentReport& r : remote.Take()) {
+      const std::string h = dds::GetText(r.host);
+      if (r.kind == 0) {
+        AgentSeen& s = agents[h];
+        const bool first = s.pid == 0 || s.lost;
+        s.last = std::chrono::steady_clock::now();
+        s.pid = r.pid;
+        s.hash = dds::GetText(r.config_hash);
+        if (first && s.lost) std::fprintf(stderr, "launch: host %s is reachable again\n", h.c_str());
+        s.lost = false;
+        continue;
+      }
+      if (r.run_id == run_id && on_event) on_event(r);
+    }
+  };
+  auto stop_everything = [&](double grace_s) {
+    remote.Send(2, "*");
+    const node::Stopwatch sw;
+    node::Stopwatch resend;
+    while (sw.seconds() < grace_s) {
+      bool any = false;
+      for (const RemoteProc& p : procs) {
+        any = any || (p.alive && !agents[p.host].lost);
+      }
+      if (!any) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      poll_reports([&](const quadsmc_msg_AgentReport& r) {
+        if (r.kind == 2 && r.proc >= 0 && r.proc < static_cast<int>(procs.size())) {
+          procs[static_cast<std::size_t>(r.proc)].alive = false;
+        }
+      });
+      if (resend.seconds() > 0.5) {
+        resend.Reset();
+        remote.Send(2, "*");
+      }
+    }
+  };
+
+  // 1. Agents: every placed host's heartbeat, with the same config.
+  const node::Stopwatch wall;
+  while (true) {
+    if (dds::ShutdownRequested()) return 130;
+    poll_reports(nullptr);
+    bool all = true;
+    for (const std::string& h : needed) all = all && agents.count(h) != 0;
+    if (all) break;
+    if (wall.seconds() > sc.dds.discovery_timeout_s) {
+      std::string missing;
+      for (const std::string& h : needed) {
+        if (agents.count(h) == 0) {
+          missing += " " + h + " (" + sc.HostNamed(h)->address + ")";
+        }
+      }
+      std::fprintf(stderr,
+                   "launch: error: no agent answered within %.0f s (dds.discovery_timeout_s) on:%s; "
+                   "start `quadsmc agent --host NAME %s --tag %s` there and check that UDP %d-%d "
+                   "is open between the hosts\n",
+                   sc.dds.discovery_timeout_s, missing.c_str(), a.config.c_str(), tag.c_str(),
+                   dds::PortsOf(sc.dds.domain, 0).discovery,
+                   dds::PortsOf(sc.dds.domain, MaxParticipantIndexOf(sc)).data);
+      return 3;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (const std::string& h : needed) {
+    const AgentSeen& s = agents[h];
+    std::fprintf(stderr, "launch: agent on %s (pid %d) ready\n", h.c_str(), s.pid);
+    if (s.hash != base_hash) {
+      std::fprintf(stderr,
+                   "launch: error: the agent on %s loaded a different config (hash %s, here %s): "
+                   "every host needs the same %s\n",
+                   h.c_str(), s.hash.c_str(), base_hash.c_str(), a.config.c_str());
+      return 2;
+    }
+  }
+  if (!remote.writer().WaitForReaders(static_cast<std::uint32_t>(needed.size()),
+                                      std::chrono::seconds(5))) {
+    std::fprintf(stderr, "launch: error: the agents' request readers did not match within 5 s\n");
+    return 3;
+  }
+
+  // 2. Start every process on its host.
+  for (std::size_t i = 0; i < procs.size(); ++i) {
+    remote.Send(1, procs[i].host, static_cast<int>(i), &procs[i],
+                procs[i].role == node::kMonitor ? out : "", a.sets);
+  }
+  std::string failure;
+  auto on_event = [&](const quadsmc_msg_AgentReport& r) {
+    if (r.proc < 0 || r.proc >= static_cast<int>(procs.size())) return;
+    RemoteProc& p = procs[static_cast<std::size_t>(r.proc)];
+    if (r.kind == 1) {
+      p.pid = r.pid;
+      p.started = true;
+      p.alive = true;
+      std::fprintf(stderr, "launch: started %s on %s pid %d (tag %s)\n", p.name.c_str(),
+                   p.host.c_str(), p.pid, tag.c_str());
+    } else if (r.kind == 2) {
+      p.alive = false;
+      p.status = r.wait_status;
+    } else if (r.kind == 3) {
+      failure = p.name + " could not be started on " + p.host + ": " + dds::GetText(r.detail);
+    }
+  };
+  node::Stopwatch keepalive;
+  {
+    const node::Stopwatch sw;
+    while (true) {
+      poll_reports(on_event);
+      if (!failure.empty()) break;
+      bool all = true;
+      for (const RemoteProc& p : procs) all = all && p.started;
+      if (all) break;
+      if (dds::ShutdownRequested()) {
+        stop_everything(3.0);
+        return 130;
+      }
+      if (sw.seconds() > 10.0) {
+        failure = "no start confirmation within 10 s from:";
+        for (const RemoteProc& p : procs) {
+          if (!p.started) failure += " " + p.name + " on " + p.host;
+        }
+        break;
+      }
+      if (keepalive.seconds() > 0.25) {
+        keepalive.Reset();
+        remote.Send(0, "*");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  if (!failure.empty()) {
+    std::fprintf(stderr, "launch: error: %s\n", failure.c_str());
+    stop_everything(3.0);
+    return 3;
+  }
+
+  // 3. Run: progress, deaths, lost hosts, failovers.
+  auto unreachable = [&]() {
+    std::string s;
+    for (const auto& [h, seen] : agents) {
+      if (needed.count(h) != 0 && Since(seen.last) > 0.5) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "; host %s (%s) unreachable: agent silent for %.1f s", h.c_str(),
+                      sc.HostNamed(h) ? sc.HostNamed(h)->address.c_str() : "?", Since(seen.last));
+        s += buf;
+      }
+    }
+    return s;
+  };
+  const Tick last = sc.last_tick();
+  const node::Stopwatch run_wall;
+  node::Stopwatch progress;
+  std::vector<quadsmc_msg_SwapResult> swap_buf;
+  while (true) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (keepalive.seconds() > 0.25) {
+      keepalive.Reset();
+      remote.Send(0, "*");
+    }
+    if (dds::ShutdownRequested()) {
+      std::fprintf(stderr, "launch: interrupted; stopping every role on every host\n");
+      stop_everything(3.0);
+      return 130;
+    }
+    poll_reports(on_event);
+    swaps.Take(&swap_buf, 16);
+    for (const quadsmc_msg_SwapResult& s : swap_buf) {
+      if (s.request_id != -1 || s.ok != 1) continue;
+      const auto from = controller::VariantFromId(s.from_variant);
+      const auto to = controller::VariantFromId(s.to_variant);
+      std::fprintf(stderr, "launch: failover %s -> %s at step %lld (detection %.0f ms)\n",
+                   from ? controller::VariantName(*from) : "?", to ? controller::VariantName(*to) : "?",
+                   static_cast<long long>(s.effective_step), s.detection_s * 1e3);
+    }
+    // Lost hosts: a host of controllers only may go while another controller runs.
+    for (auto& [h, seen] : agents) {
+      if (needed.count(h) == 0 || seen.lost || Since(seen.last) < kHostLostS) continue;
+      seen.lost = true;
+      bool only_controllers = true;
+      std::string names;
+      for (const RemoteProc& p : procs) {
+        if (p.host != h || !p.alive || p.reported) continue;
+        only_controllers = only_controllers && p.role == node::kController;
+        names += " " + p.name;
+      }
+      int left = 0;
+      for (const RemoteProc& p : procs) {
+        left += (p.role == node::kController && p.alive && !p.reported && p.host != h) ? 1 : 0;
+      }
+      if (names.empty()) continue;
+      if (only_controllers && left > 0) {
+        std::fprintf(stderr,
+                     "launch: host %s (%s) lost: agent silent for %.1f s; treating%s as lost; %d "
+                     "controller(s) left on other hosts, the plant fails over\n",
+                     h.c_str(), sc.HostNamed(h)->address.c_str(), Since(seen.last), names.c_str(),
+                     left);
+        for (RemoteProc& p : procs) {
+          if (p.host == h && p.alive) p.reported = true;
+        }
+        continue;
+      }
+      const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+      std::fprintf(stderr, "launch: error: host %s (%s) lost: agent silent for %.1f s; lost with it:%s%s\n",
+                   h.c_str(), sc.HostNamed(h)->address.c_str(), Since(seen.last), names.c_str(),
+                   plant ? (" at step " + std::to_string(plant->tick)).c_str() : "");
+      stop_everything(3.0);
+      return 3;
+    }
+    for (RemoteProc& p : procs) {
+      if (p.alive || !p.started) continue;
+      if (p.role == node::kMonitor && WIFEXITED(p.status) && WEXITSTATUS(p.status) <= 1) {
+        const node::Stopwatch sw;
+        while (sw.seconds() < 3.0) {
+          bool any = false;
+          for (const RemoteProc& o : procs) any = any || (o.alive && !o.reported);
+          if (!any) break;
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+          poll_reports(on_event);
+        }
+        stop_everything(2.0);
+        if (a.progress) {
+          std::fprintf(stderr, "launch: finished in %.2f s wall (%.1f us per step)\n",
+                       run_wall.seconds(), 1e6 * run_wall.seconds() / static_cast<double>(last + 1));
+        }
+        return WEXITSTATUS(p.status);
+      }
+      if (WIFEXITED(p.status) && WEXITSTATUS(p.status) == 0) continue;
+      if (p.reported) continue;
+      if (p.role == node::kController) {
+        int left = 0;
+        for (const RemoteProc& o : procs) {
+          left += (o.role == node::kController && o.alive && !o.reported) ? 1 : 0;
+        }
+        if (left > 0) {
+          std::fprintf(stderr, "launch: %s on %s (pid %d) %s; %d controller(s) left, the plant fails over\n",
+                       p.name.c_str(), p.host.c_str(), p.pid, DescribeWaitStatus(p.status).c_str(), left);
+          p.reported = true;
+          continue;
+        }
+      }
+      const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+      const std::string where = plant ? " at step " + std::to_string(plant->tick) : "";
+      std::string reason;
+      if (plant != nullptr && plant->state == node::kFailed) {
+        reason = "; plant: " + dds::GetText(plant->detail);
+      }
+      std::fprintf(stderr, "launch: error: %s on %s (pid %d) %s%s%s%s\n", p.name.c_str(),
+                   p.host.c_str(), p.pid, DescribeWaitStatus(p.status).c_str(), where.c_str(),
+                   reason.c_str(), unreachable().c_str());
+      stop_everything(3.0);
+      return 3;
+    }
+    if (a.progress && progress.seconds() >= 1.0) {
+      progress.Reset();
+      const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
+      if (p != nullptr && p->state >= node::kRunning) {
+        std::fprintf(stderr, "launch: step %lld/%lld (%.0f%%), %.0f steps/s\n",
+                     static_cast<long long>(p->tick), static_cast<long long>(last),
+                     100.0 * static_cast<double>(p->tick) / static_cast<double>(last),
+                     p->wall_rate_hz);
+      } else {
+        std::fprintf(stderr, "launch: waiting for discovery (%.0f s)\n", run_wall.seconds());
+      }
+    }
+  }
+}
+
+}  // namespace quadsmc::app
