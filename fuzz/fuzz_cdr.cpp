@@ -3,7 +3,8 @@
 // dds.md 4.1): dds_stream_normalize_data (what the receive path applies to untrusted data), then
 // dds_istream_init + dds_stream_read into a sample, then our Decode oracle (wire_check.hpp).
 //
-// Input layout: byte 0 selects the topic (mod 6, msg.idl order); then the serialized payload as
+// Input layout: byte 0 selects the topic (mod 6, msg.idl order) and the validators' receiver
+// context ((byte 0 / 6) mod 4, wire_check.hpp); then the serialized payload as
 // it travels in an RTPS DATA submessage: a 4-byte encapsulation header (identifier big-endian:
 // 0x0000 CDR_BE, 0x0001 CDR_LE, 0x0006 CDR2_BE, 0x0007 CDR2_LE; 2 option bytes) and the body.
 // Other identifiers are rejected as Cyclone's serdata would. The body is copied to an 8-byte
@@ -114,6 +115,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   dds_istream_fini(&is);
 
   quadsmc::fuzz::CheckSample(kTarget, type, sample.data());
+  quadsmc::fuzz::CheckValidators(kTarget, type, sample.data(), data[0] / quadsmc::fuzz::kWireTypes);
 
   // Round trip through Cyclone's writer side (native byte order).
   dds_ostream_t os;

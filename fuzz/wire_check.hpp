@@ -10,15 +10,21 @@
 //     depend on whether a reason was asked for.
 // Status has no Decode (nodes read it field by field): its text fields go through GetText /
 // SetText, which must stay within the field and round-trip.
+// The receivers' validators (validate.hpp) must accept exactly when the vehicle matches, the
+// tick is inside [min_tick, max_tick], the variant is a running one (Command, Telemetry), Decode
+// accepts and (Command) every value is within its bound; on accept they return Decode's value.
 // Any violation aborts (a finding).
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "quadsmc/dds/codec.hpp"
+#include "quadsmc/dds/validate.hpp"
 
 namespace quadsmc::fuzz {
 
@@ -207,6 +213,140 @@ inline void CheckStatus(const char* target, const quadsmc_msg_Status& in) {
   CheckText(target, "version", in.version);
   CheckText(target, "config_hash", in.config_hash);
   CheckText(target, "detail", in.detail);
+}
+
+/// The receiver's expectation and running variants for a sample, chosen by `mode` (0..3): the
+/// sample's own vehicle/tick/variant (only the values decide), a window around the tick (edges of
+/// the int64 range included), another vehicle, or no running variant.
+struct Context {
+  quadsmc::dds::Expectation e;
+  std::vector<std::int32_t> variants;
+};
+
+inline Context MakeContext(int mode, std::int32_t vehicle, std::int64_t tick, std::int32_t variant) {
+  Context c;
+  c.e.vehicle_id = vehicle;
+  c.e.min_tick = tick;
+  c.e.max_tick = tick;
+  c.variants = {variant};
+  switch (mode & 3) {
+    case 1:
+      c.e.min_tick = tick > INT64_MIN + 5 ? tick - 5 : INT64_MIN;
+      c.e.max_tick = tick < INT64_MAX - 1 ? tick + 1 : INT64_MAX;
+      c.variants = {static_cast<std::int32_t>(static_cast<std::uint32_t>(variant) - 1u), variant, 7};
+      break;
+    case 2:
+      c.e.vehicle_id = vehicle ^ 1;
+      break;
+    case 3:
+      c.variants.clear();
+      c.e.min_tick = tick < INT64_MAX ? tick + 1 : tick;  // stale unless at the int64 edge
+      c.e.max_tick = INT64_MAX;
+      break;
+    default:
+      break;
+  }
+  return c;
+}
+
+inline bool InWindow(const Context& c, std::int32_t vehicle, std::int64_t tick) {
+  return vehicle == c.e.vehicle_id && tick >= c.e.min_tick && tick <= c.e.max_tick;
+}
+
+inline bool Running(const Context& c, std::int32_t variant) {
+  for (const std::int32_t v : c.variants) {
+    if (v == variant) return true;
+  }
+  return false;
+}
+
+inline void Verdict(const char* target, const char* name, const std::string& reason, bool expect) {
+  if (reason.empty() != expect) {
+    Finding(target, std::string("Validate") + name + ": " + (reason.empty() ? "accepted" : "rejected") +
+                        " a sample the oracle " + (expect ? "accepts" : "rejects") + " ('" +
+                        reason + "')");
+  }
+  if (!reason.empty() && reason.rfind(std::string(name) + "(", 0) != 0) {
+    Finding(target, std::string("Validate") + name + ": reason does not name the sample: '" +
+                        reason + "'");
+  }
+}
+
+// Value types made of 8-byte fields only (no padding).
+template <class V>
+bool SameValue(const V& a, const V& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+inline void CheckValidators(const char* target, int type, const void* sample, int mode) {
+  namespace d = quadsmc::dds;
+  switch (type) {
+    case 0: {
+      const auto& m = *static_cast<const quadsmc_msg_PlantState*>(sample);
+      const Context c = MakeContext(mode, m.vehicle_id, m.tick, 0);
+      PlantState want, got;
+      const bool ok = d::Decode(m, &want);
+      const std::string r = d::ValidatePlantState(m, c.e, &got);
+      Verdict(target, "PlantState", r, ok && InWindow(c, m.vehicle_id, m.tick));
+      if (r.empty() && !SameValue(want, got)) Finding(target, "ValidatePlantState: value differs");
+      break;
+    }
+    case 1: {
+      const auto& m = *static_cast<const quadsmc_msg_Reference*>(sample);
+      const Context c = MakeContext(mode, m.vehicle_id, m.tick, 0);
+      Reference want, got;
+      const bool ok = d::Decode(m, &want);
+      const std::string r = d::ValidateReference(m, c.e, &got);
+      Verdict(target, "Reference", r, ok && InWindow(c, m.vehicle_id, m.tick));
+      if (r.empty() && !SameValue(want, got)) Finding(target, "ValidateReference: value differs");
+      break;
+    }
+    case 2: {
+      const auto& m = *static_cast<const quadsmc_msg_Disturbance*>(sample);
+      const Context c = MakeContext(mode, m.vehicle_id, m.tick, 0);
+      DisturbanceSample want, got;
+      const bool ok = d::Decode(m, &want);
+      const std::string r = d::ValidateDisturbance(m, c.e, &got);
+      Verdict(target, "Disturbance", r, ok && InWindow(c, m.vehicle_id, m.tick));
+      if (r.empty() && !SameValue(want, got)) Finding(target, "ValidateDisturbance: value differs");
+      break;
+    }
+    case 3: {
+      const auto& m = *static_cast<const quadsmc_msg_Command*>(sample);
+      const Context c = MakeContext(mode, m.vehicle_id, m.tick, m.variant);
+      Command want, got;
+      const bool ok = d::Decode(m, &want);
+      const bool bounded = ok && std::fabs(want.forward_accel) <= d::kMaxForwardAccel &&
+                           std::fabs(want.yaw_rate) <= d::kMaxYawRate &&
+                           std::fabs(want.tau1) <= d::kMaxThrust &&
+                           std::fabs(want.tau3) <= d::kMaxMoment &&
+                           std::fabs(want.tau4) <= d::kMaxMoment;
+      const std::string r = d::ValidateCommand(m, c.e, c.variants, &got);
+      Verdict(target, "Command", r,
+              bounded && InWindow(c, m.vehicle_id, m.tick) && Running(c, m.variant));
+      if (r.empty() && !SameValue(want, got)) Finding(target, "ValidateCommand: value differs");
+      break;
+    }
+    case 4: {
+      const auto& m = *static_cast<const quadsmc_msg_Telemetry*>(sample);
+      const Context c = MakeContext(mode, m.vehicle_id, m.tick, m.variant);
+      SlidingTelemetry ws, gs;
+      Command wc, gc;
+      const bool ok = d::Decode(m, &ws, &wc);
+      const std::string r = d::ValidateTelemetry(m, c.e, c.variants, &gs, &gc);
+      Verdict(target, "Telemetry", r, ok && InWindow(c, m.vehicle_id, m.tick) && Running(c, m.variant));
+      if (r.empty()) {
+        bool same = ws.tick == gs.tick && ws.phase == gs.phase && SameValue(wc, gc);
+#define X(f) same = same && SameBits(ws.f, gs.f);
+        QUADSMC_FUZZ_SURFACES(X)
+#undef X
+        if (!same) Finding(target, "ValidateTelemetry: value differs");
+      }
+      break;
+    }
+    default:
+      break;  // Status has no validator
+  }
 }
 
 /// Number of wire types and the per-index dispatch (index order = msg.idl order).

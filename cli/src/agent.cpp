@@ -205,10 +205,11 @@ int RunAgent(const AgentArgs& a) {
   const auto deadline = Clock::now() + std::chrono::milliseconds(1500);
   for (Proc& p : procs) {
     int status = 0;
-    while (Clock::now() < deadline && ::waitpid(p.pid, &status, WNOHANG) != p.pid) {
+    bool reaped = false;
+    while (!(reaped = ::waitpid(p.pid, &status, WNOHANG) == p.pid) && Clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    if (Clock::now() >= deadline) {
+    if (!reaped) {
       ::kill(p.pid, SIGKILL);
       ::waitpid(p.pid, &status, 0);
     }

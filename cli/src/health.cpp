@@ -117,7 +117,8 @@ std::string VehicleLine(const VehicleReport& v) {
   }
   if (v.rtf >= 0) line += "  RTF " + Fmt("%.3g", v.rtf) + " (" + Fmt("%.0f", v.rate_hz) + " steps/s)";
   if (v.active_pid >= 0) {
-    line += "  controller variant " + std::to_string(v.active_variant) + " (pid " + std::to_string(v.active_pid) + ")";
+    line += "  controller" + (v.active_variant >= 0 ? " variant " + std::to_string(v.active_variant) : std::string()) +
+            " (pid " + std::to_string(v.active_pid) + ")";
   } else {
     line += "  no active controller";
   }
@@ -368,7 +369,7 @@ int HealthMain(int argc, char** argv) {
     app.add_flag("--full", full, "listen to the data topics all the time (costs the writers one send per sample)");
     app.add_option("--slice", slice,
                    "listen to the data topics at most this long per refresh [s] (default 0.1; shorter "
-                   "when the step rate is high: about 500 samples are enough)")
+                   "when the step rate is high: about 250 samples are enough)")
         ->check(CLI::Range(0.01, 60.0));
   } else if (verb == "echo") {
     app.description("Prints the samples of a topic: PlantState, Reference, Disturbance, Command, Telemetry or "

@@ -239,6 +239,11 @@ Stall AnalyzeStall(const Ctx& c, std::int32_t vehicle, const ProcessTrack& plant
   if (controller != nullptr && controller->tick + 1 > st.step) st.step = controller->tick + 1;
   const std::string k = std::to_string(st.step);
   auto frozen = [](const ProcessReport* r) { return r != nullptr && IsBad(r->level); };
+  // "process stopped (SIGSTOP or ...)" -> "process stopped".
+  auto brief = [](const ProcessReport* r) {
+    const std::string& why = r->reasons.front();
+    return why.substr(0, why.find(" ("));
+  };
   auto name = [&](const ProcessReport* r) {
     return r->role + " pid " + std::to_string(std::get<2>(r->key));
   };
@@ -246,20 +251,17 @@ Stall AnalyzeStall(const Ctx& c, std::int32_t vehicle, const ProcessTrack& plant
     st.culprit = "the controller: no controller process visible (nothing computes Command(" + k +
                  "); a stopped or dead process answers no discovery)";
   } else if (frozen(controller)) {
-    st.culprit = name(controller) + ", which does not run (" + controller->reasons.front() +
-                 "): the plant waits for Command(" + k + ")";
+    st.culprit = name(controller) + " (" + brief(controller) + "): the plant waits for Command(" + k + ")";
     st.culprit_key = controller->key;
   } else if (disturbance == nullptr) {
     st.culprit = "the disturbance injector: no disturbance process visible (no Disturbance(" + k + "))";
   } else if (frozen(disturbance)) {
-    st.culprit = name(disturbance) + ", which does not run (" + disturbance->reasons.front() +
-                 "): the plant waits for Disturbance(" + k + ")";
+    st.culprit = name(disturbance) + " (" + brief(disturbance) + "): the plant waits for Disturbance(" + k + ")";
     st.culprit_key = disturbance->key;
   } else if (guidance == nullptr) {
     st.culprit = "guidance: no guidance process visible (the controller has no Reference(" + k + "))";
   } else if (frozen(guidance)) {
-    st.culprit = name(guidance) + ", which does not run (" + guidance->reasons.front() +
-                 "): the controller waits for Reference(" + k + ")";
+    st.culprit = name(guidance) + " (" + brief(guidance) + "): the controller waits for Reference(" + k + ")";
     st.culprit_key = guidance->key;
   } else if (controller->proc_state != 'T') {
     // Everyone heartbeats: look at what they say.

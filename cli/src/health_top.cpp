@@ -231,8 +231,8 @@ int TopMain(const CommonArgs& a, int iterations, double period_s, double slice_s
     if (with_data && !always) {
       // The data taps are on for the last slice of each period only: a best-effort reader still
       // costs its writer one send per sample, so top samples instead of listening always, and
-      // for no longer than ~500 steps take.
-      const double slice = step_rate > 0 ? std::clamp(500.0 / step_rate, 0.03, slice_s) : slice_s;
+      // for no longer than ~250 steps take.
+      const double slice = step_rate > 0 ? std::clamp(250.0 / step_rate, 0.02, slice_s) : slice_s;
       listen(end - static_cast<std::int64_t>(slice * 1e9));
       obs.SetTaps(true);
       listen(end);

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "quadsmc/app/lineup.hpp"
+#include "quadsmc/app/multihost.hpp"
 #include "quadsmc/app/runner.hpp"
 #include "quadsmc/node/node.hpp"
 
@@ -128,6 +129,7 @@ std::string FreshTag() {
 
 int Launch(const LaunchArgs& a) {
   const Scenario sc = LoadScenario(a.config, a.sets);  // bad input: nothing is started
+  if (!sc.hosts.empty()) return LaunchAcrossHosts(sc, a);  // docs/multihost.md
   MakeDirs(a.out);
   std::remove((a.out + "/summary.json").c_str());  // a stale one must not pass for this run's
   const std::string tag = a.tag.empty() ? FreshTag() : a.tag;

@@ -12,7 +12,9 @@
 #include "quadsmc/app/scenario.hpp"
 #ifdef QUADSMC_HAVE_DDS
 #include "quadsmc/app/health.hpp"
+#include "quadsmc/app/agent.hpp"
 #include "quadsmc/app/launch.hpp"
+#include "quadsmc/app/multihost.hpp"
 #include "quadsmc/app/security.hpp"
 #include "quadsmc/app/swap.hpp"
 #endif
@@ -88,9 +90,22 @@ int main(int argc, char** argv) {
   CLI::App* launch_cmd =
       app.add_subcommand("launch", "Run a scenario distributed: one OS process per role over DDS");
   launch_cmd->add_option("config", launch.config, "scenario YAML")->required();
-  launch_cmd->add_option("--out", launch.out, "output directory (written by the monitor)")->required();
+  launch_cmd->add_option("--out", launch.out, "output directory (written by the monitor)");
   launch_cmd->add_option("--set", launch.sets, "override a config value: key.path=value (repeatable)");
-  launch_cmd->add_option("--tag", launch.tag, "discovery tag (default: a fresh one per launch)");
+  launch_cmd->add_option("--tag", launch.tag, "discovery tag (default: a fresh one per launch; "
+                         "with hosts: the agents' tag, \"quadsmc\")");
+  launch_cmd->add_option("--host", launch.host, "with hosts: this machine's hosts[].name "
+                         "(default: the host whose address is local)");
+  launch_cmd->add_option("--print-dds-config", launch.print_dds_config,
+                         "with hosts: print the Cyclone DDS XML of host NAME and exit");
+  quadsmc::app::AgentArgs agent;  // docs/multihost.md
+  CLI::App* agent_cmd = app.add_subcommand(
+      "agent", "Multi-host runs: start and stop this host's processes for quadsmc launch");
+  agent_cmd->add_option("config", agent.config, "scenario YAML with hosts: (same file on every host)")
+      ->required();
+  agent_cmd->add_option("--host", agent.host, "this machine's hosts[].name")->required();
+  agent_cmd->add_option("--tag", agent.tag, "discovery tag (default \"quadsmc\")");
+  agent_cmd->footer("Runs until SIGINT/SIGTERM. Exit codes: 0 stopped, 2 bad input, 3 DDS error.");
   launch_cmd->footer("Exit codes: 0 pass, 1 verdict fails, 2 bad input, 3 a role died or stalled "
                      "(named on stderr), 130 interrupted.");
   quadsmc::app::SwapArgs swap;
@@ -122,7 +137,15 @@ int main(int argc, char** argv) {
       return RunSim(sim);
     }
 #ifdef QUADSMC_HAVE_DDS
-    if (*launch_cmd) return quadsmc::app::Launch(launch);
+    if (*launch_cmd && !launch.print_dds_config.empty()) return quadsmc::app::PrintDdsConfig(launch);
+    if (*launch_cmd) {
+      if (launch.out.empty()) {
+        std::cerr << "quadsmc launch: --out DIR is required\n";
+        return 2;
+      }
+      return quadsmc::app::Launch(launch);
+    }
+    if (*agent_cmd) return quadsmc::app::RunAgent(agent);
     if (*swap_cmd) return quadsmc::app::Swap(swap);
     if (*security.command) return quadsmc::app::RunSecurity(security);
 #endif

@@ -52,8 +52,9 @@ std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const 
   if (me == nullptr) {
     std::string list;
     for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
-    throw ConfigError(sc.source + ": hosts: no host named '" + host + "' (hosts: " +
-                      (list.empty() ? "none, hosts: []" : list) + ")\n");
+    throw ConfigError(sc.source + ": hosts: no host named '" + host + "' (" +
+                      (list.empty() ? std::string("the config has hosts: [], a single machine")
+                                    : "hosts: " + list) + ")\n");
   }
   dds::UnicastOptions o;
   o.tag = tag.empty() ? kMultiHostTag : tag;
@@ -156,6 +157,7 @@ struct AgentSeen {
   std::chrono::steady_clock::time_point last;
   int pid{0};
   std::string hash;
+  int running{0};  // processes the agent runs (of any run)
   bool lost{false};
 };
 
@@ -279,6 +281,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
         s.last = std::chrono::steady_clock::now();
         s.pid = r.pid;
         s.hash = dds::GetText(r.config_hash);
+        s.running = r.running;
         if (first && s.lost) std::fprintf(stderr, "launch: host %s is reachable again\n", h.c_str());
         s.lost = false;
         continue;
@@ -315,8 +318,23 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     if (dds::ShutdownRequested()) return 130;
     poll_reports(nullptr);
     bool all = true;
-    for (const std::string& h : needed) all = all && agents.count(h) != 0;
-    if (all) break;
+    bool idle = true;  // one run per tag: the agents' processes of an earlier run must be gone
+    for (const std::string& h : needed) {
+      all = all && agents.count(h) != 0;
+      idle = idle && (agents.count(h) == 0 || agents[h].running == 0);
+    }
+    if (all && idle) break;
+    if (all && wall.seconds() > 5.0) {
+      std::string busy;
+      for (const std::string& h : needed) {
+        if (agents[h].running > 0) busy += " " + h + " (" + std::to_string(agents[h].running) + ")";
+      }
+      std::fprintf(stderr,
+                   "launch: error: the agents still run processes of another run on:%s; one run "
+                   "per tag at a time (wait for it, or use another --tag for both agents and launch)\n",
+                   busy.c_str());
+      return 3;
+    }
     if (wall.seconds() > sc.dds.discovery_timeout_s) {
       std::string missing;
       for (const std::string& h : needed) {
@@ -492,8 +510,15 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
         }
         stop_everything(2.0);
         if (a.progress) {
-          std::fprintf(stderr, "launch: finished in %.2f s wall (%.1f us per step)\n",
-                       run_wall.seconds(), 1e6 * run_wall.seconds() / static_cast<double>(last + 1));
+          const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+          std::fprintf(stderr, "launch: finished in %.2f s wall", run_wall.seconds());
+          if (plant != nullptr) {
+            std::fprintf(stderr, "; plant: %lld steps at %.0f steps/s (%.1f us per step), %lld misses",
+                         static_cast<long long>(plant->tick + 1), plant->wall_rate_hz,
+                         plant->wall_rate_hz > 0 ? 1e6 / plant->wall_rate_hz : 0.0,
+                         static_cast<long long>(plant->misses));
+          }
+          std::fprintf(stderr, "\n");
         }
         return WEXITSTATUS(p.status);
       }

@@ -231,10 +231,19 @@ void ApplyOverride(YAML::Node* root, const std::string& text, Context* ctx) {
         return;
       }
       next.reset(cur[static_cast<std::size_t>(idx)]);
-    } else {
+    } else if (cur.IsMap() || !cur.IsDefined() || cur.IsNull()) {
       next.reset(cur[parts[i]]);
+    } else {
+      ctx->errors.push_back("--set " + text + ": " + path + ": '" + parts[i] +
+                            "' is not a mapping (cannot set a key inside a scalar)");
+      return;
     }
     cur.reset(next);
+  }
+  if (cur.IsDefined() && !cur.IsNull() && !cur.IsMap() && !cur.IsSequence()) {
+    ctx->errors.push_back("--set " + text + ": " + path + ": the parent of '" + parts.back() +
+                          "' is a scalar, not a mapping");
+    return;
   }
   if (cur.IsSequence()) {
     char* end = nullptr;
@@ -541,12 +550,20 @@ Scenario LoadScenario(const std::string& path, const std::vector<std::string>& o
     throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ":" +
                       std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
   }
-  for (const std::string& o : overrides) ApplyOverride(&root, o, &ctx);
+  try {
+    for (const std::string& o : overrides) ApplyOverride(&root, o, &ctx);
+  } catch (const YAML::Exception& e) {  // found by fuzz_scenario: never let yaml-cpp escape
+    ctx.errors.push_back("--set: " + e.msg);
+  }
   Scenario s;
   s.source = path;
   if (ctx.errors.empty()) {
     Root r{&s};
-    Decode(root, "", r, &ctx);
+    try {
+      Decode(root, "", r, &ctx);
+    } catch (const YAML::Exception& e) {
+      ctx.errors.push_back(path + ": " + e.msg);
+    }
   }
   if (ctx.errors.empty()) Validate(s, &ctx);
   if (!ctx.errors.empty()) {

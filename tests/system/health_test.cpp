@@ -499,6 +499,9 @@ TEST(Health, DoctorNamesAMismatchedQos) {
 }
 
 TEST(Health, HzMeasuresTheRealTimeRateWithinOnePercent) {
+  // Under AddressSanitizer every process runs several times slower and the plant itself cannot
+  // hold 1 kHz on 2 cores, so the 1 % bound would measure the sanitizer, not the tool.
+  if (std::getenv("ASAN_OPTIONS") != nullptr) GTEST_SKIP() << "rate accuracy is not meaningful under ASan";
   std::string why;
   const auto started = StartHealthy("hz", {"scenario.mode=realtime", "scenario.duration_s=30"}, &why);
   ASSERT_NE(started, nullptr) << why;

@@ -82,8 +82,8 @@ std::string UnicastConfigXml(const UnicastOptions& o) {
   xml += "</Peers><Tag>" + XmlEscape(o.tag) + "</Tag>";
   xml += "<LeaseDuration>" + std::to_string(o.lease.count()) + " ms</LeaseDuration></Discovery>";
   if (o.fast_repair) {
-    xml += "<Internal><NackDelay>2 ms</NackDelay><HeartbeatInterval min=\"1 ms\" "
-           "minsched=\"5 ms\" max=\"100 ms\">10 ms</HeartbeatInterval></Internal>";
+    xml += "<Internal><NackDelay>1 ms</NackDelay><HeartbeatInterval min=\"1 ms\" "
+           "minsched=\"1 ms\" max=\"100 ms\">2 ms</HeartbeatInterval></Internal>";
   }
   xml += "<Tracing><Verbosity>" + XmlEscape(o.verbosity) +
          "</Verbosity><OutputFile>stderr</OutputFile></Tracing>";

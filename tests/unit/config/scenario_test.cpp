@@ -218,5 +218,124 @@ TEST(ScenarioVariants, ParameterRangesMissingAndUnknownKeys) {
             std::string::npos);
 }
 
+// ---------------------------------------------------------------- hosts and placement
+
+constexpr const char* kThreeHosts =
+    "hosts:\n"
+    "  - {name: a, address: 10.0.0.1, interface: eth0}\n"
+    "  - {name: b, address: 10.0.0.2, interface: \"\"}\n"
+    "  - {name: c, address: 10.0.0.3, interface: wlan0}\n"
+    "placement:\n"
+    "  plant: a\n"
+    "  guidance: a\n"
+    "  disturbance: a\n"
+    "  monitor: c\n"
+    "  controllers: [{variant: amsmc-ssosm, host: b}, {variant: hover, host: c}]\n";
+
+/// paper.yaml with its hosts/placement tail replaced by `tail`.
+std::string WithHosts(const std::string& tail) {
+  std::string y = ReadPaper();
+  const std::size_t p = y.find("\nhosts: []");
+  EXPECT_NE(p, std::string::npos);
+  return y.substr(0, p + 1) + tail;
+}
+
+TEST(ScenarioHosts, PaperIsSingleMachine) {
+  const Scenario s = quadsmc::testing::Paper();
+  EXPECT_TRUE(s.hosts.empty());
+  EXPECT_EQ(s.placement.plant, "");
+  EXPECT_TRUE(s.placement.controllers.empty());
+}
+
+TEST(ScenarioHosts, ThreeHostsLoad) {
+  const Scenario s = LoadScenario(WriteTemp("hosts3.yaml", WithHosts(kThreeHosts)));
+  ASSERT_EQ(s.hosts.size(), 3u);
+  EXPECT_EQ(s.hosts[1].address, "10.0.0.2");
+  EXPECT_EQ(s.hosts[1].interface, "");
+  ASSERT_NE(s.HostNamed("c"), nullptr);
+  EXPECT_EQ(s.HostNamed("c")->interface, "wlan0");
+  EXPECT_EQ(s.HostNamed("z"), nullptr);
+  EXPECT_EQ(s.placement.monitor, "c");
+  ASSERT_EQ(s.placement.controllers.size(), 2u);
+  EXPECT_EQ(s.placement.controllers[1].host, "c");
+}
+
+TEST(ScenarioHosts, UnknownHostsDuplicatesAndColdVariantsAllReported) {
+  std::string y = WithHosts(kThreeHosts);
+  y = Replace(y, "address: 10.0.0.3", "address: 10.0.0.1");            // duplicate address
+  y = Replace(y, "  monitor: c", "  monitor: laptop");                 // unknown host
+  y = Replace(y, "{variant: hover, host: c}", "{variant: pid, host: d}");  // cold + unknown
+  const std::string path = WriteTemp("hosts_bad.yaml", y);
+  const std::string err = ErrorsOf(path);
+  EXPECT_TRUE(std::regex_search(
+      err, std::regex(":[0-9]+:[0-9]+: hosts\\.2\\.address: duplicate address 10\\.0\\.0\\.1 \\(hosts\\.0\\)")))
+      << err;
+  EXPECT_TRUE(std::regex_search(
+      err, std::regex(":[0-9]+:[0-9]+: placement\\.monitor: unknown host 'laptop' \\(hosts: a, b, c\\)")))
+      << err;
+  EXPECT_NE(err.find("placement.controllers.1.host: unknown host 'd'"), std::string::npos) << err;
+  EXPECT_NE(err.find("placement.controllers.1.variant: pid is not hot"), std::string::npos) << err;
+  EXPECT_NE(err.find("placement.controllers: hot variant hover has no host"), std::string::npos)
+      << err;
+  EXPECT_EQ(err.find("placement.plant"), std::string::npos) << err;
+}
+
+TEST(ScenarioHosts, NamesAddressesAndRepeatsAreChecked) {
+  std::string y = WithHosts(kThreeHosts);
+  y = Replace(y, "name: c,", "name: a,");
+  y = Replace(y, "address: 10.0.0.2", "address: 10.0.0.256");
+  y = Replace(y, "{variant: hover, host: c}", "{variant: amsmc-ssosm, host: a}");
+  const std::string err = ErrorsOf(WriteTemp("hosts_names.yaml", y));
+  EXPECT_NE(err.find("hosts.2.name: duplicate host name 'a' (hosts.0)"), std::string::npos) << err;
+  EXPECT_NE(err.find("hosts.1.address: an IPv4 address"), std::string::npos) << err;
+  EXPECT_NE(err.find("placement.controllers.1.variant: amsmc-ssosm is already placed "
+                     "(placement.controllers.0)"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("hot variant hover has no host"), std::string::npos) << err;
+}
+
+TEST(ScenarioHosts, ScheduledVariantsAreHotAndMayBePlaced) {
+  std::string y = WithHosts(Replace(kThreeHosts, "{variant: hover, host: c}",
+                                    "{variant: hover, host: c}, {variant: pid, host: b}"));
+  y = Replace(y, "  schedule: []", "  schedule: [{t_s: 10.0, variant: pid}]");
+  const Scenario s = LoadScenario(WriteTemp("hosts_sched.yaml", y));
+  EXPECT_EQ(s.placement.controllers.size(), 3u);
+}
+
+TEST(ScenarioHosts, PlacementWithoutHostsAndHostKeysAreStrict) {
+  const std::string err = ErrorsOf(quadsmc::testing::PaperConfig(),
+                                   {"placement.plant=a", "placement.controllers=[{variant: hover, host: a}]"});
+  EXPECT_NE(err.find("--set placement.plant=a: placement.plant: must be \"\" with hosts: []"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("placement.controllers: must be [] with hosts: []"), std::string::npos) << err;
+  const std::string err2 = ErrorsOf(WriteTemp(
+      "hosts_keys.yaml", WithHosts(Replace(kThreeHosts, "{name: a, address: 10.0.0.1, interface: eth0}",
+                                           "{name: a, address: 10.0.0.1}"))));
+  EXPECT_NE(err2.find("hosts.0.interface: missing key"), std::string::npos) << err2;
+  const std::string err3 = ErrorsOf(WriteTemp("hosts_sec.yaml", Replace(WithHosts(kThreeHosts),
+                                                                        "  dir: \"\"", "  dir: /x")));
+  EXPECT_NE(err3.find("hosts: multi-host runs do not support DDS Security yet"), std::string::npos)
+      << err3;
+}
+
+}  // namespace
+}  // namespace quadsmc::app
+
+namespace quadsmc::app {
+namespace {
+TEST(ScenarioFuzzRegression, SetIntoAScalarIsAConfigError) {
+  // fuzz/regressions/scenario/set-into-a-scalar: yaml-cpp threw through LoadScenario.
+  std::string err;
+  try {
+    LoadScenario(quadsmc::testing::PaperConfig(), {"scenario.name.x=1"});
+  } catch (const ConfigError& e) {
+    err = e.what();
+  }
+  EXPECT_NE(err.find("--set scenario.name.x=1: scenario.name.x: the parent of 'x' is a scalar"),
+            std::string::npos)
+      << err;
+}
 }  // namespace
 }  // namespace quadsmc::app

@@ -1,0 +1,472 @@
+// Multi-host runs over real network namespaces (docs/multihost.md): hosts a (plant), b (the
+// active controller), c (monitor, guidance, disturbance, the hover standby, the launcher), each
+// a namespace with a veth to a bridge in a namespace of its own, addresses 10.231.77.0/24 that
+// exist only inside those namespaces. Every traffic stays inside them. Needs root.
+// Names are unique per test process (qs<pid>-a, -b, -c, -br; veths qs<pid>a, qs<pid>ap), so
+// concurrent test runs (several build directories) never touch each other's namespaces.
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "quadsmc/dds/participant.hpp"
+
+namespace {
+
+const std::string kBin = std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc";
+const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";
+const char* const kHosts[] = {"a", "b", "c"};
+
+std::string Read(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+int Sh(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : 128;
+}
+
+std::string Out(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return out;
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+  ::pclose(p);
+  return out;
+}
+
+/// This test process's namespace prefix.
+const std::string& Prefix() {
+  static const std::string p = "qs" + std::to_string(::getpid());
+  return p;
+}
+std::string Ns(const std::string& h) { return Prefix() + "-" + h; }
+std::string Veth(const std::string& h) { return Prefix() + h; }
+
+/// Removes this process's namespaces, and those of dead test processes (a crashed run), after
+/// killing what runs in them (only ever processes such a test started).
+void CleanStale() {
+  const std::string names = Out("ip netns list 2>/dev/null | awk '{print $1}' | grep -E '^qs[0-9]+-'");
+  std::istringstream ss(names);
+  for (std::string ns; std::getline(ss, ns);) {
+    const int owner = std::stoi(ns.substr(2));
+    if (owner != ::getpid() && (::kill(owner, 0) == 0 || errno != ESRCH)) continue;  // alive
+    Sh("ip netns pids " + ns + " 2>/dev/null | xargs -r kill -9 2>/dev/null");
+    Sh("ip netns del " + ns + " 2>/dev/null");
+  }
+}
+
+/// Why the lab cannot run here, or "".
+std::string Unavailable() {
+  if (::geteuid() != 0) return "needs root (network namespaces); CI runs these as root";
+  if (Sh("ip netns list >/dev/null 2>&1") != 0) return "`ip netns` is unavailable";
+  return "";
+}
+
+pid_t SpawnLogged(const std::vector<std::string>& argv, const std::string& log) {
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);
+    if (std::freopen(log.c_str(), "w", stderr) == nullptr) ::_exit(127);
+    ::dup2(STDERR_FILENO, STDOUT_FILENO);
+    std::vector<char*> args;
+    for (const std::string& s : argv) args.push_back(const_cast<char*>(s.c_str()));
+    args.push_back(nullptr);
+    ::execvp(args[0], args.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+/// The three hosts, their agents and the config naming them. RAII: the destructor stops the
+/// agents (by pid) and deletes the namespaces.
+class Lab {
+ public:
+  explicit Lab(const std::string& extra_placement = "") {
+    CleanStale();
+    dir_ = ::testing::TempDir() + "/" + Prefix();
+    Sh("rm -rf " + dir_ + " && mkdir -p " + dir_);
+    std::string script =
+        "set -e; ip netns add " + Ns("br") + "; ip -n " + Ns("br") + " link set lo up;" +
+        "ip -n " + Ns("br") + " link add br0 type bridge; ip -n " + Ns("br") + " link set br0 up;";
+    int i = 1;
+    for (const char* h : kHosts) {
+      const std::string ns = Ns(h);
+      const std::string br = Ns("br");
+      const std::string v = Veth(h);
+      script += "ip netns add " + ns + ";ip link add " + v + " netns " + ns +
+                " type veth peer name " + v + "p netns " + br + ";" + "ip -n " + br + " link set " +
+                v + "p master br0; ip -n " + br + " link set " + v + "p up;" + "ip -n " + ns +
+                " addr add 10.231.77." + std::to_string(i++) + "/24 dev " + v + ";" + "ip -n " +
+                ns + " link set lo up; ip -n " + ns + " link set " + v + " up;";
+    }
+    ok_ = Sh(script) == 0;
+    std::string y = Read(kPaper);
+    const std::size_t p = y.find("\nhosts: []");
+    config_ = dir_ + "/hosts.yaml";
+    std::ofstream(config_) << y.substr(0, p + 1)
+                           << "hosts:\n"
+                           << "  - {name: a, address: 10.231.77.1, interface: " << Veth("a") << "}\n"
+                           << "  - {name: b, address: 10.231.77.2, interface: " << Veth("b") << "}\n"
+                              "  - {name: c, address: 10.231.77.3, interface: \"\"}\n"
+                              "placement:\n  plant: a\n  guidance: c\n  disturbance: c\n"
+                              "  monitor: c\n  controllers: [{variant: amsmc-ssosm, host: b}, "
+                              "{variant: hover, host: c}"
+                           << extra_placement << "]\n";
+    tag_ = Prefix();
+    if (!ok_) return;
+    for (const char* h : kHosts) {
+      agents_.push_back(SpawnLogged({"ip", "netns", "exec", Ns(h), kBin, "agent",
+                                     "--host", h, config_, "--tag", tag_},
+                                    AgentLog(h)));
+    }
+  }
+  ~Lab() {
+    for (const pid_t p : agents_) ::kill(p, SIGTERM);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    for (const pid_t p : agents_) {
+      int st = 0;
+      while (::waitpid(p, &st, WNOHANG) != p) {
+        if (std::chrono::steady_clock::now() > deadline) {
+          ::kill(p, SIGKILL);
+          ::waitpid(p, &st, 0);
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
+    CleanStale();
+  }
+  Lab(const Lab&) = delete;
+  Lab& operator=(const Lab&) = delete;
+
+  [[nodiscard]] bool ok() const { return ok_; }
+  [[nodiscard]] const std::string& config() const { return config_; }
+  [[nodiscard]] const std::string& dir() const { return dir_; }
+  [[nodiscard]] std::string AgentLog(const std::string& h) const { return dir_ + "/agent-" + h + ".log"; }
+
+  /// `launch` in namespace c; returns its exit code, its stderr in *log.
+  int Launch(const std::string& out, const std::vector<std::string>& sets, std::string* log,
+             int timeout_s = 90) const {
+    const std::string file = dir_ + "/launch.log";
+    int rc = Sh("ip netns exec " + Ns("c") + " timeout " + std::to_string(timeout_s) + " " + kBin +
+                " launch " + config_ + " --out " + out + " --tag " + tag_ + SetArgs(sets) + " >" +
+                file + " 2>&1");
+    *log = Read(file);
+    return rc;
+  }
+  /// The same, in the background (for faults during the run).
+  pid_t LaunchAsync(const std::string& out, const std::vector<std::string>& sets) const {
+    std::vector<std::string> argv = {"ip", "netns", "exec", Ns("c"), kBin, "launch", config_,
+                                     "--out", out, "--tag", tag_};
+    for (const std::string& s : sets) {
+      argv.push_back("--set");
+      argv.push_back(s);
+    }
+    ::unlink((dir_ + "/launch.log").c_str());  // no stale progress line from a previous launch
+    return SpawnLogged(argv, dir_ + "/launch.log");
+  }
+  [[nodiscard]] std::string LaunchLog() const { return Read(dir_ + "/launch.log"); }
+
+  /// Processes left in the host namespaces besides the agents, after up to 4 s.
+  [[nodiscard]] int Leftovers() const {
+    int n = 0;
+    for (int i = 0; i < 40; ++i) {
+      n = 0;
+      for (const char* h : kHosts) {
+        n += std::stoi("0" + Out("ip netns pids " + Ns(h) + " | wc -l | tr -d ' \n'")) - 1;
+      }
+      if (n == 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return n;
+  }
+
+  static std::string SetArgs(const std::vector<std::string>& sets) {
+    std::string s;
+    for (const std::string& v : sets) s += " --set '" + v + "'";
+    return s;
+  }
+
+ private:
+  bool ok_{false};
+  std::string dir_;
+  std::string config_;
+  std::string tag_;
+  std::vector<pid_t> agents_;
+};
+
+/// The plant's closing line: steps, wall seconds, misses.
+struct PlantLine {
+  long long steps{-1};
+  double wall_s{0};
+  long long misses{-1};
+};
+PlantLine PlantOf(const std::string& log) {
+  static const std::regex re("quadsmc-plant: ([0-9]+) steps in ([0-9.]+) s wall \\([0-9]+ steps/s\\), ([0-9]+) misses");
+  PlantLine p;
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it) {
+    p.steps = std::stoll((*it)[1]);
+    p.wall_s = std::stod((*it)[2]);
+    p.misses = std::stoll((*it)[3]);
+  }
+  return p;
+}
+
+std::string Sim(const std::string& config, const std::string& out, const std::vector<std::string>& sets) {
+  EXPECT_EQ(Sh(kBin + " sim " + config + " --out " + out + " --no-figures" + Lab::SetArgs(sets) +
+               " >/dev/null 2>&1"),
+            0);
+  return Read(out + "/telemetry.csv");
+}
+
+void AddLoss(int percent) {
+  for (const char* h : kHosts) {
+    const std::string nft = "ip netns exec " + Ns(h) + " nft ";
+    ASSERT_EQ(Sh(nft + "add table netdev qsmh && " + nft + "add chain netdev qsmh in '{ type filter hook ingress device " +
+                 Veth(h) + " priority 0; policy accept; }' && " + nft +
+                 "add rule netdev qsmh in numgen random mod 100 '<' " + std::to_string(percent) +
+                 " counter drop"),
+              0);
+  }
+}
+
+long long Dropped() {
+  long long n = 0;
+  for (const char* h : kHosts) {
+    const std::string t = Out("ip netns exec " + Ns(h) + " nft list table netdev qsmh");
+    std::smatch m;
+    if (std::regex_search(t, m, std::regex("packets ([0-9]+)"))) n += std::stoll(m[1]);
+  }
+  return n;
+}
+
+bool WaitFor(const std::function<bool()>& f, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (f()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+int Reap(pid_t pid, double seconds) {
+  int st = 0;
+  if (!WaitFor([&] { return ::waitpid(pid, &st, WNOHANG) == pid; }, seconds)) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &st, 0);
+    return -1;
+  }
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+}
+
+#define REQUIRE_LAB(lab)                                    \
+  do {                                                      \
+    const std::string why = Unavailable();                  \
+    if (!why.empty()) GTEST_SKIP() << why;                  \
+  } while (0)
+
+// ------------------------------------------------------------------------ without root
+
+TEST(MultiHostConfig, GeneratedXmlIsAcceptedByCyclone) {
+  quadsmc::dds::UnicastOptions o;
+  o.tag = "qsmh-xml-" + std::to_string(::getpid());
+  o.interface_name = "lo";
+  o.peers = {"127.0.0.1"};
+  const std::string xml = quadsmc::dds::UnicastConfigXml(o);
+  EXPECT_NE(xml.find("<NetworkInterface name=\"lo\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("<LeaseDuration>1500 ms</LeaseDuration>"), std::string::npos);
+  EXPECT_NE(xml.find("<NackDelay>1 ms</NackDelay>"), std::string::npos);
+  quadsmc::dds::Participant p(7, xml);
+  EXPECT_NE(p.handle(), 0);
+  EXPECT_EQ(quadsmc::dds::PortsOf(0, 0).discovery, 7410);
+  EXPECT_EQ(quadsmc::dds::PortsOf(0, 13).data, 7437);
+  EXPECT_EQ(quadsmc::dds::PortsOf(1, 0).discovery, 7660);
+  EXPECT_THROW((void)quadsmc::dds::UnicastConfigXml({}), std::invalid_argument);
+}
+
+TEST(MultiHostConfig, LoopbackConfigIsUnchanged) {
+  EXPECT_EQ(quadsmc::dds::LoopbackConfigXml("t"),
+            "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain id=\"any\"><General><Interfaces>"
+            "<NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false</AllowMulticast>"
+            "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+            "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex><Peers><Peer "
+            "Address=\"127.0.0.1\"/></Peers><Tag>t</Tag><LeaseDuration>2000 ms</LeaseDuration>"
+            "</Discovery><Tracing><Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile>"
+            "</Tracing></Domain></CycloneDDS>");
+}
+
+TEST(MultiHostConfig, PrintDdsConfigAndUnknownHost) {
+  std::string y = Read(kPaper);
+  const std::string path = ::testing::TempDir() + "/" + Prefix() + "-print.yaml";
+  std::ofstream(path) << y.substr(0, y.find("\nhosts: []") + 1)
+                      << "hosts: [{name: sim, address: 192.168.50.10, interface: eth0}, "
+                         "{name: sbc, address: 192.168.50.20, interface: \"\"}]\n"
+                         "placement: {plant: sim, guidance: sim, disturbance: sim, monitor: sim, "
+                         "controllers: [{variant: amsmc-ssosm, host: sbc}, {variant: hover, host: sim}]}\n";
+  const std::string out = Out(kBin + " launch " + path + " --print-dds-config sbc 2>&1");
+  EXPECT_NE(out.find("<NetworkInterface address=\"192.168.50.20\"/>"), std::string::npos) << out;
+  EXPECT_NE(out.find("<Peer Address=\"192.168.50.10\"/>"), std::string::npos) << out;
+  EXPECT_NE(out.find("<MaxAutoParticipantIndex>14</MaxAutoParticipantIndex>"), std::string::npos) << out;
+  EXPECT_NE(out.find("accept UDP 7410-7439"), std::string::npos) << out;
+  EXPECT_EQ(Sh(kBin + " launch " + path + " --print-dds-config nope >/dev/null 2>&1"), 2);
+  EXPECT_EQ(Sh(kBin + " agent --host nope " + path + " >/dev/null 2>&1"), 2);
+  EXPECT_EQ(Sh(kBin + " agent --host a " + kPaper + " >/dev/null 2>&1"), 2);  // hosts: []
+}
+
+// ------------------------------------------------------------------------ network namespaces
+
+TEST(Netns, PaperRunsAcrossThreeHostsByteIdenticalToInProcess) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  const std::vector<std::string> sets = {"scenario.duration_s=5"};
+  std::string log;
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(lab.Launch(lab.dir() + "/out", sets, &log), 0) << log;
+  const double launch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_NE(log.find("started quadsmc-plant on a"), std::string::npos) << log;
+  EXPECT_NE(log.find("started quadsmc-controller[amsmc-ssosm] on b"), std::string::npos) << log;
+  EXPECT_NE(log.find("started quadsmc-monitor on c"), std::string::npos) << log;
+  const std::string dist = Read(lab.dir() + "/out/telemetry.csv");
+  const std::string sim = Sim(lab.config(), lab.dir() + "/sim", sets);
+  EXPECT_FALSE(dist.empty());
+  EXPECT_TRUE(dist == sim) << "telemetry differs from quadsmc sim";
+  EXPECT_EQ(lab.Leftovers(), 0);
+  const PlantLine across = PlantOf(Read(lab.AgentLog("a")));
+  // The loopback figure on this machine, same scenario, the local launcher.
+  const std::string loop = Out(kBin + " launch " + kPaper + " --out " + lab.dir() + "/loop" +
+                               Lab::SetArgs(sets) + " 2>&1");
+  const PlantLine local = PlantOf(loop);
+  ASSERT_GT(across.steps, 0);
+  ASSERT_GT(local.steps, 0) << loop;
+  std::printf("[ wall/step ] across 3 netns: %.1f us (%lld steps in %.3f s; launch %.2f s); "
+              "loopback: %.1f us (%.3f s)\n",
+              1e6 * across.wall_s / static_cast<double>(across.steps), across.steps, across.wall_s,
+              launch_s, 1e6 * local.wall_s / static_cast<double>(local.steps), local.wall_s);
+}
+
+TEST(Netns, FivePercentLossLockstepByteIdenticalRealtimeReportsMisses) {
+  REQUIRE_LAB(lab);
+  if (Sh("command -v nft >/dev/null") != 0) GTEST_SKIP() << "nft (Debian package nftables) is missing";
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  const std::vector<std::string> sets = {"scenario.duration_s=5"};
+  std::string log;
+  ASSERT_EQ(lab.Launch(lab.dir() + "/clean", sets, &log), 0) << log;
+  const PlantLine clean = PlantOf(Read(lab.AgentLog("a")));
+  AddLoss(5);
+  ASSERT_EQ(lab.Launch(lab.dir() + "/lossy", sets, &log), 0) << log;
+  const PlantLine lossy = PlantOf(Read(lab.AgentLog("a")));
+  const long long dropped = Dropped();
+  EXPECT_GT(dropped, 100);
+  EXPECT_TRUE(Read(lab.dir() + "/lossy/telemetry.csv") == Sim(lab.config(), lab.dir() + "/sim", sets))
+      << "telemetry under 5 % loss differs from quadsmc sim";
+  ASSERT_GT(clean.steps, 0);
+  ASSERT_GT(lossy.steps, 0);
+  std::printf("[ 5%% loss  ] lockstep %.1f us/step vs %.1f us/step without loss: slowdown %.1fx "
+              "(%lld packets dropped)\n",
+              1e6 * lossy.wall_s / static_cast<double>(lossy.steps),
+              1e6 * clean.wall_s / static_cast<double>(clean.steps), lossy.wall_s / clean.wall_s,
+              dropped);
+  // Real time at 1 kHz: the run completes; late inputs are held and counted as misses.
+  const int rc = lab.Launch(lab.dir() + "/rt", {"scenario.duration_s=3", "scenario.mode=realtime"}, &log);
+  EXPECT_TRUE(rc == 0 || rc == 1) << log;
+  const std::string summary = Read(lab.dir() + "/rt/summary.json");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"misses\": ([0-9]+)"))) << summary;
+  EXPECT_GT(std::stoll(m[1]), 0);
+  EXPECT_NE(log.find("misses"), std::string::npos) << log;
+  std::printf("[ 5%% loss  ] real time 3 s at 1 kHz: %s misses in 3001 steps\n", m[1].str().c_str());
+  EXPECT_EQ(lab.Leftovers(), 0);
+}
+
+TEST(Netns, LinkDownTowardsTheActiveControllerFailsOverToTheStandbyOnAnotherHost) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  // Real time, 6 s: cut host b (amsmc-ssosm) for 0.7 s once the run is under way.
+  const pid_t launch = lab.LaunchAsync(lab.dir() + "/fo", {"scenario.duration_s=6", "scenario.mode=realtime"});
+  ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 30))
+      << lab.LaunchLog();
+  ASSERT_EQ(Sh("ip -n " + Ns("b") + " link set " + Veth("b") + " down"), 0);
+  // 0.7 s: far above the 50 ms real-time failover timeout, below the 1.5 s participant lease,
+  // so after the link is back the Telemetry that was in flight is repaired and logged.
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  ASSERT_EQ(Sh("ip -n " + Ns("b") + " link set " + Veth("b") + " up"), 0);
+  const int rc = Reap(launch, 60);
+  const std::string log = lab.LaunchLog();
+  EXPECT_TRUE(rc == 0 || rc == 1) << log;  // the hover standby flies the rest: verdict may fail
+  EXPECT_TRUE(std::regex_search(log, std::regex("failover amsmc-ssosm -> hover at step [0-9]+ \\(detection [0-9]+ ms\\)")))
+      << log;
+  EXPECT_NE(Read(lab.AgentLog("a")).find("quadsmc-plant: failover 0 -> 4"), std::string::npos);
+  std::ifstream csv(lab.dir() + "/fo/telemetry.csv");
+  long long rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 6002);  // header + steps 0..6000
+  EXPECT_EQ(lab.Leftovers(), 0);
+}
+
+TEST(Netns, AKilledRoleIsNamedWithItsHostAndCtrlCStopsEveryHost) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  const std::vector<std::string> sets = {"scenario.duration_s=60"};
+  pid_t launch = lab.LaunchAsync(lab.dir() + "/k", sets);
+  ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 30))
+      << lab.LaunchLog();
+  std::smatch m;
+  std::string log = lab.LaunchLog();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("started quadsmc-plant on a pid ([0-9]+)"))) << log;
+  ASSERT_EQ(::kill(std::stoi(m[1]), SIGKILL), 0);  // a process of this test's run (no pid namespace)
+  EXPECT_EQ(Reap(launch, 30), 3);
+  log = lab.LaunchLog();
+  EXPECT_TRUE(std::regex_search(log, std::regex("error: quadsmc-plant on a \\(pid [0-9]+\\) was killed by signal 9")))
+      << log;
+  EXPECT_EQ(lab.Leftovers(), 0);
+  // Ctrl-C: every process on every host stops, exit 130.
+  launch = lab.LaunchAsync(lab.dir() + "/i", sets);
+  ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 30))
+      << lab.LaunchLog();
+  ASSERT_EQ(::kill(launch, SIGINT), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(Reap(launch, 30), 130) << lab.LaunchLog();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 4.0);
+  EXPECT_EQ(lab.Leftovers(), 0);
+}
+
+TEST(Netns, LinkDownWithoutStandbyNamesTheLostHost) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  const pid_t launch = lab.LaunchAsync(
+      lab.dir() + "/ns", {"scenario.duration_s=60", "variants.standbys=[]",
+                          "placement.controllers=[{variant: amsmc-ssosm, host: b}]"});
+  ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 30))
+      << lab.LaunchLog();
+  ASSERT_EQ(Sh("ip -n " + Ns("b") + " link set " + Veth("b") + " down"), 0);
+  const int rc = Reap(launch, 30);
+  const std::string log = lab.LaunchLog();
+  EXPECT_EQ(rc, 3) << log;
+  EXPECT_NE(log.find("host b (10.231.77.2)"), std::string::npos) << log;
+  EXPECT_EQ(lab.Leftovers(), 0) << "processes left in the namespaces";
+}
+
+}  // namespace
