@@ -116,26 +116,40 @@ void ExpectNoLostStep(const Trace& t, long long last) {
   for (std::size_t i = 0; i < t.steps.size(); ++i) ASSERT_EQ(t.steps[i], static_cast<long long>(i));
 }
 
-TEST(Swap, PlannedSwapInTheScheduleIsByteIdenticalToTheInProcessRun) {
-  const std::string sched = "variants.schedule=[{t_s: 2.0, variant: amsmc-sta}]";
+/// A scheduled swap from the paper's law to each other variant, with real processes: the same
+/// telemetry, byte for byte, as the in-process run, and the variant changes at the exact step.
+class PlannedSwap : public ::testing::TestWithParam<std::pair<const char*, int>> {};
+
+TEST_P(PlannedSwap, IsByteIdenticalToTheInProcessRun) {
+  const std::string variant = GetParam().first;
+  const int id = GetParam().second;
+  const std::string sched = "variants.schedule=[{t_s: 2.0, variant: " + variant + "}]";
   const std::vector<std::string> sets = {"scenario.duration_s=4", sched};
-  const std::string in = Tmp("sched_in");
+  const std::string in = Tmp("sched_in_" + variant);
   std::vector<std::string> sim = {kBin, "sim", kPaper, "--out", in, "--no-figures"};
   for (const std::string& s : sets) {
     sim.push_back("--set");
     sim.push_back(s);
   }
-  ASSERT_EQ(Wait(Start(sim, in + ".log"), 60), 0) << Slurp(in + ".log");
-  const std::string out = Tmp("sched");
-  const pid_t p = LaunchBg(out, "swap-sched-" + std::to_string(::getpid()), sets);
+  // A 4 s run with a swap at 2 s may fail the paper's verdict (its bounds are for 30 s): the
+  // point is that both runs agree, verdict included.
+  const int sim_rc = Wait(Start(sim, in + ".log"), 60);
+  ASSERT_TRUE(sim_rc == 0 || sim_rc == 1) << Slurp(in + ".log");
+  const std::string out = Tmp("sched_" + variant);
+  const pid_t p = LaunchBg(out, "swap-sched-" + variant + "-" + std::to_string(::getpid()), sets);
   KillOnExit g{p};
-  ASSERT_EQ(Wait(p, 60), 0) << Slurp(out + ".log");
+  ASSERT_EQ(Wait(p, 60), sim_rc) << Slurp(out + ".log");
   EXPECT_TRUE(Slurp(in + "/telemetry.csv") == Slurp(out + "/telemetry.csv"));
   const Trace t = ReadTrace(out + "/telemetry.csv");
   EXPECT_EQ(t.variant[1999], 0);
-  EXPECT_EQ(t.variant[2000], 2);  // amsmc-sta from step 2000 exactly
+  EXPECT_EQ(t.variant[2000], id);  // the new variant from step 2000 exactly
   EXPECT_NE(Slurp(out + "/summary.json").find("\"swaps\""), std::string::npos);
 }
+
+INSTANTIATE_TEST_SUITE_P(EachVariant, PlannedSwap,
+                         ::testing::Values(std::make_pair("amsmc-fosm", 1),
+                                           std::make_pair("amsmc-sta", 2),
+                                           std::make_pair("pid", 3), std::make_pair("hover", 4)));
 
 TEST(Swap, CliSwapTakesEffectAtOneStepAndRefusesBadTargets) {
   const std::string out = Tmp("cli");
