@@ -31,7 +31,10 @@ Tick Arbiter::Request(std::int64_t request_id, std::int32_t variant, Tick at_ste
     return -1;
   }
   const auto seen = last_command_tick.find(variant);
-  if (seen == last_command_tick.end() || seen->second < current - 1) {
+  // In lockstep the plant waits for the active controller only, so a healthy standby may lag a
+  // few steps behind on a loaded machine: "alive" = delivered a valid command recently.
+  constexpr Tick kStandbyLagSteps = 256;
+  if (seen == last_command_tick.end() || seen->second < current - kStandbyLagSteps) {
     *refusal = "variant " + std::to_string(variant) + " is not producing commands (last at step " +
                (seen == last_command_tick.end() ? std::string("none") : std::to_string(seen->second)) +
                ", now " + std::to_string(current) + ")";
