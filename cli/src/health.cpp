@@ -64,6 +64,9 @@ void NothingFound(const CommonArgs& a, const Observer* obs, const char* verb) {
       std::fprintf(stderr, "  hint: %zu quadsmc processes on this host use --tag %s\n", pids.size(), tag.c_str());
     }
   }
+  if (a.security.empty()) {
+    std::fprintf(stderr, "  (a secured run, with security.dir in its config, is only visible with --security DIR)\n");
+  }
   if (a.tag.empty() && !tags.empty()) {
     std::fprintf(stderr, "  (without --tag the tool joins the domain of CYCLONEDDS_URI, not a launch's isolated one)\n");
   }
@@ -309,6 +312,9 @@ void AddCommon(CLI::App* app, CommonArgs* a, bool with_config) {
                   "default: the domain configured by CYCLONEDDS_URI");
   app->add_option("--domain", a->domain, "DDS domain id (default 0)")->check(CLI::Range(0, 232));
   app->add_option("--timeout", a->timeout_s, "discovery timeout [s]")->check(CLI::PositiveNumber);
+  app->add_option("--security", a->security,
+                  "DDS Security directory of a secured run (`quadsmc security init DIR`; the tool "
+                  "authenticates as its `tool` identity); with --tag");
   app->add_flag("!--no-proc", a->use_proc,
                 "judge processes on this host only through DDS, as from another machine (by default "
                 "/proc tells at once when a local process is stopped or gone)");

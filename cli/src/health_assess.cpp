@@ -406,13 +406,20 @@ Report Assess(const Snapshot& s, bool deep) {
       } else if (r.age_s > kStaleS) {
         Add(&r, Level::kStale, "no Status for " + age);
       }
-    } else if (role == kMonitor && r.state == kRunning &&
-               ((s.config.known && r.tick >= s.config.last_tick) ||
-                (plant != nullptr && plant->last.waiting_role == kMonitor && r.age_s > kStaleS))) {
+    } else if (role == kMonitor && r.state == kRunning && s.config.known && r.tick >= s.config.last_tick) {
       Add(&r, Level::kOk, "logged every step; writing its outputs");
+    } else if (role == kMonitor && r.state == kRunning && plant != nullptr &&
+               plant->last.waiting_role == kMonitor && r.age_s > kStaleS) {
+      Add(&r, Level::kOk, "finishing: the plant waits for it (silent for " + age +
+                              ", busy logging the last steps or writing its outputs)");
     } else if (r.age_s > kStaleS) {
-      Add(&r, Level::kStale, "no Status for " + age + " (heartbeat every " + Seconds(kHeartbeatS) +
-                                 "): hung, stopped, overloaded or unreachable");
+      // DDS liveliness tells a silent process from a vanished one (until the participant lease
+      // expires, a killed process still looks alive).
+      const bool alive = p.participant && s.participants.count(*p.participant) != 0;
+      Add(&r, Level::kStale, "no Status for " + age + " (heartbeat every " + Seconds(kHeartbeatS) + "): " +
+                                 (alive ? "its DDS participant is still alive (lease not expired): hung, "
+                                          "stopped, overloaded, or killed less than a lease ago"
+                                        : "its DDS participant is gone as well: exited or unreachable"));
     }
 
     if (!IsBad(r.level) && !p.gone && (r.state == kRunning || r.state == kReady)) {
@@ -578,7 +585,10 @@ Report Assess(const Snapshot& s, bool deep) {
       const PlantModel pm = ModelOf(c, plant);
       vr.tick = plant->last.tick;
       vr.t = plant->last.t;
-      if (pm.fresh && pm.rate > 0) {
+      if (plant->last.waiting_role == kMonitor || plant->last.state == kDone) {
+        vr.rate_hz = pm.avg_rate;  // finished stepping: the run's average
+        if (pm.dt > 0 && pm.avg_rate > 0) vr.rtf = pm.avg_rate * pm.dt;
+      } else if (pm.fresh && pm.rate > 0) {
         vr.rate_hz = pm.rate;
         if (pm.dt > 0) vr.rtf = pm.rate * pm.dt;
       } else if (plant->last.state == kRunning && !pm.fresh) {
@@ -668,6 +678,7 @@ Report Assess(const Snapshot& s, bool deep) {
       hint = "is a launch running? (`quadsmc launch CONFIG --out DIR` prints its tag); on another "
              "machine, check that CYCLONEDDS_URI names the same domain, interface and peers";
     }
+    hint += "; a secured run (security.dir in its config) is only visible with --security DIR";
     find(Level::kError, "discovery", "no participant found", why, hint);
   } else {
     find(Level::kOk, "discovery",

@@ -140,6 +140,10 @@ int EchoT(const CommonArgs& a, const EchoArgs& e, TopicId id) {
   const std::vector<Field> fields = SelectFields(id, e.fields);
   const dds::Qos base = DefaultQos(id, 64);
   const dds::Qos qos = e.qos.empty() ? base : ParseQosSpec(e.qos, base);
+  if (id != TopicId::kStatus && dds::QosView::Of(qos, false).reliability == dds::QosView::Reliability::kReliable) {
+    std::fprintf(stderr, "quadsmc echo: note: a reliable reader takes part in the flow control of the "
+                         "reliable KEEP_ALL lockstep streams: a slow terminal then slows the run\n");
+  }
   auto p = Join(a);
   if (id != TopicId::kStatus && !e.now && !WaitUntilSafeToSubscribe(*p, a.timeout_s)) {
     if (!dds::ShutdownRequested()) {

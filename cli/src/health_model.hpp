@@ -69,6 +69,7 @@ struct CommonArgs {
   std::vector<std::string> sets;
   bool json{false};
   bool use_proc{true};         // use /proc for processes on this host (false: judge as remote)
+  std::string security;        // DDS Security directory (`quadsmc security init`): identity "tool"
 };
 
 /// How the tool joined DDS, for messages ("tag T (loopback), domain 0").
@@ -151,8 +152,14 @@ struct TopicTrack {
   TopicId id{TopicId::kStatus};
   bool subscribed{false};
   std::uint64_t samples{0};
-  std::deque<std::pair<std::int64_t, std::int64_t>> recent;  // (source, received) ns, ~2 s
-  std::map<std::int32_t, std::int64_t> last_tick;            // per vehicle
+  struct Arrival {
+    std::int64_t source_ns;
+    std::int64_t received_ns;
+    dds::InstanceHandle writer;  // publication handle
+  };
+  std::deque<Arrival> recent;                     // ~3 s of arrivals
+  std::map<std::int32_t, std::int64_t> last_tick; // per vehicle, this tap (gap counting)
+  std::map<std::int32_t, std::int64_t> max_tick;  // per vehicle, ever seen
   std::uint64_t gaps{0};        // missing ticks (this reader's view: lost or not yet sent)
   std::uint64_t out_of_order{0};
   std::uint32_t sample_lost{0};  // SAMPLE_LOST status of the tool's reader

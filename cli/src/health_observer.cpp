@@ -7,12 +7,14 @@
 #include <cctype>
 #include <cstdio>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "health_model.hpp"
 #include "quadsmc/app/scenario.hpp"
 #include "quadsmc/config.hpp"
+#include "quadsmc/dds/security.hpp"
 
 namespace quadsmc::app::health {
 
@@ -121,8 +123,15 @@ std::unique_ptr<dds::Participant> Join(const CommonArgs& a) {
     if (!a.tag.empty()) {
       dds::LoopbackOptions o;
       o.verbosity = "severe";  // the tool must not spray Cyclone warnings over its output
+      // A secured run (security.dir in its config): authenticate as the `tool` identity, whose
+      // grant may read every topic.
+      if (!a.security.empty()) o.security_xml = dds::SecurityConfigXml(a.security, "tool");
       return std::make_unique<dds::Participant>(static_cast<std::uint32_t>(a.domain),
                                                 dds::LoopbackConfigXml(a.tag, o));
+    }
+    if (!a.security.empty()) {
+      throw std::invalid_argument("--security needs --tag (without a tag, put the <Security> element "
+                                  "in the CYCLONEDDS_URI configuration)");
     }
     return std::make_unique<dds::Participant>(static_cast<std::uint32_t>(a.domain));
   } catch (const dds::Error& e) {
@@ -249,7 +258,9 @@ struct Tap {
         if (!meta[i].valid) continue;
         const T& s = buf[i];
         ++track->samples;
-        track->recent.emplace_back(meta[i].source_ns, meta[i].received_ns);
+        track->recent.push_back({meta[i].source_ns, meta[i].received_ns, meta[i].publication});
+        auto& mx = track->max_tick[s.vehicle_id];
+        mx = std::max(mx, s.tick);
         auto it = track->last_tick.find(s.vehicle_id);
         if (it != track->last_tick.end()) {
           const std::int64_t d = s.tick - it->second;
@@ -263,7 +274,7 @@ struct Tap {
       }
       if (buf.size() < 256) break;
     }
-    while (!track->recent.empty() && track->recent.front().second < now - 3'000'000'000LL) {
+    while (!track->recent.empty() && track->recent.front().received_ns < now - 3'000'000'000LL) {
       track->recent.pop_front();
     }
     track->sample_lost = reader.SampleLost().total_count;
@@ -300,6 +311,7 @@ Observer::Observer(const CommonArgs& args, const Options& options)
     rc.watchdog_s = sc.dds.watchdog_s;
     config_cache_ = rc;
     config_cache_key_ = "--config";
+    if (args_.security.empty()) args_.security = sc.security.dir;
   }
   participant_ = Join(args_);
   discovery_ = std::make_unique<dds::Discovery>(*participant_);
@@ -436,11 +448,11 @@ void Observer::PollStatus(std::int64_t now) {
         }
       }
       ++track.samples;
-      track.recent.emplace_back(m.source_ns, m.received_ns);
+      track.recent.push_back({m.source_ns, m.received_ns, m.publication});
     }
     if (status_buf_.size() < 64) break;
   }
-  while (!track.recent.empty() && track.recent.front().second < now - 3'000'000'000LL) {
+  while (!track.recent.empty() && track.recent.front().received_ns < now - 3'000'000'000LL) {
     track.recent.pop_front();
   }
 }
@@ -586,7 +598,22 @@ Snapshot Observer::Snap() {
       if (p.host == s.local_host && p.pid > 0 && s.local.count(p.pid) == 0) s.local[p.pid] = ReadProc(p.pid);
     }
   }
-  if (args_.use_proc && !args_.tag.empty()) {
+  // Scanning /proc for this tag's processes costs a few ms: only when DDS misses something (a
+  // role not visible, or a process silent), which is when it can explain it.
+  bool suspicious = false;
+  {
+    std::map<std::int32_t, std::set<std::int32_t>> roles;
+    for (const auto& [key, p] : s.processes) {
+      if (p.gone) continue;
+      roles[std::get<0>(key)].insert(std::get<1>(key));
+      if (p.last.state == 2 && static_cast<double>(s.now_ns - p.last_src_ns) * 1e-9 > kStallS) suspicious = true;
+    }
+    for (const auto& [v, rs] : roles) {
+      for (std::int32_t r = 0; r <= 4; ++r) suspicious = suspicious || rs.count(r) == 0;
+    }
+    suspicious = suspicious || roles.empty();
+  }
+  if (args_.use_proc && !args_.tag.empty() && suspicious) {
     const auto tags = LocalTags();
     const auto it = tags.find(args_.tag);
     if (it != tags.end()) {

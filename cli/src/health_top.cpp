@@ -93,28 +93,38 @@ struct RateStats {
 };
 
 /// Rate and period jitter over the last second, from the writers' source timestamps (the tool
-/// polls, so arrival times would only show its own polling).
+/// polls, so arrival times would only show its own polling). Several writers of one topic (hot
+/// standby controllers): the rate is their sum, period and jitter the median writer's.
 RateStats RateOf(const TopicTrack& t, std::int64_t now) {
   RateStats r;
-  std::vector<std::int64_t> src;
-  for (const auto& [s, rcv] : t.recent) {
-    if (now - rcv <= 1'000'000'000) src.push_back(s);
+  std::map<dds::InstanceHandle, std::vector<std::int64_t>> by_writer;
+  for (const TopicTrack::Arrival& a : t.recent) {
+    if (now - a.received_ns <= 1'000'000'000) by_writer[a.writer].push_back(a.source_ns);
   }
-  if (src.size() < 2) {
-    if (t.subscribed) r.rate = static_cast<double>(src.size());
-    return r;
+  if (by_writer.empty()) return r;  // nothing in the last second (e.g. a writer that bursts)
+  std::vector<double> periods, jitters;
+  double total = 0;
+  for (auto& [w, src] : by_writer) {
+    if (src.size() < 2) continue;
+    std::sort(src.begin(), src.end());
+    const double span = static_cast<double>(src.back() - src.front()) * 1e-9;
+    if (span <= 0) continue;
+    const double period = span / static_cast<double>(src.size() - 1);
+    double var = 0;
+    for (std::size_t i = 1; i < src.size(); ++i) {
+      const double d = static_cast<double>(src[i] - src[i - 1]) * 1e-9 - period;
+      var += d * d;
+    }
+    total += 1.0 / period;
+    periods.push_back(period);
+    jitters.push_back(std::sqrt(var / static_cast<double>(src.size() - 1)));
   }
-  std::sort(src.begin(), src.end());
-  const double span = static_cast<double>(src.back() - src.front()) * 1e-9;
-  if (span <= 0) return r;
-  r.rate = static_cast<double>(src.size() - 1) / span;
-  r.period = span / static_cast<double>(src.size() - 1);
-  double var = 0;
-  for (std::size_t i = 1; i < src.size(); ++i) {
-    const double d = static_cast<double>(src[i] - src[i - 1]) * 1e-9 - r.period;
-    var += d * d;
-  }
-  r.jitter = std::sqrt(var / static_cast<double>(src.size() - 1));
+  if (periods.empty()) return r;
+  std::sort(periods.begin(), periods.end());
+  std::sort(jitters.begin(), jitters.end());
+  r.rate = total;
+  r.period = periods[periods.size() / 2];
+  r.jitter = jitters[jitters.size() / 2];
   return r;
 }
 
@@ -164,7 +174,7 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
       if (t->id != TopicId::kStatus) {
         lost = std::to_string(t->gaps + t->sample_lost);
         std::int64_t lt = -1;
-        for (const auto& [veh, tick] : t->last_tick) lt = std::max(lt, tick);
+        for (const auto& [veh, tick] : t->max_tick) lt = std::max(lt, tick);
         if (lt >= 0) last = std::to_string(lt);
       }
     } else if (!with_data && name == "quadsmc_PlantState") {
