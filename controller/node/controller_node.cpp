@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
                                               node::Bus::DataQos());
     dds::Writer<quadsmc_msg_Telemetry> telemetry(bus.participant, bus.telemetry_topic(),
                                                  node::Bus::DataQos());
+    bus.Watch(states);
+    bus.Watch(refs);
+    bus.Watch(commands);
+    bus.Watch(telemetry);
     bus.PublishStatus(node::kStarting, -1, "waiting for discovery");
     node::WaitUntil([&] {
       return commands.MatchedCount() >= 1 && telemetry.MatchedCount() >= 1 &&

@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
                                            node::Bus::DataQos());
     dds::Reader<quadsmc_msg_Disturbance> dist(bus.participant, bus.disturbance_topic(),
                                               node::Bus::DataQos());
+    bus.Watch(states);
+    bus.Watch(tel);
+    bus.Watch(dist);
     bus.PublishStatus(node::kStarting, -1, "waiting for discovery");
     node::WaitUntil([&] {
       return states.MatchedCount() >= 1 && tel.MatchedCount() >= 1 && dist.MatchedCount() >= 1;

@@ -137,6 +137,11 @@ int main(int argc, char** argv) {
                                                   node::Bus::DataQos());
     dds::Writer<quadsmc_msg_SwapResult> results(bus.participant, bus.swap_result_topic(),
                                                 node::Bus::DataQos());
+    bus.Watch(commands);
+    bus.Watch(disturbances);
+    bus.Watch(requests);
+    bus.Watch(out);
+    bus.Watch(results);
     bus.PublishStatus(node::kStarting, -1, "waiting for every role");
     auto all_ready = [&] {
       std::uint32_t controllers = 0;
@@ -159,6 +164,8 @@ int main(int argc, char** argv) {
       throw std::runtime_error(std::string(e.what()) + "; seen:" + node::DescribePeers(&bus));
     }
 
+    // Ready tells the feeders to start: every reader has matched them (see RunFeeder).
+    bus.PublishStatus(node::kReady, -1, "waiting for the first inputs");
     Inputs in{&commands, &disturbances, bus.vehicle, lineup.variants, sc.dds.window};
     std::int32_t invalid_in_a_row = 0;
     dds::WaitSet ws;
@@ -185,6 +192,16 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "quadsmc-plant: %s (detection %.1f ms)\n", reason.c_str(),
                    1e3 * e.detection_s);
     };
+    try {
+      node::WaitUntil([&] {
+        in.Poll(0);
+        return in.dist.count(0) != 0;
+      }, sc.dds.discovery_timeout_s, "Disturbance(0) from the disturbance injector");
+    } catch (const std::exception& e) {
+      bus.PublishStatus(node::kFailed, -1, e.what());
+      throw std::runtime_error(std::string(e.what()) + "; seen:" + node::DescribePeers(&bus));
+    }
+    run_clock.Reset();  // real time starts with the first step
     bus.PublishStatus(node::kRunning, 0);
     for (Tick k = 0; k <= last; ++k) {
       if (realtime) {  // publish step k at its wall time

@@ -489,6 +489,21 @@ TEST(Health, DoctorNamesAMismatchedQos) {
   }
   EXPECT_TRUE(durability) << r.out;
   EXPECT_TRUE(deadline) << r.out;
+  // The processes count the events on their own endpoints and report them in their Status:
+  // the plant's PlantState writer (durability), the controller's Command writer (deadline).
+  EXPECT_TRUE(WaitFor([&] {
+    const Result st = Exec({kBin, "status", "--tag", tag, "--json"});
+    int reporting = 0;
+    try {
+      const json sj = json::parse(st.out);
+      for (const char* role : {"plant", "controller"}) {
+        const json* p = FindProcess(sj, role);
+        if (p != nullptr && (*p)["reasons"].dump().find("incompatible-QoS") != std::string::npos) ++reporting;
+      }
+    } catch (const std::exception&) {
+    }
+    return reporting == 2;
+  }, 5)) << Exec({kBin, "status", "--tag", tag, "--json"}).out;
   Kill(&tl);
   Kill(&dl);
   // The mismatched echo explains itself and exits 5 when nothing matched.

@@ -94,6 +94,20 @@ void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Ti
   s.active = active_ ? 1 : 0;
   s.uptime_s = uptime_.seconds();
   s.t = tick >= 0 ? sc.TimeOf(tick) : 0.0;
+  // Cumulative DDS communication statuses of the watched endpoints and of the Status endpoints.
+  auto read_side = [&s](const dds::ReaderBase& r) {
+    s.incompatible_qos += r.RequestedIncompatibleQos().total_count;
+    s.lost_samples += r.SampleLost().total_count;
+    s.deadline_misses += r.RequestedDeadlineMissed().total_count;
+  };
+  auto write_side = [&s](const dds::WriterBase& w) {
+    s.incompatible_qos += w.OfferedIncompatibleQos().total_count;
+    s.deadline_misses += w.OfferedDeadlineMissed().total_count;
+  };
+  read_side(status_reader_);
+  write_side(status_writer_);
+  for (const dds::ReaderBase* r : watched_readers_) read_side(*r);
+  for (const dds::WriterBase* w : watched_writers_) write_side(*w);
   dds::SetText(s.config_hash, sc.config_hash);
   static const std::string host = HostName();
   dds::SetText(s.host, host);

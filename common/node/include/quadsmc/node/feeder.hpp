@@ -15,10 +15,18 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
   const app::Scenario& sc = bus->sc;
   // Progress comes from the plant's Status (published every kProgressEvery steps), not from
   // PlantState: a subscription here would add two readers to the plant's per-step fan-out.
+  bus->Watch(*out);
   bus->PublishStatus(kStarting, -1, "waiting for readers");
   WaitUntil([&] { return out->MatchedCount() >= readers; }, sc.dds.discovery_timeout_s,
             std::string("the readers of ") + RoleName(role) + " data");
-  bus->PublishStatus(kReady, -1);
+  bus->PublishStatus(kReady, -1, "waiting for the plant");
+  // The first sample goes out only once the plant says every role is ready: each reader has then
+  // matched this writer from its own side too. (A volatile reader that matches a writer after
+  // the writer matched it drops what was written in between: the monitor would never log step 0.)
+  WaitUntil([&] {
+    const quadsmc_msg_Status* p = bus->PeerOf(kPlant);
+    return p != nullptr && p->state >= kReady;
+  }, 2.0 * sc.dds.discovery_timeout_s, "the plant to report every role ready");
   const Tick last = sc.last_tick();
   const Tick window = sc.dds.window;
   Tick next = 0;

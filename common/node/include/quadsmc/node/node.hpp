@@ -73,6 +73,10 @@ class Bus {
   void set_active(bool active) { active_ = active; }
   /// Invalid samples this process rejected so far (shown in Status).
   void set_rejected(std::int64_t n) { rejected_ = n; }
+  /// Endpoints whose DDS statuses (incompatible QoS, lost samples, missed deadlines) are summed
+  /// into every Status this process publishes. They must outlive the Bus's last PublishStatus.
+  void Watch(const dds::ReaderBase& reader) { watched_readers_.push_back(&reader); }
+  void Watch(const dds::WriterBase& writer) { watched_writers_.push_back(&writer); }
   /// Wall seconds since the last Status sample of (role, pid) arrived (infinity if never).
   double AgeOf(const std::pair<std::int32_t, std::int32_t>& key) const;
   /// The latest status of a role (any pid) for this vehicle, or null.
@@ -115,6 +119,8 @@ class Bus {
   std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status> peers_;
   std::map<std::pair<std::int32_t, std::int32_t>, std::chrono::steady_clock::time_point> seen_;
   std::vector<quadsmc_msg_Status> buf_;
+  std::vector<const dds::ReaderBase*> watched_readers_;
+  std::vector<const dds::WriterBase*> watched_writers_;
 };
 
 /// Waits until `ready()` holds, polling the shutdown flag; throws std::runtime_error(what) when
