@@ -219,13 +219,17 @@ Stall AnalyzeStall(const Ctx& c, std::int32_t vehicle, const ProcessTrack& plant
                    const std::map<ProcessKey, ProcessReport>& reports) {
   Stall st;
   const double age = AgeOf(c, plant);
+  // A lockstep plant that waits for an input keeps its heartbeat and says how long it has waited
+  // (waiting_s); a silent one is judged by the age of its last Status.
+  const bool waits = plant.last.waiting_role >= 0 && plant.last.waiting_role != kMonitor;
+  const double blocked_s = waits ? plant.last.waiting_s + age : 0.0;
   if (plant.gone || plant.last.state != kRunning || plant.last.waiting_role == kMonitor ||
-      age <= kStallS) {
+      (age <= kStallS && blocked_s <= kStallS)) {
     return st;
   }
   st.stalled = true;
   st.step = plant.last.tick;
-  st.for_s = age;
+  st.for_s = std::max(age, blocked_s);
   const ProcessReport* controller = nullptr;
   const ProcessReport* disturbance = nullptr;
   const ProcessReport* guidance = nullptr;

@@ -606,7 +606,10 @@ Snapshot Observer::Snap() {
     for (const auto& [key, p] : s.processes) {
       if (p.gone) continue;
       roles[std::get<0>(key)].insert(std::get<1>(key));
-      if (p.last.state == 2 && static_cast<double>(s.now_ns - p.last_src_ns) * 1e-9 > kStallS) suspicious = true;
+      if (p.last.state == 2 && (static_cast<double>(s.now_ns - p.last_src_ns) * 1e-9 > kStallS ||
+                                p.last.waiting_s > kStallS)) {
+        suspicious = true;
+      }
     }
     for (const auto& [v, rs] : roles) {
       for (std::int32_t r = 0; r <= 4; ++r) suspicious = suspicious || rs.count(r) == 0;

@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
 #endif
   CLI::App app{"quadsmc: adaptive multiple-surface SMC guidance of a quadrotor, simulated"};
   app.require_subcommand(1);
-  app.footer("Exit codes: 0 pass/ok, 1 verdict failed, 2 bad input, 3 runtime failure.");
+  app.footer("Exit codes: 0 pass/ok, 1 verdict failed, 2 bad input, 3 runtime failure; the health "
+             "verbs: 0 OK, 1 WARN, 2 bad arguments, 3 DDS not joined, 4 ERROR/STALE, 5 nothing found.");
 
   SimArgs sim;
   CLI::App* sim_cmd = app.add_subcommand("sim", "Run a scenario in one process");
@@ -121,6 +122,17 @@ int main(int argc, char** argv) {
   swap_cmd->footer("Exit codes: 0 done, 1 refused (reason printed), 2 bad arguments, 3 no answer.");
   quadsmc::app::SecurityCommand security;  // security init DIR (cli/src/security.cpp)
   quadsmc::app::AddSecurityCommand(&app, &security);
+  // Listed here for --help only: main() hands these verbs to HealthMain before parsing.
+  const char* health_group = "Health monitoring (any host of the domain; `quadsmc VERB --help`)";
+  const std::pair<const char*, const char*> health_verbs[] = {
+      {"list", "Every quadsmc process in the domain: role, variant, vehicle, host, pid, version, uptime"},
+      {"status", "One health level per process and per vehicle, with reasons (exit 0 only when all OK)"},
+      {"top", "Live table of topics and processes, refreshed every second (q quits)"},
+      {"echo", "Print the samples of a topic (--csv, --once, --field F)"},
+      {"hz", "Rate and period statistics of a topic, by arrival and by the samples' own steps"},
+      {"doctor", "Find and explain what is wrong: missing roles, QoS mismatches, stalls, discovery, clocks"},
+  };
+  for (const auto& [verb, what] : health_verbs) app.add_subcommand(verb, what)->group(health_group);
 #endif
   try {
     app.parse(argc, argv);

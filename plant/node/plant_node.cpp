@@ -273,6 +273,17 @@ int main(int argc, char** argv) {
             bus.PublishStatus(node::kFailed, k, msg_text);
             throw std::runtime_error(msg_text + "; seen:" + node::DescribePeers(&bus));
           }
+          // Blocked: keep the heartbeat going and say what for, so the health tools tell a plant
+          // that waits from one that hangs.
+          if (waited.seconds() > 0.1 && heartbeat.seconds() > 0.25) {
+            heartbeat.Reset();
+            const bool need_dist = !have_dist;
+            bus.PublishStatus(node::kRunning, k,
+                              std::string("waiting for ") + (need_dist ? "Disturbance(" : "Command(") +
+                                  std::to_string(k) + ")",
+                              k, need_dist ? node::kDisturbance : node::kController, -1, misses,
+                              static_cast<double>(k) / run_clock.seconds(), waited.seconds());
+          }
           ws.Wait(std::chrono::milliseconds(10), &fired);
         }
         in.Poll(k);

@@ -735,6 +735,34 @@ TEST(HealthAssess, AStoppedControllerHoldsTheLockstep) {
   }
 }
 
+TEST(HealthAssess, APlantThatHeartbeatsWhileBlockedIsStalledOnlyPastTheBound) {
+  using namespace quadsmc::app::health;
+  for (const double waited : {0.2, 1.3}) {
+    Synthetic x;
+    auto& plant = x.Add(0, 10, 0.05, 5000);  // fresh Status: it heartbeats while it waits
+    plant.last.waiting_role = 3;
+    plant.last.waiting_tick = 5000;
+    plant.last.waiting_s = waited;
+    x.Add(1, 11, 0.1, 6000);
+    x.Add(2, 12, 0.1, 6000);
+    x.Add(3, 13, 0.1, 4990);  // alive, but it has not answered step 5000
+    x.Add(4, 14, 0.1, 4990);
+    const Report r = Assess(x.s, true);
+    ASSERT_EQ(r.vehicles.size(), 1u);
+    if (waited < kStallS) {
+      EXPECT_TRUE(r.vehicles[0].stall.empty()) << r.vehicles[0].stall;
+      continue;
+    }
+    EXPECT_EQ(ExitCodeOf(r), 4);
+    EXPECT_NE(r.vehicles[0].stall.find("controller pid 13"), std::string::npos) << r.vehicles[0].stall;
+    for (const ProcessReport& p : r.processes) {
+      if (std::get<1>(p.key) == 0) {
+        EXPECT_EQ(p.level, Level::kError);
+      }
+    }
+  }
+}
+
 TEST(HealthAssess, MissingRoleAndFrozenDisturbance) {
   using namespace quadsmc::app::health;
   Synthetic x;

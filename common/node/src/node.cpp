@@ -77,7 +77,7 @@ Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
 
 void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Tick waiting_tick,
                         std::int32_t waiting_role, std::int32_t verdict, std::int64_t misses,
-                        double rate_hz) {
+                        double rate_hz, double waiting_s) {
   quadsmc_msg_Status s{};
   s.vehicle_id = vehicle;
   s.role = role_;
@@ -86,6 +86,7 @@ void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Ti
   s.tick = tick;
   s.waiting_tick = waiting_tick;
   s.waiting_role = waiting_role;
+  s.waiting_s = waiting_s;
   s.verdict = verdict;
   s.misses = misses;
   s.wall_rate_hz = rate_hz;

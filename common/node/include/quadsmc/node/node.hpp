@@ -66,7 +66,7 @@ class Bus {
   /// Publishes this process's status (state, step, what it waits for, a reason).
   void PublishStatus(RunState state, Tick tick, const std::string& detail = "",
                      Tick waiting_tick = -1, std::int32_t waiting_role = -1, std::int32_t verdict = -1,
-                     std::int64_t misses = 0, double rate_hz = 0);
+                     std::int64_t misses = 0, double rate_hz = 0, double waiting_s = 0);
   /// Takes new Status samples into the cache; returns the cache keyed by (role, pid).
   const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
   /// Controllers: whether this process's commands are the applied ones (shown in Status).
