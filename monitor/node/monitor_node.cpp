@@ -1,12 +1,55 @@
 // quadsmc-monitor: logs every step it receives (PlantState, Telemetry, Disturbance of step k),
 // checks the sliding variables against the criteria, writes telemetry.csv, summary.json and the
-// figures exactly as `quadsmc sim` does. Exit code = the verdict.
-#include <map>
+// figures exactly as `quadsmc sim` does. Exit code = the verdict. A step whose Telemetry can no
+// longer come (its controller was lost; docs/multihost.md) is logged without it and counted.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "quadsmc/app/runner.hpp"
+#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/monitor/assembler.hpp"
 #include "quadsmc/monitor/monitor.hpp"
 #include "quadsmc/node/node.hpp"
+
+namespace {
+
+std::string RangesText(const std::vector<quadsmc::monitor::StepRange>& ranges) {
+  std::string s;
+  for (const quadsmc::monitor::StepRange& r : ranges) {
+    if (!s.empty()) s += ", ";
+    s += std::to_string(r.first);
+    if (r.last != r.first) s += "-" + std::to_string(r.last);
+  }
+  return s;
+}
+
+/// summary.json of a distributed run: run_stats.rows_without_telemetry (and the steps).
+void AddRowsWithoutTelemetry(const std::string& path, const quadsmc::monitor::RowAssembler& rows) {
+  nlohmann::ordered_json j;
+  {
+    std::ifstream in(path);
+    j = nlohmann::ordered_json::parse(in, nullptr, false);
+  }
+  if (j.is_discarded()) throw std::runtime_error("cannot re-read " + path);
+  j["run_stats"]["rows_without_telemetry"] = rows.rows_without_telemetry();
+  if (rows.rows_without_telemetry() > 0) {
+    nlohmann::ordered_json steps = nlohmann::ordered_json::array();
+    for (const quadsmc::monitor::StepRange& r : rows.ranges_without_telemetry()) {
+      steps.push_back({r.first, r.last});
+    }
+    j["run_stats"]["steps_without_telemetry"] = steps;
+  }
+  std::ofstream out(path);
+  out << j.dump(2) << '\n';
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
@@ -35,34 +78,72 @@ int main(int argc, char** argv) {
     writer.set_flush_every_row(true);  // a kill -9 of the monitor loses no logged row
     app::RunResult res;
     // PlantState(k+1).applied_variant says whose Command(k) was applied: row k logs that
-    // variant's Telemetry(k) (the standbys' are dropped).
-    struct Arrived {
-      PlantState state;
-      std::int32_t active_variant;
-      std::int32_t applied_variant;
-    };
-    std::map<Tick, Arrived> ps;
-    std::map<std::pair<Tick, std::int32_t>, std::pair<SlidingTelemetry, Command>> sl;
-    std::map<Tick, Wrench> dw;
+    // variant's Telemetry(k) (the standbys' are dropped). monitor/assembler.hpp.
+    const Tick last = sc.last_tick();
+    monitor::RowAssembler rows(last, sc.scenario.tick_ns);
     std::vector<quadsmc_msg_PlantState> b1;
     std::vector<quadsmc_msg_Telemetry> b2;
     std::vector<quadsmc_msg_Disturbance> b3;
     std::string why;
-    const Tick last = sc.last_tick();
-    Tick next = 0;
     node::Stopwatch wall;
     node::Stopwatch heartbeat;
-    node::Stopwatch stuck;  // since the last logged row
+    node::Stopwatch stuck;           // since the last logged row
+    node::Stopwatch since_complete;  // since the last row logged with its Telemetry
     Tick logged = 0;
-    while (next <= last) {
+    auto variant_name = [](std::int32_t id) -> std::string {
+      const auto k = controller::VariantFromId(id);
+      return k ? controller::VariantName(*k) : "variant " + std::to_string(id);
+    };
+    // Why the applied variant's Telemetry of step rows.next() can no longer come ("" if it still
+    // may): its writer is past the step, or no live controller of that variant is left (Status
+    // heartbeats are 4 Hz: 1 s of silence means it was lost with its host or link, or exited),
+    // or it is alive and past the step by its Status while the row has been stuck for longer
+    // than the watchdog (its sample was lost for good).
+    auto cannot_come = [&](std::int32_t variant) -> std::string {
+      if (rows.TelemetryPassed(variant)) return "its controller already sent later steps";
+      bool alive = false;
+      bool past = false;
+      double age = std::numeric_limits<double>::infinity();
+      for (const auto& [key, st] : bus.Peers()) {
+        if (key.first != node::kController || st.variant != variant) continue;
+        age = std::min(age, bus.AgeOf(key));
+        if (bus.AgeOf(key) < 1.0 && st.state != node::kFailed) {
+          alive = true;
+          past = past || st.tick > rows.next();
+        }
+      }
+      if (!alive && since_complete.seconds() > 1.0) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "its controller is gone (Status %.1f s old)", age);
+        return std::isfinite(age) ? buf : "no controller of that variant is running";
+      }
+      if (alive && past && stuck.seconds() > sc.dds.watchdog_s + 1.0) {
+        return "its controller is past the step and the sample never came";
+      }
+      return "";
+    };
+    auto log_row = [&](const monitor::TelemetryRow& row) {
+      judge.Step(row, &res.monitor);
+      writer.Write(row);
+    };
+    while (rows.next() <= last) {
+      const Tick next = rows.next();
       if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(next));
       // Off the critical path: poll in batches instead of waking on every sample.
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       while (states.Take(&b1, 512) > 0) {
         for (const auto& m : b1) {
-          PlantState p;
-          if (!dds::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
-          ps.emplace(p.tick, Arrived{p, m.active_variant, m.applied_variant});
+          monitor::StateSample p;
+          if (!dds::Decode(m, &p.state, &why)) throw std::runtime_error("invalid PlantState: " + why);
+          p.active_variant = m.active_variant;
+          p.applied_variant = m.applied_variant;
+          p.applied.tick = p.state.tick - 1;
+          p.applied.yaw_rate = m.applied_yaw_rate;
+          p.applied.forward_accel = m.applied_forward_accel;
+          p.applied.tau1 = m.applied_tau1;
+          p.applied.tau3 = m.applied_tau3;
+          p.applied.tau4 = m.applied_tau4;
+          rows.AddState(p);
         }
       }
       while (tel.Take(&b2, 512) > 0) {
@@ -70,62 +151,65 @@ int main(int argc, char** argv) {
           SlidingTelemetry s;
           Command c;
           if (!dds::Decode(m, &s, &c, &why)) throw std::runtime_error("invalid Telemetry: " + why);
-          sl.emplace(std::make_pair(s.tick, m.variant), std::make_pair(s, c));
+          rows.AddTelemetry(m.variant, s, c);
         }
       }
       while (dist.Take(&b3, 512) > 0) {
         for (const auto& m : b3) {
           DisturbanceSample d;
           if (!dds::Decode(m, &d, &why)) throw std::runtime_error("invalid Disturbance: " + why);
-          dw.emplace(d.tick, d.start);
+          rows.AddDisturbance(d.tick, d.start);
         }
       }
-      while (next <= last) {
-        const auto p = ps.find(next);
-        const auto d = dw.find(next);
-        if (p == ps.end() || d == dw.end()) break;
-        std::int32_t variant = p->second.active_variant;  // the last step applies nothing
-        if (next < last) {
-          const auto after = ps.find(next + 1);
-          if (after == ps.end()) break;
-          // -1: a real-time miss (the last command was held): log what the active computed.
-          if (after->second.applied_variant >= 0) variant = after->second.applied_variant;
+      monitor::TelemetryRow row;
+      while (true) {
+        if (rows.PopComplete(&row)) {
+          log_row(row);
+          since_complete.Reset();
+          continue;
         }
-        const auto s = sl.find({next, variant});
-        if (s == sl.end()) break;
-        const monitor::TelemetryRow row{sc.TimeOf(next), p->second.state, s->second.first,
-                                        s->second.second, d->second, variant};
-        judge.Step(row, &res.monitor);
-        writer.Write(row);
-        ps.erase(p);
-        sl.erase(sl.begin(), std::next(s));
-        dw.erase(d);
-        ++next;
+        std::int32_t variant = -1;
+        if (rows.awaiting(&variant) != monitor::Awaiting::kTelemetry) break;
+        const std::string reason = cannot_come(variant);
+        if (reason.empty()) break;
+        const Tick k = rows.next();
+        if (!rows.PopWithoutTelemetry(&row)) break;
+        const auto& r = rows.ranges_without_telemetry();
+        if (r.back().first == k) {
+          std::fprintf(stderr,
+                       "quadsmc-monitor: step %lld is logged without Telemetry: that of %s can no "
+                       "longer come (%s); sliding variables nan, command as applied by the plant\n",
+                       static_cast<long long>(k), variant_name(variant).c_str(), reason.c_str());
+        }
+        log_row(row);
       }
-      if (next != logged) {
-        logged = next;
+      if (rows.next() != logged) {
+        logged = rows.next();
         stuck.Reset();
       }
       if (heartbeat.seconds() > 0.25) {
         heartbeat.Reset();
-        bus.PublishStatus(node::kRunning, next - 1);
+        bus.PublishStatus(node::kRunning, rows.next() - 1);
         const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
         // Give up on a row only when its data can no longer come: the producer is past it or
         // gone (in real-time mode a controller may lag the plant legitimately).
         bool producer_gone_or_past = true;
         for (const auto& [key, st] : bus.Peers()) {
-          if (key.first == node::kController && st.state < node::kDone && st.tick <= next &&
+          if (key.first == node::kController && st.state < node::kDone && st.tick <= rows.next() &&
               bus.AgeOf(key) < 1.0) {
             producer_gone_or_past = false;
           }
         }
-        if (plant != nullptr && plant->tick > next + 1 && producer_gone_or_past &&
+        if (plant != nullptr && plant->tick > rows.next() + 1 && producer_gone_or_past &&
             stuck.seconds() > sc.dds.watchdog_s + 1.0) {
           writer.Flush();
-          const std::string what = ps.count(next) == 0 ? "PlantState" :
-                                   dw.count(next) == 0 ? "Disturbance" : "the applied variant's Telemetry";
-          throw std::runtime_error("step " + std::to_string(next) + " cannot be logged: " + what +
-                                   " never arrived (the plant is at step " +
+          const monitor::Awaiting a = rows.awaiting();
+          const std::string what =
+              a == monitor::Awaiting::kState ? "PlantState" :
+              a == monitor::Awaiting::kNextState ? "PlantState of the next step" :
+              a == monitor::Awaiting::kDisturbance ? "Disturbance" : "the applied variant's Telemetry";
+          throw std::runtime_error("step " + std::to_string(rows.next()) + " cannot be logged: " +
+                                   what + " never arrived (the plant is at step " +
                                    std::to_string(plant->tick) + ")");
         }
         if (plant != nullptr && plant->state == node::kFailed) {
@@ -154,8 +238,16 @@ int main(int argc, char** argv) {
       stats.misses = -1;
     }
     app::WriteSummary(args.out + "/summary.json", sc, res, stats);
+    AddRowsWithoutTelemetry(args.out + "/summary.json", rows);
     const std::vector<std::string> figs = app::RenderFigures(args.out);
     app::PrintReport(sc, res, stats, args.out, figs);
+    if (rows.rows_without_telemetry() > 0) {
+      std::printf("rows without telemetry: %lld (steps %s): logged from PlantState, Disturbance "
+                  "and the applied command; sliding variables unknown (nan), skipped by the verdict\n",
+                  static_cast<long long>(rows.rows_without_telemetry()),
+                  RangesText(rows.ranges_without_telemetry()).c_str());
+      std::fflush(stdout);
+    }
     bus.PublishStatus(node::kDone, last, "", -1, -1, res.verdict.pass ? 1 : 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let the status go out
     return res.verdict.pass ? 0 : 1;

@@ -35,48 +35,64 @@ void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
   const SlidingTelemetry& s = row.surfaces;
   const PlantState& p = row.state;
   const double t = row.t;
-  const double vals[] = {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.theta, p.psi, s.x0, s.x1,
-                         s.x2, s.s2, s.u1, row.command.tau1, row.command.tau3};
+  // A row without telemetry: only the plant's values are known; every criterion on the sliding
+  // variables skips it, and the next row's |du1| (a difference over the gap) is not taken.
+  const bool known = !row.telemetry_missing;
   bool finite = true;
-  for (double v : vals) finite = finite && std::isfinite(v);
+  if (known) {
+    const double vals[] = {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.theta, p.psi, s.x0, s.x1,
+                           s.x2, s.s2, s.u1, row.command.tau1, row.command.tau3};
+    for (double v : vals) finite = finite && std::isfinite(v);
+  } else {
+    const double vals[] = {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.theta, p.psi};
+    for (double v : vals) finite = finite && std::isfinite(v);
+  }
   if (!finite && m.all_finite) {
     m.all_finite = false;
     m.first_nonfinite_step = p.tick;
   }
   if (m.steps == 0) {
-    m.s2_0 = s.s2;
-    m.u1_0 = s.u1;
     m.z_min = p.z;
     m.z_max = p.z;
-  } else {
-    if (m.steps == 1) m.s2dot_1 = s.s2dot;
-    if (t >= params_.u1_transient_s) {
+  }
+  const std::int64_t with_telemetry = m.steps - m.rows_without_telemetry;  // rows before this
+  if (known && with_telemetry == 0) {
+    m.s2_0 = s.s2;
+    m.u1_0 = s.u1;
+  } else if (known) {
+    if (with_telemetry == 1) m.s2dot_1 = s.s2dot;
+    if (t >= params_.u1_transient_s && st->u1_prev_known) {
       m.max_du1_after_transient = std::max(m.max_du1_after_transient, std::fabs(s.u1 - st->u1_prev));
     }
   }
   StepSwaps(row, st);
   st->u1_prev = s.u1;
+  st->u1_prev_known = known;
   m.z_min = std::min(m.z_min, p.z);
   m.z_max = std::max(m.z_max, p.z);
-  m.max_abs_u1 = std::max(m.max_abs_u1, std::fabs(s.u1));
-  m.max_abs_x2 = std::max(m.max_abs_x2, std::fabs(s.x2));
-  if (t <= params_.states_after_s) m.x0_at_states_after = s.x0;
-  if (t >= params_.states_after_s) {
-    m.max_abs_x0_after = std::max(m.max_abs_x0_after, std::fabs(s.x0));
-    m.max_abs_x1_after = std::max(m.max_abs_x1_after, std::fabs(s.x1));
-    m.max_abs_x2_after = std::max(m.max_abs_x2_after, std::fabs(s.x2));
+  if (known) {
+    m.max_abs_u1 = std::max(m.max_abs_u1, std::fabs(s.u1));
+    m.max_abs_x2 = std::max(m.max_abs_x2, std::fabs(s.x2));
+    if (t <= params_.states_after_s) m.x0_at_states_after = s.x0;
+    if (t >= params_.states_after_s) {
+      m.max_abs_x0_after = std::max(m.max_abs_x0_after, std::fabs(s.x0));
+      m.max_abs_x1_after = std::max(m.max_abs_x1_after, std::fabs(s.x1));
+      m.max_abs_x2_after = std::max(m.max_abs_x2_after, std::fabs(s.x2));
+    }
+    if (!st->reached && std::fabs(s.s2) <= params_.reach_threshold) {
+      st->reached = true;
+      m.reaching_time_s = t;
+    }
+    if (st->reached) m.max_abs_s2_after_reach = std::max(m.max_abs_s2_after_reach, std::fabs(s.s2));
+    if (t > params_.rms_after_s) {
+      st->sum_s2_sq += s.s2 * s.s2;
+      ++st->n_rms;
+      m.rms_s2_after = std::sqrt(st->sum_s2_sq / static_cast<double>(st->n_rms));
+    }
+    if (s.phase == Phase::kTerminal && m.terminal_time_s < 0) m.terminal_time_s = t;
+  } else {
+    ++m.rows_without_telemetry;
   }
-  if (!st->reached && std::fabs(s.s2) <= params_.reach_threshold) {
-    st->reached = true;
-    m.reaching_time_s = t;
-  }
-  if (st->reached) m.max_abs_s2_after_reach = std::max(m.max_abs_s2_after_reach, std::fabs(s.s2));
-  if (t > params_.rms_after_s) {
-    st->sum_s2_sq += s.s2 * s.s2;
-    ++st->n_rms;
-    m.rms_s2_after = std::sqrt(st->sum_s2_sq / static_cast<double>(st->n_rms));
-  }
-  if (s.phase == Phase::kTerminal && m.terminal_time_s < 0) m.terminal_time_s = t;
   m.x_end = p.x;
   m.y_end = p.y;
   m.z_end = p.z;
@@ -89,8 +105,12 @@ void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
 void Monitor::StepSwaps(const TelemetryRow& row, MonitorState* st) const {
   Metrics& m = st->m;
   const double t = row.t;
+  const bool known = !row.telemetry_missing;
   const double abs_s2 = std::fabs(row.surfaces.s2);
-  const double du1 = m.steps > 0 ? std::fabs(row.surfaces.u1 - st->u1_prev) : 0.0;
+  // |du1| is unknown (NaN) on a row without telemetry and on the row after one.
+  const bool du1_known = known && (m.steps == 0 || st->u1_prev_known);
+  const double du1 = !du1_known ? std::numeric_limits<double>::quiet_NaN()
+                     : m.steps > 0 ? std::fabs(row.surfaces.u1 - st->u1_prev) : 0.0;
   if (m.steps > 0 && row.variant != st->variant_prev) {
     SwapTransient w;
     w.step = row.state.tick;
@@ -101,7 +121,9 @@ void Monitor::StepSwaps(const TelemetryRow& row, MonitorState* st) const {
     for (int i = 0; i < st->du1_count; ++i) {
       w.max_du1_before = std::max(w.max_du1_before, st->du1_history[i]);
     }
-    if (w.max_du1_before > 0.0) {
+    if (!du1_known) {
+      w.ratio = std::numeric_limits<double>::quiet_NaN();
+    } else if (w.max_du1_before > 0.0) {
       w.ratio = du1 / w.max_du1_before;
     } else {
       w.ratio = du1 > 0.0 ? std::numeric_limits<double>::infinity() : 0.0;
@@ -109,7 +131,7 @@ void Monitor::StepSwaps(const TelemetryRow& row, MonitorState* st) const {
     m.swaps.push_back(w);
   }
   st->variant_prev = row.variant;
-  if (m.steps > 0) {  // the history holds the |du1| of the steps before the current one
+  if (m.steps > 0 && du1_known) {  // the history holds the known |du1| of the steps before
     st->du1_history[st->du1_head] = du1;
     st->du1_head = (st->du1_head + 1) % kSwapHistorySteps;
     st->du1_count = std::min(st->du1_count + 1, kSwapHistorySteps);
@@ -120,10 +142,10 @@ void Monitor::StepSwaps(const TelemetryRow& row, MonitorState* st) const {
   for (std::size_t i = st->first_open_swap; i < m.swaps.size(); ++i) {
     SwapTransient& w = m.swaps[i];
     const bool in_du1_window = row.state.tick - w.step <= kSwapHistorySteps;
-    if (in_du1_window) w.max_du1_after = std::max(w.max_du1_after, du1);
+    if (in_du1_window && du1_known) w.max_du1_after = std::max(w.max_du1_after, du1);
     const bool in_peak_window = t <= w.t + kSwapPeakWindowS + kEps;
-    if (in_peak_window) w.peak_abs_s2_after = std::max(w.peak_abs_s2_after, abs_s2);
-    if (w.resettle_time_s < 0) {
+    if (in_peak_window && known) w.peak_abs_s2_after = std::max(w.peak_abs_s2_after, abs_s2);
+    if (w.resettle_time_s < 0 && known) {  // a row without telemetry neither holds nor breaks
       if (abs_s2 <= params_.reach_threshold) {
         if (w.settle_candidate_t < 0) w.settle_candidate_t = t;
         if (t - w.settle_candidate_t >= kSwapSettleHoldS - kEps) {
@@ -216,9 +238,15 @@ void TelemetryWriter::Write(const TelemetryRow& r) {
     q = std::to_chars(q, end, x).ptr;
   }
   *q++ = ',';
-  *q++ = s.phase == Phase::kTerminal ? '1' : '0';
-  *q++ = ',';
-  q = std::to_chars(q, end, static_cast<int>(s.phase)).ptr;
+  if (r.telemetry_missing) {  // terminal and phase are the controller's: unknown
+    for (const char* n : {"nan,", "nan"}) {
+      for (; *n != '\0'; ++n) *q++ = *n;
+    }
+  } else {
+    *q++ = s.phase == Phase::kTerminal ? '1' : '0';
+    *q++ = ',';
+    q = std::to_chars(q, end, static_cast<int>(s.phase)).ptr;
+  }
   *q++ = ',';
   q = std::to_chars(q, end, r.variant).ptr;
   *q++ = ',';

@@ -8,3 +8,9 @@ target_compile_definitions(netns_tests PRIVATE
   QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 gtest_discover_tests(netns_tests PROPERTIES LABELS netns RUN_SERIAL TRUE TIMEOUT 180
                      DISCOVERY_TIMEOUT 30)
+
+# The monitor's rows without Telemetry (the logic behind the link-down runs above), no DDS and
+# no root: label unit.
+add_executable(telemetry_gap_tests telemetry_gap_test.cpp)
+target_link_libraries(telemetry_gap_tests PRIVATE quadsmc::monitor GTest::gtest_main quadsmc_warnings)
+gtest_discover_tests(telemetry_gap_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)

@@ -424,6 +424,89 @@ TEST(Netns, LinkDownTowardsTheActiveControllerFailsOverToTheStandbyOnAnotherHost
   EXPECT_EQ(lab.Leftovers(), 0);
 }
 
+TEST(Netns, LinkDownForGoodTowardsTheActiveControllerLogsEveryStepWithoutItsLastTelemetry) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  // Real time, 6 s: cut host b (amsmc-ssosm) for good once the run is under way. The steps the
+  // plant held its last command before failing over have no Telemetry (b never saw their
+  // PlantState; what it sent last is lost with the link): the monitor logs them without it.
+  // A 200 ms failover timeout: a start-up hiccup of the loaded VM (late commands for > 50 ms)
+  // must not hand the run to hover before the cut; it would then not be the active one's link.
+  const pid_t launch = lab.LaunchAsync(lab.dir() + "/lost", {"scenario.duration_s=6", "scenario.mode=realtime",
+                                                             "dds.failover_timeout_s=0.2"});
+  auto count = [](const std::string& text, const std::string& what) {
+    long long n = 0;
+    for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+    return n;
+  };
+  // Under way, with amsmc-ssosm active (every failover to hover so far went back).
+  ASSERT_TRUE(WaitFor([&] {
+    const std::string l = lab.LaunchLog();
+    return l.find("launch: step") != std::string::npos &&
+           count(l, "failover amsmc-ssosm -> hover") == count(l, "failover hover -> amsmc-ssosm");
+  }, 30)) << lab.LaunchLog();
+  ASSERT_EQ(Sh("ip -n " + Ns("b") + " link set " + Veth("b") + " down"), 0);
+  const int rc = Reap(launch, 60);
+  const std::string log = lab.LaunchLog();
+  const std::string monitor_log = Read(lab.AgentLog("c"));
+  EXPECT_TRUE(rc == 0 || rc == 1) << log << monitor_log;  // the verdict, not 3
+  std::smatch fo;  // the last failover: the one the cut caused
+  const std::regex fo_re("failover amsmc-ssosm -> hover at step ([0-9]+) \\(detection ([0-9]+) ms\\)");
+  for (std::sregex_iterator it(log.begin(), log.end(), fo_re), end; it != end; ++it) fo = *it;
+  EXPECT_FALSE(fo.empty()) << log;
+  EXPECT_GT(count(log, "failover amsmc-ssosm -> hover"), count(log, "failover hover -> amsmc-ssosm")) << log;
+  EXPECT_TRUE(std::regex_search(log, std::regex("host b \\(10\\.231\\.77\\.2\\) lost: .*the plant fails over")))
+      << log;
+  // Every step is logged; the rows without Telemetry have nan sliding variables.
+  std::ifstream csv(lab.dir() + "/lost/telemetry.csv");
+  std::string header;
+  std::getline(csv, header);
+  long long rows = 0;
+  long long without = 0;
+  long long first_without = -1;
+  long long last_without = -1;
+  for (std::string line; std::getline(csv, line);) {
+    ++rows;
+    std::vector<std::string> f;
+    std::istringstream ss(line);
+    for (std::string v; std::getline(ss, v, ',');) f.push_back(v);
+    ASSERT_EQ(f.size(), 43u) << line;
+    if (f[17] == "nan") {  // s2
+      ++without;
+      if (first_without < 0) first_without = std::stoll(f[0]);
+      last_without = std::stoll(f[0]);
+      EXPECT_NE(f[2], "nan") << "the plant state is known: " << line;
+      EXPECT_NE(f[30], "nan") << "the applied tau1 is known: " << line;
+    }
+  }
+  EXPECT_EQ(rows, 6001);  // steps 0..6000
+  EXPECT_GT(without, 0) << "the cut left no step without Telemetry?";
+  EXPECT_LT(without, 1000);
+  // They are the steps the plant held the lost controller's last command: right before the
+  // failover step, which logs hover's Telemetry.
+  EXPECT_EQ(last_without - first_without + 1, without);
+  if (!fo.empty()) {
+    EXPECT_EQ(last_without + 1, std::stoll(fo[1])) << log;
+  }
+  const std::string summary = Read(lab.dir() + "/lost/summary.json");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"rows_without_telemetry\": ([0-9]+)"))) << summary;
+  EXPECT_EQ(std::stoll(m[1]), without);
+  EXPECT_NE(monitor_log.find("rows without telemetry: " + std::to_string(without) + " (steps "),
+            std::string::npos)
+      << monitor_log;
+  EXPECT_NE(monitor_log.find("is logged without Telemetry: that of amsmc-ssosm can no longer come"),
+            std::string::npos)
+      << monitor_log;
+  if (!fo.empty()) {
+    std::printf("[ link lost ] failover at step %s (detection %s ms); %lld rows without telemetry "
+                "from step %lld\n",
+                fo[1].str().c_str(), fo[2].str().c_str(), without, first_without);
+  }
+  EXPECT_EQ(lab.Leftovers(), 0);
+}
+
 TEST(Netns, AKilledRoleIsNamedWithItsHostAndCtrlCStopsEveryHost) {
   REQUIRE_LAB(lab);
   Lab lab;

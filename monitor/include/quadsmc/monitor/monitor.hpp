@@ -56,6 +56,10 @@ struct TelemetryRow {
   Command command;
   Wrench disturbance;  // at t_k
   std::int32_t variant{0};  // id of the controller variant that computed `command` (0: the paper's)
+  /// The controller's Telemetry of this step never arrived (distributed runs: its host was lost;
+  /// monitor/assembler.hpp): `surfaces` is NaN and unknown, `command` is the one the plant
+  /// applied. The judge skips the unknown values; the writer writes them as nan.
+  bool telemetry_missing{false};
 };
 
 /// Steps before a swap over which the ordinary step-to-step |du1| is taken.
@@ -68,7 +72,8 @@ struct SwapTransient {
   std::int64_t step{0};
   double t{0};                    // [s]
   std::int32_t from{0}, to{0};    // variant ids
-  double du1_at_swap{0};          // |u1_k - u1_{k-1}| at the swap step [m/s^2]
+  double du1_at_swap{0};          // |u1_k - u1_{k-1}| at the swap step [m/s^2] (NaN: a
+                                  // neighbouring row had no telemetry, unknown)
   double max_du1_before{0};       // largest |u1_j - u1_{j-1}| over the kSwapHistorySteps before
   double ratio{0};                // du1_at_swap / max_du1_before (+inf if only the latter is 0)
   double max_du1_after{0};        // largest |du1| over the swap step and the kSwapHistorySteps after
@@ -96,6 +101,7 @@ struct Metrics {
   double max_abs_x2{0};
   bool all_finite{true};
   std::int64_t first_nonfinite_step{-1};
+  std::int64_t rows_without_telemetry{0};  // rows with telemetry_missing (skipped by the judge)
   std::vector<SwapTransient> swaps;  // in step order (grows only at a swap)
 };
 
@@ -104,6 +110,7 @@ struct MonitorState {
   double sum_s2_sq{0};
   std::int64_t n_rms{0};
   double u1_prev{0};
+  bool u1_prev_known{false};  // false before the first row and after a row without telemetry
   bool reached{false};
   std::int32_t variant_prev{0};
   std::array<double, kSwapHistorySteps> du1_history{};  // ring of the last |du1| values
@@ -137,6 +144,8 @@ class TelemetryWriter {
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
   /// Appends one row; the `swap` column is 1 when row.variant differs from the previous row's.
+  /// A row without telemetry (row.telemetry_missing) has nan in every Telemetry column, the
+  /// terminal and phase columns included; complete rows never change format.
   void Write(const TelemetryRow& row);
   void Flush();
   /// Hands every row to the kernel as it is written (one write(2) per whole row), so a process
