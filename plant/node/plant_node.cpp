@@ -18,8 +18,12 @@
 namespace {
 using namespace quadsmc;
 
-// Controllers publish a heartbeat every 0.25 s: two missed ones mean hung or dead.
-constexpr double kLockstepHeartbeatStale_s = 0.6;
+// Controllers publish a heartbeat every 0.25 s. Lockstep replaces the active one only when its
+// heartbeat is older than this (killed, stopped, hung): 1 s (four missed heartbeats, half the
+// default 2 s watchdog) so that a loaded machine does not fail over a merely slow controller.
+double LockstepHeartbeatStale(const app::Scenario& sc) {
+  return std::max(0.6, std::min(1.0, 0.5 * sc.dds.watchdog_s));
+}
 
 struct Inputs {
   dds::Reader<quadsmc_msg_Command>* commands;
@@ -175,6 +179,7 @@ int main(int argc, char** argv) {
     std::vector<dds::Handle> fired;
     std::vector<quadsmc_msg_SwapRequest> req_buf;
     const bool realtime = sc.scenario.mode == app::RunMode::kRealtime;
+    const double stale_s = LockstepHeartbeatStale(sc);
     const double wall_per_step = sc.dt() / sc.scenario.speed_factor;
     const Tick last = sc.last_tick();
     PlantState ps = sc.InitialPlantState();
@@ -255,7 +260,7 @@ int main(int argc, char** argv) {
               age = std::min(age, bus.AgeOf(key));
             }
           }
-          if (age > kLockstepHeartbeatStale_s) silent = waited.seconds();
+          if (age > stale_s) silent = waited.seconds();
         }
         chosen = arbiter.Choose(k, in.Have(k), silent, &failover);
         if (chosen && have_dist) break;

@@ -211,8 +211,8 @@ TEST(Swap, SigstopOfTheActiveControllerFailsOver) {
   ASSERT_TRUE(std::regex_search(log, m, std::regex("failover 0 -> 4 at step [0-9]+ \\(detection ([0-9.]+) ms\\)")))
       << log;
   // Lockstep replaces only a controller whose heartbeat (every 0.25 s) also stopped: the
-  // detection is bounded by the 0.6 s staleness plus one heartbeat period.
-  EXPECT_LT(std::stod(m[1]), 1000.0);
+  // detection is bounded by the 1 s staleness (half the 2 s watchdog) plus one heartbeat period.
+  EXPECT_LT(std::stod(m[1]), 1250.0 + 100.0);
   ExpectNoLostStep(ReadTrace(out + "/telemetry.csv"), 30000);
   EXPECT_FALSE(::kill(active, 0) == 0) << "the stopped controller was left behind";
 }
