@@ -141,6 +141,9 @@ dds:                         # distributed runs only (quadsmc launch / the quads
   failover_timeout_s: 0.05   # real time: active controller late this long -> next standby takes over
   invalid_hold_steps: 10     # plant: an invalid command is replaced by the last valid one this
                              # many steps in a row, then the run stops naming the sender
+  discovery: unicast         # multi-host (hosts:) only: unicast = every host's address as a peer
+                             # (works on any network); multicast = participant discovery by
+                             # multicast where the network carries it (docs/multihost.md)
 
 security:                    # DDS Security (authentication, access control, encryption)
   dir: ""                    # "" = off; a directory from `quadsmc security init DIR` = on

@@ -28,6 +28,37 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+/// A file in /tmp holding `text`, removed again on destruction (the generated Cyclone configs).
+class TempFile {
+ public:
+  TempFile(const std::string& text, const std::string& suffix) {
+    std::string templ = "/tmp/quadsmc-agent-XXXXXX" + suffix + ".xml";
+    std::vector<char> path(templ.begin(), templ.end());
+    path.push_back('\0');
+    const int fd = ::mkstemps(path.data(), static_cast<int>(suffix.size() + 4));
+    if (fd < 0) throw std::runtime_error("agent: cannot create a temporary file in /tmp");
+    path_ = path.data();
+    const std::string line = text + "\n";
+    const bool ok = ::write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
+    ::close(fd);
+    if (!ok) {
+      ::unlink(path_.c_str());
+      throw std::runtime_error("agent: cannot write " + path_);
+    }
+  }
+  ~TempFile() {
+    if (!path_.empty()) ::unlink(path_.c_str());
+  }
+  TempFile(TempFile&& o) noexcept : path_(std::move(o.path_)) { o.path_.clear(); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  TempFile& operator=(TempFile&&) = delete;
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
 struct Proc {
   std::int64_t run_id;
   int proc;
@@ -53,25 +84,22 @@ int RunAgent(const AgentArgs& a) {
     return 2;
   }
   const std::string tag = a.tag.empty() ? kMultiHostTag : a.tag;
-  const std::string xml = HostDdsConfigXml(sc, a.host, tag);  // ConfigError for an unknown host
-  // The generated config, for the processes this agent starts (--dds-config FILE).
-  char path[] = "/tmp/quadsmc-agent-XXXXXX.xml";
-  const int fd = ::mkstemps(path, 4);
-  if (fd < 0) throw std::runtime_error("agent: cannot create a temporary file in /tmp");
-  {
-    const std::string text = xml + "\n";
-    if (::write(fd, text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
-      ::close(fd);
-      ::unlink(path);
-      throw std::runtime_error(std::string("agent: cannot write ") + path);
+  // ConfigError for an unknown host; with security.dir the agent authenticates as `tool`.
+  const std::string xml = HostDdsConfigXml(sc, a.host, tag, "tool");
+  // The generated config, for the processes this agent starts (--dds-config FILE): one file
+  // for every role, or, with security.dir, one per role carrying that role's identity.
+  std::vector<TempFile> files;
+  std::map<std::int32_t, std::string> dds_file;  // role -> file
+  for (const std::int32_t role : {node::kPlant, node::kGuidance, node::kDisturbance,
+                                  node::kController, node::kMonitor}) {
+    if (!sc.security.dir.empty()) {
+      files.emplace_back(HostDdsConfigXml(sc, a.host, tag, node::RoleName(role)),
+                         std::string("-") + node::RoleName(role));
+    } else if (files.empty()) {
+      files.emplace_back(HostDdsConfigXml(sc, a.host, tag), "");
     }
-    ::close(fd);
+    dds_file[role] = files.back().path();
   }
-  const std::string dds_file = path;
-  struct Unlink {
-    std::string p;
-    ~Unlink() { ::unlink(p.c_str()); }
-  } unlink_guard{dds_file};
 
   const std::string bin = ExecutableDir();
   dds::InstallSignalHandlers();
@@ -81,11 +109,12 @@ int RunAgent(const AgentArgs& a) {
   dds::Reader<quadsmc_msg_AgentRequest> requests(participant, req_topic, node::Bus::DataQos());
   dds::Writer<quadsmc_msg_AgentReport> reports(participant, rep_topic, node::Bus::DataQos());
   std::fprintf(stderr,
-               "agent: host %s (%s) pid %d tag %s config %s hash %s; DDS config %s; "
-               "participant indices 0..%d\n",
+               "agent: host %s (%s) pid %d tag %s config %s hash %s; DDS config %s%s; "
+               "participant indices 0..%d%s\n",
                a.host.c_str(), sc.HostNamed(a.host)->address.c_str(), static_cast<int>(::getpid()),
-               tag.c_str(), a.config.c_str(), sc.config_hash.c_str(), dds_file.c_str(),
-               MaxParticipantIndexOf(sc));
+               tag.c_str(), a.config.c_str(), sc.config_hash.c_str(), files.front().path().c_str(),
+               files.size() > 1 ? " (and one per role)" : "", MaxParticipantIndexOf(sc),
+               sc.security.dir.empty() ? "" : ("; DDS Security: " + sc.security.dir).c_str());
 
   std::vector<Proc> procs;
   std::map<std::int64_t, Clock::time_point> runs;  // run -> last request seen
@@ -123,7 +152,11 @@ int RunAgent(const AgentArgs& a) {
   };
   auto start = [&](const quadsmc_msg_AgentRequest& r) {
     const std::string exe = std::string("quadsmc-") + node::RoleName(r.role);
-    std::vector<std::string> argv = {exe, a.config, "--dds-config", dds_file};
+    if (dds_file.count(r.role) == 0) {
+      report(r.run_id, 3, r.proc, -1, 0, "unknown role " + std::to_string(r.role));
+      return;
+    }
+    std::vector<std::string> argv = {exe, a.config, "--dds-config", dds_file.at(r.role)};
     std::string name = exe;
     if (r.role == node::kController) {
       const auto kind = controller::VariantFromId(r.variant);

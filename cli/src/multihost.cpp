@@ -27,6 +27,7 @@
 #include "quadsmc/app/runner.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/codec.hpp"
+#include "quadsmc/dds/security.hpp"
 #include "quadsmc/node/node.hpp"
 
 namespace quadsmc::app {
@@ -47,7 +48,8 @@ int MaxParticipantIndexOf(const Scenario& sc) {
   return busiest + 1 /*agent*/ + 1 /*launcher*/ + 6 /*tools*/ + 2 /*spare*/ - 1;
 }
 
-std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const std::string& tag) {
+std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const std::string& tag,
+                             const std::string& identity) {
   const HostEntry* me = sc.HostNamed(host);
   if (me == nullptr) {
     std::string list;
@@ -62,29 +64,56 @@ std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const 
   o.interface_address = me->address;
   for (const HostEntry& h : sc.hosts) o.peers.push_back(h.address);
   o.max_auto_participant_index = MaxParticipantIndexOf(sc);
+  o.multicast_discovery = sc.dds.discovery == "multicast";
+  if (!sc.security.dir.empty()) {
+    const auto& ids = dds::kSecurityIdentities;
+    if (std::find(ids.begin(), ids.end(), identity) == ids.end()) {
+      std::string list;
+      for (const char* id : ids) list += (list.empty() ? "" : ", ") + std::string(id);
+      throw ConfigError(sc.source + ": security: no identity '" + identity + "' (" + list + ")\n");
+    }
+    o.security_xml = dds::SecurityConfigXml(sc.security.dir, identity);
+  }
   return dds::UnicastConfigXml(o);
 }
 
 int PrintDdsConfig(const LaunchArgs& a) {
   const Scenario sc = LoadScenario(a.config, a.sets);
-  const std::string xml = HostDdsConfigXml(sc, a.print_dds_config, a.tag);
+  // HOST or HOST:IDENTITY (the identity of a secured run: a role, tool or agent).
+  const std::size_t colon = a.print_dds_config.find(':');
+  const std::string host = a.print_dds_config.substr(0, colon);
+  const std::string identity = colon == std::string::npos ? "tool" : a.print_dds_config.substr(colon + 1);
+  const std::string xml = HostDdsConfigXml(sc, host, a.tag, identity);
   const int max_index = MaxParticipantIndexOf(sc);
   const dds::ParticipantPorts first = dds::PortsOf(sc.dds.domain, 0);
   const dds::ParticipantPorts last = dds::PortsOf(sc.dds.domain, max_index);
+  const bool multicast = sc.dds.discovery == "multicast";
   std::string pretty;
   for (std::size_t i = 0; i < xml.size(); ++i) {
     pretty += xml[i];
     if (xml[i] == '>' && i + 1 < xml.size() && xml[i + 1] == '<') pretty += '\n';
   }
+  std::string discovery = "unicast discovery 7400+250*domain+10+2*index, data +11+2*index; no multicast";
+  if (multicast) {
+    discovery = "data 7400+250*domain+11+2*index; multicast discovery: UDP " +
+                std::to_string(7400 + 250 * sc.dds.domain) + " to 239.255.0.1";
+  }
+  std::string secured = "no DDS Security (security.dir: \"\")";
+  if (!sc.security.dir.empty()) {
+    secured = "DDS Security as identity '" + identity + "' of " + sc.security.dir +
+              "; each process uses its own\n     (the agent writes them): --print-dds-config " +
+              host + ":ROLE, ROLE = plant, guidance, disturbance,\n     controller, monitor, tool " +
+              "(launcher, agents, health tools)";
+  }
   std::printf("<!-- quadsmc: Cyclone DDS config of host %s (%s) for %s, domain %d, tag %s.\n"
               "     Use: quadsmc-ROLE %s --dds-config FILE, or CYCLONEDDS_URI=file://FILE.\n"
               "     %d process(es) placed here; participant indices 0..%d on every host.\n"
-              "     Firewall: accept UDP %d-%d from the other hosts (unicast discovery\n"
-              "     7400+250*domain+10+2*index, data +11+2*index); no multicast. -->\n%s\n",
-              a.print_dds_config.c_str(), sc.HostNamed(a.print_dds_config)->address.c_str(),
-              a.config.c_str(), sc.dds.domain, a.tag.empty() ? kMultiHostTag : a.tag.c_str(),
-              a.config.c_str(), ProcessesOn(sc, a.print_dds_config), max_index, first.discovery,
-              last.data, pretty.c_str());
+              "     Firewall: accept UDP %d-%d from the other hosts (%s).\n"
+              "     %s. -->\n%s\n",
+              host.c_str(), sc.HostNamed(host)->address.c_str(), a.config.c_str(), sc.dds.domain,
+              a.tag.empty() ? kMultiHostTag : a.tag.c_str(), a.config.c_str(),
+              ProcessesOn(sc, host), max_index, multicast ? 7400 + 250 * sc.dds.domain : first.discovery,
+              last.data, discovery.c_str(), secured.c_str(), pretty.c_str());
   return 0;
 }
 

@@ -364,10 +364,6 @@ void ValidateHosts(const Scenario& s, std::vector<FieldError>* e) {
     }
     return;
   }
-  if (!s.security.dir.empty()) {
-    e->push_back({"hosts", "multi-host runs do not support DDS Security yet: use security.dir: \"\" "
-                           "or hosts: []"});
-  }
   std::map<std::string, std::string> names;      // name -> path
   std::map<std::string, std::string> addresses;  // address -> path
   for (std::size_t i = 0; i < s.hosts.size(); ++i) {
@@ -449,6 +445,9 @@ void Validate(const Scenario& s, Context* ctx) {
   Require(&e, s.dds.watchdog_s > 0, "dds.watchdog_s", "> 0", s.dds.watchdog_s);
   Require(&e, s.dds.discovery_timeout_s > 0, "dds.discovery_timeout_s", "> 0",
           s.dds.discovery_timeout_s);
+  if (s.dds.discovery != "unicast" && s.dds.discovery != "multicast") {
+    e.push_back({"dds.discovery", "must be unicast or multicast (got '" + s.dds.discovery + "')"});
+  }
   Require(&e, s.dds.failover_timeout_s > 0 && s.dds.failover_timeout_s < s.dds.watchdog_s,
           "dds.failover_timeout_s", "in (0, dds.watchdog_s)", s.dds.failover_timeout_s);
   Require(&e, s.dds.invalid_hold_steps >= 0, "dds.invalid_hold_steps", ">= 0",

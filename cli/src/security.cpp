@@ -44,6 +44,8 @@ constexpr const char* kTelemetry = "quadsmc_Telemetry";
 constexpr const char* kStatus = "quadsmc_Status";
 constexpr const char* kSwapRequest = "quadsmc_SwapRequest";
 constexpr const char* kSwapResult = "quadsmc_SwapResult";
+constexpr const char* kAgentRequest = "quadsmc_AgentRequest";
+constexpr const char* kAgentReport = "quadsmc_AgentReport";
 
 // ------------------------------------------------------------------------------ running openssl
 
@@ -337,9 +339,12 @@ const std::vector<SecurityGrant>& SecurityGrants() {
       {"disturbance", {kDisturbance, kStatus}, {kStatus}},
       {"controller", {kCommand, kTelemetry, kStatus}, {kPlantState, kReference, kStatus}},
       {"monitor", {kStatus}, {kPlantState, kTelemetry, kDisturbance, kStatus}},
+      // Also the multi-host launcher and `quadsmc agent` (docs/multihost.md): the launcher asks
+      // the agents to start and stop processes (AgentRequest), they answer (AgentReport).
       {"tool",
-       {kSwapRequest, kStatus},
-       {kPlantState, kReference, kDisturbance, kCommand, kTelemetry, kSwapResult, kStatus}},
+       {kSwapRequest, kStatus, kAgentRequest, kAgentReport},
+       {kPlantState, kReference, kDisturbance, kCommand, kTelemetry, kSwapResult, kStatus,
+        kAgentRequest, kAgentReport}},
   };
   return grants;
 }

@@ -15,6 +15,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -95,11 +96,22 @@ pid_t SpawnLogged(const std::vector<std::string>& argv, const std::string& log) 
   return pid;
 }
 
+/// Replaces the first `from` after `block` in *text (fails the test when absent).
+void Replace(std::string* text, const std::string& block, const std::string& from, const std::string& to) {
+  const std::size_t b = text->find(block);
+  const std::size_t at = b == std::string::npos ? b : text->find(from, b);
+  ASSERT_NE(at, std::string::npos) << block << " / " << from;
+  text->replace(at, from.size(), to);
+}
+
 /// The three hosts, their agents and the config naming them. RAII: the destructor stops the
 /// agents (by pid) and deletes the namespaces.
 class Lab {
  public:
-  explicit Lab(const std::string& extra_placement = "") {
+  /// `security_dir`: security.dir of the config (a `quadsmc security init` directory);
+  /// `discovery`: dds.discovery (unicast or multicast); "" keeps paper.yaml's.
+  explicit Lab(const std::string& extra_placement = "", const std::string& security_dir = "",
+               const std::string& discovery = "") {
     CleanStale();
     dir_ = ::testing::TempDir() + "/" + Prefix();
     Sh("rm -rf " + dir_ + " && mkdir -p " + dir_);
@@ -119,6 +131,8 @@ class Lab {
     }
     ok_ = Sh(script) == 0;
     std::string y = Read(kPaper);
+    if (!security_dir.empty()) Replace(&y, "\nsecurity:", "  dir: \"\"", "  dir: " + security_dir);
+    if (!discovery.empty()) Replace(&y, "\ndds:", "  discovery: unicast", "  discovery: " + discovery);
     const std::size_t p = y.find("\nhosts: []");
     config_ = dir_ + "/hosts.yaml";
     std::ofstream(config_) << y.substr(0, p + 1)
@@ -313,14 +327,19 @@ TEST(MultiHostConfig, LoopbackConfigIsUnchanged) {
             "</Tracing></Domain></CycloneDDS>");
 }
 
-TEST(MultiHostConfig, PrintDdsConfigAndUnknownHost) {
-  std::string y = Read(kPaper);
-  const std::string path = ::testing::TempDir() + "/" + Prefix() + "-print.yaml";
-  std::ofstream(path) << y.substr(0, y.find("\nhosts: []") + 1)
+/// paper.yaml (`yaml`) with two hosts, sim and sbc (addresses that need not exist), in a file.
+std::string TwoHostConfig(const std::string& yaml, const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/" + Prefix() + "-" + name + ".yaml";
+  std::ofstream(path) << yaml.substr(0, yaml.find("\nhosts: []") + 1)
                       << "hosts: [{name: sim, address: 192.168.50.10, interface: eth0}, "
                          "{name: sbc, address: 192.168.50.20, interface: \"\"}]\n"
                          "placement: {plant: sim, guidance: sim, disturbance: sim, monitor: sim, "
                          "controllers: [{variant: amsmc-ssosm, host: sbc}, {variant: hover, host: sim}]}\n";
+  return path;
+}
+
+TEST(MultiHostConfig, PrintDdsConfigAndUnknownHost) {
+  const std::string path = TwoHostConfig(Read(kPaper), "print");
   const std::string out = Out(kBin + " launch " + path + " --print-dds-config sbc 2>&1");
   EXPECT_NE(out.find("<NetworkInterface address=\"192.168.50.20\"/>"), std::string::npos) << out;
   EXPECT_NE(out.find("<Peer Address=\"192.168.50.10\"/>"), std::string::npos) << out;
@@ -329,6 +348,36 @@ TEST(MultiHostConfig, PrintDdsConfigAndUnknownHost) {
   EXPECT_EQ(Sh(kBin + " launch " + path + " --print-dds-config nope >/dev/null 2>&1"), 2);
   EXPECT_EQ(Sh(kBin + " agent --host nope " + path + " >/dev/null 2>&1"), 2);
   EXPECT_EQ(Sh(kBin + " agent --host a " + kPaper + " >/dev/null 2>&1"), 2);  // hosts: []
+}
+
+TEST(MultiHostConfig, MulticastDiscoveryOptionAndSecurityInThePrintedConfig) {
+  std::string y = Read(kPaper);
+  Replace(&y, "\ndds:", "  discovery: unicast", "  discovery: multicast");
+  const std::string path = TwoHostConfig(y, "mc");
+  const std::string out = Out(kBin + " launch " + path + " --print-dds-config sim 2>&1");
+  EXPECT_NE(out.find("<NetworkInterface name=\"eth0\" multicast=\"true\"/>"), std::string::npos) << out;
+  EXPECT_NE(out.find("<AllowMulticast>spdp</AllowMulticast>"), std::string::npos) << out;
+  EXPECT_EQ(out.find("<Peer "), std::string::npos) << out;
+  EXPECT_NE(out.find("<ParticipantIndex>auto</ParticipantIndex>"), std::string::npos) << out;
+  EXPECT_NE(out.find("accept UDP 7400-7439"), std::string::npos) << out;
+  EXPECT_NE(out.find("multicast discovery: UDP 7400 to 239.255.0.1"), std::string::npos) << out;
+  EXPECT_NE(out.find("no DDS Security"), std::string::npos) << out;
+  // Cyclone accepts it (on lo, which is not multicast-capable, multicast="true" forces it).
+  quadsmc::dds::UnicastOptions o;
+  o.tag = "qsmh-mc-" + std::to_string(::getpid());
+  o.interface_name = "lo";
+  o.multicast_discovery = true;
+  quadsmc::dds::Participant p(7, quadsmc::dds::UnicastConfigXml(o));
+  EXPECT_NE(p.handle(), 0);
+  // Security: an unknown identity and a missing directory are named.
+  std::ofstream(path + ".sec.yaml") << Read(path).replace(Read(path).find("  dir: \"\""), 9,
+                                                           "  dir: /nonexistent/pki");
+  const std::string bad_id = Out(kBin + " launch " + path + ".sec.yaml --print-dds-config sim:root 2>&1");
+  EXPECT_NE(bad_id.find("security: no identity 'root'"), std::string::npos) << bad_id;
+  const std::string no_pki = Out(kBin + " launch " + path + ".sec.yaml --print-dds-config sim:plant 2>&1");
+  EXPECT_NE(no_pki.find("/nonexistent/pki/plant/cert.pem"), std::string::npos) << no_pki;
+  EXPECT_NE(no_pki.find("quadsmc security init"), std::string::npos) << no_pki;
+  EXPECT_NE(Sh(kBin + " launch " + path + ".sec.yaml --print-dds-config sim:plant >/dev/null 2>&1"), 0);
 }
 
 // ------------------------------------------------------------------------ network namespaces
@@ -361,6 +410,93 @@ TEST(Netns, PaperRunsAcrossThreeHostsByteIdenticalToInProcess) {
               "loopback: %.1f us (%.3f s)\n",
               1e6 * across.wall_s / static_cast<double>(across.steps), across.steps, across.wall_s,
               launch_s, 1e6 * local.wall_s / static_cast<double>(local.steps), local.wall_s);
+}
+
+TEST(Netns, SecuredPaperRunsAcrossThreeHostsByteIdenticalToInProcess) {
+  REQUIRE_LAB(lab);
+  std::string pki = ::testing::TempDir();  // "/tmp/": the XML has normalised absolute paths
+  while (pki.size() > 1 && pki.back() == '/') pki.pop_back();
+  pki += "/" + Prefix() + "-pki";
+  Sh("rm -rf " + pki);
+  ASSERT_EQ(Sh(kBin + " security init " + pki + " >/dev/null 2>&1"), 0);
+  Lab lab("", pki);
+  ASSERT_TRUE(lab.ok());
+  // Every process authenticates as its role; the per-host config carries its <Security>.
+  const std::string xml = Out(kBin + " launch " + lab.config() + " --print-dds-config b:controller 2>&1");
+  EXPECT_NE(xml.find("<IdentityCertificate>file:" + pki + "/controller/cert.pem</IdentityCertificate>"),
+            std::string::npos) << xml;
+  EXPECT_NE(xml.find("<Peer Address=\"10.231.77.1\"/>"), std::string::npos) << xml;
+  EXPECT_NE(Out(kBin + " launch " + lab.config() + " --print-dds-config a 2>&1").find(pki + "/tool/cert.pem"),
+            std::string::npos);
+  const std::vector<std::string> sets = {"scenario.duration_s=5"};
+  std::string log;
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(lab.Launch(lab.dir() + "/sec", sets, &log), 0) << log << Read(lab.AgentLog("a"));
+  const double launch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_NE(Read(lab.AgentLog("b")).find("DDS Security: " + pki), std::string::npos);
+  EXPECT_TRUE(Read(lab.dir() + "/sec/telemetry.csv") == Sim(lab.config(), lab.dir() + "/sim", sets))
+      << "secured telemetry across hosts differs from quadsmc sim";
+  EXPECT_EQ(lab.Leftovers(), 0);
+  const PlantLine secured = PlantOf(Read(lab.AgentLog("a")));
+  // While a secured run goes on, the tool identity sees its processes; a participant of the
+  // same domain and tag without <Security> sees none of them.
+  const std::string tool_xml = Out(kBin + " launch " + lab.config() + " --tag " + Prefix() +
+                                   " --print-dds-config c:tool 2>/dev/null");
+  std::string plain_xml = tool_xml;
+  const std::size_t s0 = plain_xml.find("<Security>");
+  const std::size_t s1 = plain_xml.find("</Security>");
+  ASSERT_TRUE(s0 != std::string::npos && s1 != std::string::npos) << tool_xml;
+  plain_xml.erase(s0, s1 + std::strlen("</Security>") - s0);
+  auto file = [&](const std::string& name, const std::string& text) {
+    const std::string path = lab.dir() + "/" + name;
+    std::ofstream(path) << text.substr(text.find("<CycloneDDS"));
+    return path;
+  };
+  const std::string with = file("tool.xml", tool_xml);
+  const std::string without = file("plain.xml", plain_xml);
+  const pid_t run = lab.LaunchAsync(lab.dir() + "/sec2", {"scenario.duration_s=60"});
+  ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 30))
+      << lab.LaunchLog();
+  auto list = [&](const std::string& cfg, std::string* out) {
+    const std::string f = lab.dir() + "/list.out";
+    const int rc = Sh("ip netns exec " + Ns("c") + " env CYCLONEDDS_URI=file://" + cfg + " " + kBin +
+                      " list --timeout 3 >" + f + " 2>&1");
+    *out = Read(f);
+    return rc;
+  };
+  std::string seen;
+  EXPECT_EQ(list(with, &seen), 0) << seen;
+  EXPECT_NE(seen.find("plant"), std::string::npos) << seen;
+  std::string outsider;
+  EXPECT_NE(list(without, &outsider), 0) << outsider;
+  EXPECT_EQ(outsider.find("controller"), std::string::npos) << outsider;
+  ::kill(run, SIGINT);
+  EXPECT_EQ(Reap(run, 30), 130) << lab.LaunchLog();
+  EXPECT_EQ(lab.Leftovers(), 0);
+  ASSERT_GT(secured.steps, 0);
+  std::printf("[ secured   ] across 3 netns: %.1f us/step (%lld steps in %.3f s; launch %.2f s)\n",
+              1e6 * secured.wall_s / static_cast<double>(secured.steps), secured.steps,
+              secured.wall_s, launch_s);
+  Sh("rm -rf " + pki);
+}
+
+TEST(Netns, MulticastDiscoveryAcrossTheBridgeByteIdenticalToInProcess) {
+  REQUIRE_LAB(lab);
+  Lab lab("", "", "multicast");
+  ASSERT_TRUE(lab.ok());
+  const std::string xml = Out(kBin + " launch " + lab.config() + " --print-dds-config a 2>&1");
+  ASSERT_EQ(xml.find("<Peer "), std::string::npos) << xml;  // nothing but multicast finds a host
+  const std::vector<std::string> sets = {"scenario.duration_s=5"};
+  std::string log;
+  ASSERT_EQ(lab.Launch(lab.dir() + "/mc", sets, &log), 0) << log << Read(lab.AgentLog("a"));
+  EXPECT_NE(log.find("started quadsmc-controller[amsmc-ssosm] on b"), std::string::npos) << log;
+  EXPECT_TRUE(Read(lab.dir() + "/mc/telemetry.csv") == Sim(lab.config(), lab.dir() + "/sim", sets))
+      << "telemetry with multicast discovery differs from quadsmc sim";
+  EXPECT_EQ(lab.Leftovers(), 0);
+  const PlantLine p = PlantOf(Read(lab.AgentLog("a")));
+  ASSERT_GT(p.steps, 0);
+  std::printf("[ multicast ] across 3 netns: %.1f us/step (%lld steps in %.3f s)\n",
+              1e6 * p.wall_s / static_cast<double>(p.steps), p.steps, p.wall_s);
 }
 
 TEST(Netns, FivePercentLossLockstepByteIdenticalRealtimeReportsMisses) {

@@ -68,19 +68,31 @@ std::string UnicastConfigXml(const UnicastOptions& o) {
   if (o.interface_name.empty() && o.interface_address.empty()) {
     throw std::invalid_argument("UnicastConfigXml: no interface name or address");
   }
-  if (o.peers.empty()) throw std::invalid_argument("UnicastConfigXml: no peers");
+  if (o.peers.empty() && !o.multicast_discovery) {
+    throw std::invalid_argument("UnicastConfigXml: no peers");
+  }
   std::string xml;
   xml += "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain id=\"any\">";
   xml += "<General><Interfaces><NetworkInterface ";
   xml += o.interface_name.empty() ? "address=\"" + XmlEscape(o.interface_address) + "\""
                                   : "name=\"" + XmlEscape(o.interface_name) + "\"";
-  xml += "/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
+  if (o.multicast_discovery) {
+    // multicast="true": use it even where Cyclone would not by default (e.g. a Wi-Fi link).
+    xml += " multicast=\"true\"/></Interfaces><AllowMulticast>spdp</AllowMulticast></General>";
+  } else {
+    xml += "/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
+  }
   xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex>";
   xml += "<MaxAutoParticipantIndex>" + std::to_string(o.max_auto_participant_index) +
-         "</MaxAutoParticipantIndex><Peers>";
-  for (const std::string& p : o.peers) xml += "<Peer Address=\"" + XmlEscape(p) + "\"/>";
-  xml += "</Peers><Tag>" + XmlEscape(o.tag) + "</Tag>";
+         "</MaxAutoParticipantIndex>";
+  if (!o.multicast_discovery) {
+    xml += "<Peers>";
+    for (const std::string& p : o.peers) xml += "<Peer Address=\"" + XmlEscape(p) + "\"/>";
+    xml += "</Peers>";
+  }
+  xml += "<Tag>" + XmlEscape(o.tag) + "</Tag>";
   xml += "<LeaseDuration>" + std::to_string(o.lease.count()) + " ms</LeaseDuration></Discovery>";
+  xml += o.security_xml;
   if (o.fast_repair) {
     xml += "<Internal><NackDelay>1 ms</NackDelay><HeartbeatInterval min=\"1 ms\" "
            "minsched=\"1 ms\" max=\"100 ms\">2 ms</HeartbeatInterval></Internal>";

@@ -314,9 +314,13 @@ TEST(ScenarioHosts, PlacementWithoutHostsAndHostKeysAreStrict) {
       "hosts_keys.yaml", WithHosts(Replace(kThreeHosts, "{name: a, address: 10.0.0.1, interface: eth0}",
                                            "{name: a, address: 10.0.0.1}"))));
   EXPECT_NE(err2.find("hosts.0.interface: missing key"), std::string::npos) << err2;
-  const std::string err3 = ErrorsOf(WriteTemp("hosts_sec.yaml", Replace(WithHosts(kThreeHosts),
+  // DDS Security across hosts (docs/multihost.md): security.dir is allowed with hosts.
+  const Scenario sec = LoadScenario(WriteTemp("hosts_sec.yaml", Replace(WithHosts(kThreeHosts),
                                                                         "  dir: \"\"", "  dir: /x")));
-  EXPECT_NE(err3.find("hosts: multi-host runs do not support DDS Security yet"), std::string::npos)
+  EXPECT_EQ(sec.security.dir, "/x");
+  const std::string err3 = ErrorsOf(quadsmc::testing::PaperConfig(), {"dds.discovery=broadcast"});
+  EXPECT_NE(err3.find("dds.discovery: must be unicast or multicast (got 'broadcast')"),
+            std::string::npos)
       << err3;
 }
 

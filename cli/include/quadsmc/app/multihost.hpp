@@ -20,11 +20,16 @@ inline constexpr const char* kMultiHostTag = "quadsmc";
 /// + its agent + a launcher + 6 tools (list/status/swap/...) + 2 spare, minus one (0-based).
 [[nodiscard]] int MaxParticipantIndexOf(const Scenario& sc);
 /// The Cyclone XML of `host` (a hosts[].name): its interface, unicast peers = every host's
-/// address, ParticipantIndex auto, tag, 1.5 s participant lease, fast repair of lost packets.
-/// Throws ConfigError for an unknown host.
+/// address (or multicast participant discovery with dds.discovery: multicast), ParticipantIndex
+/// auto, tag, 1.5 s participant lease, fast repair of lost packets; with security.dir the
+/// <Security> element of `identity` (a dds::kSecurityIdentities name: the role of the process,
+/// `tool` for the launcher, the agents and the health tools). Throws ConfigError for an unknown
+/// host or identity, std::runtime_error for an incomplete security directory.
 [[nodiscard]] std::string HostDdsConfigXml(const Scenario& sc, const std::string& host,
-                                           const std::string& tag);
-/// `launch CONFIG --print-dds-config HOST`: the XML above, readable, with the UDP ports to open.
+                                           const std::string& tag,
+                                           const std::string& identity = "tool");
+/// `launch CONFIG --print-dds-config HOST[:IDENTITY]`: the XML above, readable, with the UDP
+/// ports to open (IDENTITY only matters with security.dir; default `tool`).
 int PrintDdsConfig(const LaunchArgs& args);
 /// The hosts[].name whose address is configured on a local interface ("" if none).
 [[nodiscard]] std::string LocalHostName(const Scenario& sc);

@@ -73,6 +73,7 @@ struct DdsBlock {
   double discovery_timeout_s{15.0};  // wall seconds to wait for every role to match
   double failover_timeout_s{0.1};    // wait for the active controller before a standby takes over
   std::int32_t invalid_hold_steps{10};  // plant: hold the last valid command this many steps
+  std::string discovery{"unicast"};  // multi-host: "unicast" (peer list) or "multicast" (SPDP)
   template <class A>
   void Visit(A& a) {
     a("domain", domain);
@@ -81,6 +82,7 @@ struct DdsBlock {
     a("discovery_timeout_s", discovery_timeout_s);
     a("failover_timeout_s", failover_timeout_s);
     a("invalid_hold_steps", invalid_hold_steps);
+    a("discovery", discovery);
   }
 };
 

@@ -59,11 +59,19 @@ struct UnicastOptions {
   /// reliable KEEP_ALL, so every loss stalls a step until its repair).
   bool fast_repair{true};
   std::string verbosity{"warning"};
+  /// Participant discovery (SPDP) by multicast instead of the unicast peer list: AllowMulticast
+  /// `spdp` (data stays unicast) on a multicast-capable interface, no Peers. Needs a network
+  /// that carries multicast between the hosts (UDP 7400 + 250 * domain to 239.255.0.1).
+  bool multicast_discovery{false};
+  /// Inserted verbatim inside <Domain>: SecurityConfigXml(dir, identity) (dds/security.hpp) for
+  /// a DDS-Security domain. Empty: no security.
+  std::string security_xml;
 };
 
 /// Cyclone DDS 0.10 XML for one host of a multi-host domain: the given interface, no
-/// multicast, ParticipantIndex auto, unicast peers, Discovery Tag, lease and repair timing as in
-/// `options`. Throws std::invalid_argument without an interface or peers.
+/// multicast (or multicast participant discovery only), ParticipantIndex auto, unicast peers,
+/// Discovery Tag, lease and repair timing and security as in `options`. Throws
+/// std::invalid_argument without an interface, or without peers for unicast discovery.
 [[nodiscard]] std::string UnicastConfigXml(const UnicastOptions& options);
 
 /// UDP ports of participant index `index` on `domain` (the 0.10 defaults PB 7400, DG 250,
