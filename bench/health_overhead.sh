@@ -6,7 +6,9 @@
 #   none    nothing attached;
 #   top     `quadsmc top --json` attached for the whole run (its default: Status + a 0.1 s data
 #           slice every 2 s);
-#   status  `quadsmc status` started every 0.5 s for the whole run.
+#   status  `quadsmc status` started every 0.5 s for the whole run;
+#   list    `quadsmc list` started every 0.5 s (discovery only, no data reader): only when
+#           chosen with QUADSMC_OVERHEAD_CONDITIONS="none top status list" (default: the first 3).
 # The wall time is the plant's own "N steps in X s wall" (start-up excluded). Each run's
 # telemetry.csv must equal the first one (the tools never change the result).
 # Prints one JSON object: per condition the runs, their median and its change vs none, the
@@ -31,8 +33,8 @@ run_one() {  # condition round
   local tool=""
   case "$cond" in
     top) "$BIN" top --tag "$tag" --json --timeout 30 > "$out.top" 2>&1 & tool=$! ;;
-    status) (while kill -0 "$launch" 2>/dev/null; do
-               "$BIN" status --tag "$tag" --timeout 2 >> "$out.status" 2>&1 || true
+    status|list) (while kill -0 "$launch" 2>/dev/null; do
+               "$BIN" "$cond" --tag "$tag" --timeout 2 >> "$out.$cond" 2>&1 || true
                sleep 0.5
              done) & tool=$! ;;
   esac
@@ -55,10 +57,11 @@ run_one() {  # condition round
 }
 
 declare -A runs cpus wall
-conds=(none top status)
+read -r -a conds <<< "${QUADSMC_OVERHEAD_CONDITIONS:-none top status}"
+n=${#conds[@]}
 for i in $(seq 1 "$ROUNDS"); do
-  for j in 0 1 2; do  # the order rotates from round to round
-    cond=${conds[$(( (i + j) % 3 ))]}
+  for j in $(seq 0 $((n - 1))); do  # the order rotates from round to round
+    cond=${conds[$(( (i + j) % n ))]}
     echo "bench: round $i/$ROUNDS, $cond..." >&2
     read -r w cpu < <(run_one "$cond" "$i")
     echo "bench:   plant wall $w s, tool CPU $cpu s" >&2
@@ -71,7 +74,7 @@ done
 median() { tr ' ' '\n' | sort -n | awk '{a[NR]=$1} END {if (NR % 2) print a[(NR+1)/2]; else printf "%.3f\n", (a[NR/2]+a[NR/2+1])/2}'; }
 m_none=$(echo "${runs[none]}" | median)
 printf '{"rounds": %d, "loadavg_at_end": "%s"' "$ROUNDS" "$(cut -d' ' -f1-3 /proc/loadavg)"
-for cond in none top status; do
+for cond in "${conds[@]}"; do
   m=$(echo "${runs[$cond]}" | median)
   paired=""
   for i in $(seq 1 "$ROUNDS"); do
