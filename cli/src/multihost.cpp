@@ -252,7 +252,20 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     return 2;
   }
   const std::string tag = a.tag.empty() ? kMultiHostTag : a.tag;
-  const std::string base_hash = LoadScenario(a.config).config_hash;  // what the agents load
+  const Scenario base = LoadScenario(a.config);  // what the agents load
+  const std::string base_hash = base.config_hash;
+  // The agents build every process's DDS config from the file: overrides of it would split
+  // the run into participants that cannot meet.
+  for (const auto& [key, differs] : {std::make_pair("dds.discovery", sc.dds.discovery != base.dds.discovery),
+                                     std::make_pair("security.dir", sc.security.dir != base.security.dir)}) {
+    if (differs) {
+      std::fprintf(stderr,
+                   "launch: error: --set %s: across hosts the agents take it from %s itself; "
+                   "change it there on every host\n",
+                   key, a.config.c_str());
+      return 2;
+    }
+  }
   MakeDirs(a.out);
   std::string out = a.out;
   if (char* abs = ::realpath(a.out.c_str(), nullptr)) {

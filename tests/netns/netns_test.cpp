@@ -378,6 +378,11 @@ TEST(MultiHostConfig, MulticastDiscoveryOptionAndSecurityInThePrintedConfig) {
   EXPECT_NE(no_pki.find("/nonexistent/pki/plant/cert.pem"), std::string::npos) << no_pki;
   EXPECT_NE(no_pki.find("quadsmc security init"), std::string::npos) << no_pki;
   EXPECT_NE(Sh(kBin + " launch " + path + ".sec.yaml --print-dds-config sim:plant >/dev/null 2>&1"), 0);
+  // The agents read both from the file: launch refuses overrides of them.
+  const std::string set = Out(kBin + " launch " + path + " --host sim --out " + ::testing::TempDir() +
+                              "/" + Prefix() + "-x --set dds.discovery=unicast 2>&1; echo rc=$?");
+  EXPECT_NE(set.find("--set dds.discovery: across hosts the agents take it from"), std::string::npos) << set;
+  EXPECT_NE(set.find("rc=2"), std::string::npos) << set;
 }
 
 // ------------------------------------------------------------------------ network namespaces
