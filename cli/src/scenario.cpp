@@ -537,17 +537,38 @@ std::vector<SwapAt> Scenario::SwapSchedule() const {
   return out;
 }
 
+namespace {
+/// One error line as printed: control characters (from a key, a value or a --set text) are shown
+/// as \xNN so they cannot corrupt the terminal or split the line.
+std::string Printable(const std::string& line) {
+  std::string out;
+  out.reserve(line.size());
+  for (const char ch : line) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+}  // namespace
+
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
   Context ctx;
   ctx.file = path;
   YAML::Node root;
   try {
     std::ifstream in(path);
-    if (!in) throw ConfigError(path + ": cannot open file");
+    if (!in) throw ConfigError(Printable(path + ": cannot open file") + "\n");
     root = YAML::Load(in);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ":" +
-                      std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+    throw ConfigError(Printable(path + ":" + std::to_string(e.mark.line + 1) + ":" +
+                                std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg) +
+                      "\n");
   }
   try {
     for (const std::string& o : overrides) ApplyOverride(&root, o, &ctx);
@@ -567,7 +588,7 @@ Scenario LoadScenario(const std::string& path, const std::vector<std::string>& o
   if (ctx.errors.empty()) Validate(s, &ctx);
   if (!ctx.errors.empty()) {
     std::string all;
-    for (const std::string& e : ctx.errors) all += e + "\n";
+    for (const std::string& e : ctx.errors) all += Printable(e) + "\n";
     throw ConfigError(all);
   }
   s.disturbance.seed = s.scenario.random_seed;

@@ -110,6 +110,18 @@ TEST(Scenario, BadEnumAndSyntaxError) {
   EXPECT_NE(ErrorsOf("/nonexistent.yaml").find("cannot open"), std::string::npos);
 }
 
+TEST(Scenario, EveryErrorIsOneLineEndingInANewlineWithControlCharactersEscaped) {
+  const std::string syntax = ErrorsOf(WriteTemp("syntax2.yaml", "scenario: [1, 2\n"));
+  const std::string missing = ErrorsOf("/nonexistent.yaml");
+  const std::string set = ErrorsOf(quadsmc::testing::PaperConfig(), {"plant.\x1b[2Jmodel=level_k"});
+  for (const std::string& err : {syntax, missing, set}) {
+    ASSERT_FALSE(err.empty());
+    EXPECT_EQ(err.back(), '\n') << err;
+    EXPECT_EQ(err.find('\x1b'), std::string::npos) << "escape sequence echoed raw";
+  }
+  EXPECT_NE(set.find("plant.\\x1b[2Jmodel"), std::string::npos) << set;
+}
+
 TEST(ScenarioVariants, PaperDefaultsAndTheResolvedHotSet) {
   const Scenario s = quadsmc::testing::Paper();
   using controller::VariantKind;
