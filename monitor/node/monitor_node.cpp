@@ -96,9 +96,11 @@ int main(int argc, char** argv) {
     };
     // Why the applied variant's Telemetry of step rows.next() can no longer come ("" if it still
     // may): its writer is past the step, or no live controller of that variant is left (Status
-    // heartbeats are 4 Hz: 1 s of silence means it was lost with its host or link, or exited),
-    // or it is alive and past the step by its Status while the row has been stuck for longer
-    // than the watchdog (its sample was lost for good).
+    // heartbeats are 4 Hz: 2 s of silence, beyond the 1.5 s participant lease of a multi-host
+    // run, means it was lost with its host or link, or exited; a live one on a loaded machine
+    // must not be taken for lost), or it is alive and past the step by its Status while the row
+    // has been stuck for longer than the watchdog (its sample was lost for good).
+    constexpr double kStatusSilentS = 2.0;
     auto cannot_come = [&](std::int32_t variant) -> std::string {
       if (rows.TelemetryPassed(variant)) return "its controller already sent later steps";
       bool alive = false;
@@ -107,12 +109,12 @@ int main(int argc, char** argv) {
       for (const auto& [key, st] : bus.Peers()) {
         if (key.first != node::kController || st.variant != variant) continue;
         age = std::min(age, bus.AgeOf(key));
-        if (bus.AgeOf(key) < 1.0 && st.state != node::kFailed) {
+        if (bus.AgeOf(key) < kStatusSilentS && st.state != node::kFailed) {
           alive = true;
           past = past || st.tick > rows.next();
         }
       }
-      if (!alive && since_complete.seconds() > 1.0) {
+      if (!alive && since_complete.seconds() > kStatusSilentS) {
         char buf[96];
         std::snprintf(buf, sizeof buf, "its controller is gone (Status %.1f s old)", age);
         return std::isfinite(age) ? buf : "no controller of that variant is running";
