@@ -7,8 +7,10 @@
 #   top     `quadsmc top --json` attached for the whole run (its default: Status + a 0.1 s data
 #           slice every 2 s);
 #   status  `quadsmc status` started every 0.5 s for the whole run;
-#   list    `quadsmc list` started every 0.5 s (discovery only, no data reader): only when
-#           chosen with QUADSMC_OVERHEAD_CONDITIONS="none top status list" (default: the first 3).
+#   list    `quadsmc list` started every 0.5 s (discovery only, no data reader);
+#   top-no-data  `quadsmc top --no-data` (Status and discovery only);
+# the last two only when chosen, e.g. QUADSMC_OVERHEAD_CONDITIONS="none top top-no-data list"
+# (default: "none top status").
 # The wall time is the plant's own "N steps in X s wall" (start-up excluded). Each run's
 # telemetry.csv must equal the first one (the tools never change the result).
 # Prints one JSON object: per condition the runs, their median and its change vs none, the
@@ -33,6 +35,7 @@ run_one() {  # condition round
   local tool=""
   case "$cond" in
     top) "$BIN" top --tag "$tag" --json --timeout 30 > "$out.top" 2>&1 & tool=$! ;;
+    top-no-data) "$BIN" top --tag "$tag" --json --no-data --timeout 30 > "$out.top" 2>&1 & tool=$! ;;
     status|list) (while kill -0 "$launch" 2>/dev/null; do
                "$BIN" "$cond" --tag "$tag" --timeout 2 >> "$out.$cond" 2>&1 || true
                sleep 0.5
