@@ -391,7 +391,7 @@ int HealthMain(int argc, char** argv) {
     app.add_option("--duration", e.duration_s, "exit after S seconds")->check(CLI::PositiveNumber);
     app.add_flag("--now", e.now,
                  "subscribe at once, even while roles are starting (by default the reader waits until "
-                 "every role runs: the nodes count matched readers at start-up)");
+                 "every role runs; the nodes' start-up handshakes ignore readers marked as a tool's either way)");
     app.add_option("--qos", e.qos,
                    "reader QoS, comma-separated: reliable|best-effort, volatile|transient-local, keep-last=N|"
                    "keep-all, deadline=DUR, liveliness=automatic|manual-participant|manual-topic[/DUR], "

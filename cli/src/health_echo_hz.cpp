@@ -87,7 +87,7 @@ namespace {
 
 dds::Qos DefaultQos(TopicId id, int depth) {
   if (id == TopicId::kStatus) return dds::Qos().Reliable().TransientLocal(1).KeepLast(16);
-  return dds::Qos().BestEffort().KeepLast(depth);
+  return dds::Qos().BestEffort().KeepLast(depth).UserData(dds::kToolUserData);
 }
 
 /// Explains why nothing matched: writers seen in discovery and their QoS vs ours.

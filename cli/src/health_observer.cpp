@@ -238,7 +238,8 @@ std::map<std::string, std::vector<int>> LocalTags() {
 
 namespace {
 
-dds::Qos TapQos(int depth) { return dds::Qos().BestEffort().KeepLast(depth); }
+// Marked as a tool's (dds/builtin.hpp): the roles' start-up handshakes do not count it.
+dds::Qos TapQos(int depth) { return dds::Qos().BestEffort().KeepLast(depth).UserData(dds::kToolUserData); }
 
 template <class T>
 struct Tap {

@@ -35,7 +35,8 @@ int main(int argc, char** argv) {
     bus.Watch(telemetry);
     bus.PublishStatus(node::kStarting, -1, "waiting for discovery");
     node::WaitUntil([&] {
-      return commands.MatchedCount() >= 1 && telemetry.MatchedCount() >= 1 &&
+      // Writers count role readers only (not a monitoring tool's, dds/builtin.hpp).
+      return dds::MatchedRoleReaders(commands) >= 1 && dds::MatchedRoleReaders(telemetry) >= 1 &&
              states.MatchedCount() >= 1 && refs.MatchedCount() >= 1;
     }, sc.dds.discovery_timeout_s, "the plant, guidance and monitor endpoints");
     bus.PublishStatus(node::kReady, -1);

@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
         if (key.first == node::kController && s.state >= node::kReady) ++controllers;
       }
       return others && controllers >= n_controllers &&
-             out.MatchedCount() >= n_controllers + 1 &&  // controllers + monitor
+             dds::MatchedRoleReaders(out) >= n_controllers + 1 &&  // controllers + monitor, no tool
              commands.MatchedCount() >= n_controllers && disturbances.MatchedCount() >= 1;
     };
     try {

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "quadsmc/dds/builtin.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 #include "test_support.hpp"
@@ -286,6 +287,38 @@ TEST(DiscoveryTagTest, DifferentTagsDoNotSeeEachOther) {
   // THEN they never match (same-tag pairs above match within milliseconds)
   EXPECT_FALSE(writer.WaitForReaders(1, std::chrono::milliseconds(1500)));
   EXPECT_EQ(reader.MatchedCount(), 0u);
+}
+
+TEST_P(PubSubTest, StartUpCountsRoleReadersOnlyNotAToolsReader) {
+  // GIVEN a writer, a monitoring tool's reader (USER_DATA kToolUserData) and later a role's
+  Pair p(GetParam(), "tool-reader");
+  const Topic<quadsmc_msg_PlantState> topic_a(*p.a);
+  const Topic<quadsmc_msg_PlantState> topic_b(*p.b);
+  const Writer<quadsmc_msg_PlantState> writer(*p.a, topic_a, Qos().Reliable().KeepAll());
+  const Reader<quadsmc_msg_PlantState> tool(*p.b, topic_b,
+                                            Qos().BestEffort().KeepLast(4).UserData(kToolUserData));
+  ASSERT_TRUE(writer.WaitForReaders(1, kTimeout));
+  // THEN the tool's reader matches but is no role reader
+  EXPECT_EQ(writer.MatchedCount(), 1u);
+  EXPECT_EQ(MatchedRoleReaders(writer), 0u);
+  const Reader<quadsmc_msg_PlantState> role(*p.b, topic_b, Qos().Reliable().KeepAll());
+  ASSERT_TRUE(writer.WaitForReaders(2, kTimeout));
+  EXPECT_EQ(MatchedRoleReaders(writer), 1u);
+  // AND discovery shows the mark on the tool's reader only
+  Discovery d(*p.a);
+  int marked = 0;
+  int unmarked = 0;
+  for (int i = 0; i < 200 && marked + unmarked < 2; ++i) {
+    d.Poll();
+    marked = unmarked = 0;
+    for (const auto& [guid, r] : d.readers()) {
+      if (r.topic != "quadsmc_PlantState") continue;
+      (r.qos.user_data == kToolUserData ? marked : unmarked) += 1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(marked, 1);
+  EXPECT_EQ(unmarked, 1);
 }
 
 std::string TopologyName(const testing::TestParamInfo<Topology>& param_info) {

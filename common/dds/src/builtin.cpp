@@ -84,6 +84,12 @@ void Fill(const dds_qos_t* q, QosView* v) {
     }
     dds_free(ps);
   }
+  void* ud = nullptr;
+  std::size_t ud_size = 0;
+  if (dds_qget_userdata(q, &ud, &ud_size)) {
+    v->user_data.assign(static_cast<const char*>(ud), ud != nullptr ? ud_size : 0);
+    dds_free(ud);
+  }
   dds_data_representation_id_t* reps = nullptr;
   if (dds_qget_data_representation(q, &n, &reps)) {
     v->data_representation.clear();
@@ -463,6 +469,29 @@ std::size_t TakeWithMetaRaw(const ReaderBase& reader, void* samples, std::size_t
     if (n < want) break;
   }
   return got;
+}
+
+std::uint32_t MatchedRoleReaders(const WriterBase& writer) {
+  std::vector<dds_instance_handle_t> handles(16);
+  for (;;) {
+    const dds_return_t n = dds_get_matched_subscriptions(writer.handle(), handles.data(), handles.size());
+    if (n < 0) throw Error("dds_get_matched_subscriptions", n);
+    if (static_cast<std::size_t>(n) <= handles.size()) {
+      handles.resize(static_cast<std::size_t>(n));
+      break;
+    }
+    handles.resize(static_cast<std::size_t>(n));  // more matched than room: ask again
+  }
+  std::uint32_t roles = 0;
+  for (const dds_instance_handle_t h : handles) {
+    dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(writer.handle(), h);
+    if (e == nullptr) continue;  // unmatched meanwhile
+    QosView v;
+    Fill(e->qos, &v);
+    dds_builtintopic_free_endpoint(e);
+    if (v.user_data != kToolUserData) ++roles;
+  }
+  return roles;
 }
 
 std::optional<EndpointInfo> MatchedWriter(const ReaderBase& reader, InstanceHandle publication) {

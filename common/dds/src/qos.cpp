@@ -121,4 +121,9 @@ Qos& Qos::Partition(const std::string& name) {
   return *this;
 }
 
+Qos& Qos::UserData(const std::string& bytes) {
+  dds_qset_userdata(qos_.get(), bytes.data(), bytes.size());
+  return *this;
+}
+
 }  // namespace quadsmc::dds

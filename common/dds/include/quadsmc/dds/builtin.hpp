@@ -62,6 +62,7 @@ struct QosView {
   bool ordered_access{false};
   std::vector<std::string> partitions;           // empty: the default partition ""
   std::vector<std::int16_t> data_representation;  // 0 XCDR1, 1 XML, 2 XCDR2; empty: XCDR1
+  std::string user_data;                          // USER_DATA bytes ("" when none)
 
   /// The DDS defaults of a writer (reliable, 100 ms blocking) or of a reader (best effort).
   static QosView Defaults(bool writer);
@@ -183,6 +184,14 @@ std::size_t TakeWithMeta(const Reader<T>& reader, std::vector<T>* samples,
   meta->resize(n);
   return n;
 }
+
+/// USER_DATA of the monitoring tools' readers (quadsmc list/status/top/echo/hz/doctor): a
+/// process's start-up handshake does not count them as the readers it waits for, so a tool
+/// that subscribes early cannot stand in for a missing role.
+inline constexpr const char* kToolUserData = "quadsmc-tool";
+
+/// Readers matched with `writer` now, except those whose USER_DATA is kToolUserData.
+[[nodiscard]] std::uint32_t MatchedRoleReaders(const WriterBase& writer);
 
 /// The discovered data of a writer matched with `reader` (by a SampleMeta::publication handle),
 /// or nullopt when it is no longer matched.

@@ -58,6 +58,9 @@ class Qos {
   Qos& AutodisposeUnregistered(bool autodispose);
   /// A single partition name.
   Qos& Partition(const std::string& name);
+  /// USER_DATA: bytes the endpoint carries in discovery (the monitoring tools mark their readers
+  /// with kToolUserData, builtin.hpp).
+  Qos& UserData(const std::string& bytes);
 
   /// The underlying dds_qos_t; null only in a moved-from Qos (then Cyclone's defaults apply).
   [[nodiscard]] const dds_qos* get() const noexcept { return qos_.get(); }

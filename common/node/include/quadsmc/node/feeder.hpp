@@ -17,7 +17,7 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
   // PlantState: a subscription here would add two readers to the plant's per-step fan-out.
   bus->Watch(*out);
   bus->PublishStatus(kStarting, -1, "waiting for readers");
-  WaitUntil([&] { return out->MatchedCount() >= readers; }, sc.dds.discovery_timeout_s,
+  WaitUntil([&] { return dds::MatchedRoleReaders(*out) >= readers; }, sc.dds.discovery_timeout_s,
             std::string("the readers of ") + RoleName(role) + " data");
   bus->PublishStatus(kReady, -1, "waiting for the plant");
   // The first sample goes out only once the plant says every role is ready: each reader has then
