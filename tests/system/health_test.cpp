@@ -595,6 +595,30 @@ TEST(Health, NothingFoundAndBadArguments) {
   EXPECT_NE(d.out.find("no participant found"), std::string::npos) << d.out;
 }
 
+TEST(Health, ASecuredRunIsSeenOnlyWithItsCredentials) {
+  const std::string pki = Tmp("health_pki");
+  const Result init = Exec({kBin, "security", "init", "--force", pki}, 60);
+  ASSERT_EQ(init.code, 0) << init.err;
+  const std::string tag = Tag("secured");
+  Proc launch = Start({kBin, "launch", kPaper, "--out", Tmp("secured_out"), "--tag", tag, "--set",
+                       "scenario.duration_s=200", "--set", "security.dir=" + pki},
+                      Tmp("secured_launch.log"));
+  // With the `tool` identity of the run's PKI: every role, all OK.
+  const Result r = StatusUntil(tag, 0, 20, {"--security", pki});
+  ASSERT_EQ(r.code, 0) << r.out << r.err << Slurp(launch.log);
+  std::set<std::string> roles;
+  const json j = json::parse(r.out);
+  for (const json& p : j["processes"]) roles.insert(p["role"].get<std::string>());
+  EXPECT_EQ(roles, (std::set<std::string>{"plant", "guidance", "disturbance", "controller", "monitor"}));
+  // Without credentials the run is invisible (the governance admits no unauthenticated
+  // participant), and the tool says why that may be.
+  const Result blind = Exec({kBin, "status", "--tag", tag, "--timeout", "1"});
+  EXPECT_EQ(blind.code, 5) << blind.out << blind.err;
+  EXPECT_NE(blind.err.find("--security DIR"), std::string::npos) << blind.err;
+  ::kill(launch.pid, SIGINT);
+  Wait(&launch, 10);
+}
+
 // ================================================================== pure parts
 
 using quadsmc::dds::Incompatibilities;
