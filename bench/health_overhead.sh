@@ -9,7 +9,9 @@
 #   status  `quadsmc status` started every 0.5 s for the whole run;
 #   list    `quadsmc list` started every 0.5 s (discovery only, no data reader);
 #   top-no-data  `quadsmc top --no-data` (Status and discovery only);
-# the last two only when chosen, e.g. QUADSMC_OVERHEAD_CONDITIONS="none top top-no-data list"
+#   hz      `quadsmc hz PlantState` attached (its default: above 2 kHz it listens 0.15 s of every s);
+#   hz-continuous  `quadsmc hz PlantState --continuous` (a reader of every sample throughout);
+# the last four only when chosen, e.g. QUADSMC_OVERHEAD_CONDITIONS="none top hz hz-continuous"
 # (default: "none top status").
 # The wall time is the plant's own "N steps in X s wall" (start-up excluded). Each run's
 # telemetry.csv must equal the first one (the tools never change the result).
@@ -36,6 +38,8 @@ run_one() {  # condition round
   case "$cond" in
     top) "$BIN" top --tag "$tag" --json --timeout 30 > "$out.top" 2>&1 & tool=$! ;;
     top-no-data) "$BIN" top --tag "$tag" --json --no-data --timeout 30 > "$out.top" 2>&1 & tool=$! ;;
+    hz) "$BIN" hz PlantState --tag "$tag" --timeout 30 > "$out.hz" 2>&1 & tool=$! ;;
+    hz-continuous) "$BIN" hz PlantState --tag "$tag" --timeout 30 --continuous > "$out.hz" 2>&1 & tool=$! ;;
     status|list) (while kill -0 "$launch" 2>/dev/null; do
                "$BIN" "$cond" --tag "$tag" --timeout 2 >> "$out.$cond" 2>&1 || true
                sleep 0.5

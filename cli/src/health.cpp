@@ -405,6 +405,10 @@ int HealthMain(int argc, char** argv) {
     app.add_option("--window", h.window, "statistics over the last N samples (default 1000)")->check(CLI::Range(2, 10000000));
     app.add_option("--duration", h.duration_s, "exit after S seconds")->check(CLI::PositiveNumber);
     app.add_flag("--now", h.now, "subscribe at once, even while roles are starting (see echo --help)");
+    app.add_flag("--continuous", h.continuous,
+                 "receive every sample all the time; by default, above 2 kHz (a lockstep run) hz listens "
+                 "0.15 s of every second, as a reader of every sample costs the plant one more send per "
+                 "step (~5-10 % of a lockstep run); the statistics stay exact (periods within slices)");
     app.add_option("--vehicle", h.vehicle, "only this vehicle");
     app.add_flag("--json", a.json, "one JSON object per report");
   } else {

@@ -8,7 +8,9 @@
 #include <deque>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
+#include <thread>
 
 #include "health_model.hpp"
 
@@ -224,20 +226,38 @@ struct Point {
   std::int64_t src_ns;
   std::int64_t tick;
   double t;
+  bool opens_slice;  // first sample after the reader was (re)attached: no period before it
 };
+
+// Above this rate (a lockstep run: 5-9 kHz on two cores) hz listens in slices, kSliceNs of
+// every kSlicePeriodNs: a reader that receives every sample costs the plant one more send per
+// step, ~5-10 % of a lockstep run's wall time (bench/health_overhead.sh, condition hz).
+// Periods are only taken within a slice, so every statistic stays exact; `--continuous` listens
+// all the time.
+constexpr double kSliceAboveHz = 2000.0;
+constexpr std::int64_t kSliceNs = 150'000'000;
+constexpr std::int64_t kSlicePeriodNs = 1'000'000'000;
 
 struct Stats {
   int n{0};
   double rate{0}, mean{0}, min{0}, max{0}, std{0};  // rate [Hz], periods [s]
 };
 
+/// Periods between consecutive points of one slice (a pair across a slice boundary is skipped).
 Stats PeriodStats(const std::deque<Point>& pts, std::int64_t Point::*field) {
   Stats s;
   s.n = static_cast<int>(pts.size());
   if (pts.size() < 2) return s;
   std::vector<double> d;
   d.reserve(pts.size());
-  for (std::size_t i = 1; i < pts.size(); ++i) d.push_back(static_cast<double>(pts[i].*field - pts[i - 1].*field) * 1e-9);
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    if (pts[i].opens_slice) continue;
+    d.push_back(static_cast<double>(pts[i].*field - pts[i - 1].*field) * 1e-9);
+  }
+  if (d.empty()) {
+    s.n = 0;
+    return s;
+  }
   double sum = 0;
   s.min = d[0];
   s.max = d[0];
@@ -260,7 +280,8 @@ std::string Ms(double s) {
   return b;
 }
 
-void Report(const char* topic, const std::string& key, const std::deque<Point>& pts, bool stamps, bool json) {
+void Report(const char* topic, const std::string& key, const std::deque<Point>& pts, bool stamps, bool json,
+            bool sliced) {
   const Stats arr = PeriodStats(pts, &Point::recv_ns);
   const Stats src = PeriodStats(pts, &Point::src_ns);
   std::int64_t dmin = 0, dmax = 0, gaps = 0, backwards = 0;
@@ -271,6 +292,7 @@ void Report(const char* topic, const std::string& key, const std::deque<Point>& 
       const std::int64_t d = pts[i].tick - pts[i - 1].tick;
       dmin = std::min(dmin, d);
       dmax = std::max(dmax, d);
+      if (pts[i].opens_slice) continue;  // the steps between two slices were not listened to
       if (d > 1) gaps += d - 1;
       if (d <= 0) ++backwards;
     }
@@ -284,16 +306,19 @@ void Report(const char* topic, const std::string& key, const std::deque<Point>& 
   }
   if (json) {
     nlohmann::json j = {
-        {"topic", topic}, {"key", key}, {"samples", arr.n},
+        {"topic", topic}, {"key", key}, {"samples", src.n},
         {"arrival", {{"rate_hz", arr.rate}, {"mean_s", arr.mean}, {"min_s", arr.min}, {"max_s", arr.max}, {"std_s", arr.std}}},
         {"source", {{"rate_hz", src.rate}, {"mean_s", src.mean}, {"min_s", src.min}, {"max_s", src.max}, {"std_s", src.std}}}};
+    j["sliced"] = sliced;  // listening 0.15 s of every second (rate above 2 kHz)
     if (stamps) {
       j["stamps"] = {{"dtick_min", dmin}, {"dtick_max", dmax}, {"gaps", gaps}, {"backwards", backwards},
                      {"sim_period_s", sim_period}, {"steps_per_wall_s", steps_per_s}, {"rtf", rtf}};
     }
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf("%s %s: %d samples\n", topic, key.c_str(), arr.n);
+    std::printf("%s %s: %d samples%s\n", topic, key.c_str(), src.n,
+                sliced ? " (above 2 kHz: listening 0.15 s of every second, periods within slices; "
+                         "--continuous for all)" : "");
     std::printf("  arrival: rate %.3f Hz  period mean %s  min %s  max %s  std %s\n", arr.rate,
                 Ms(arr.mean).c_str(), Ms(arr.min).c_str(), Ms(arr.max).c_str(), Ms(arr.std).c_str());
     std::printf("  source : rate %.3f Hz  period mean %s  min %s  max %s  std %s\n", src.rate,
@@ -332,9 +357,10 @@ int HzT(const CommonArgs& a, const HzArgs& h, TopicId id) {
     return dds::ShutdownRequested() ? 0 : 5;
   }
   dds::Topic<T> topic(*p);
-  dds::Reader<T> reader(*p, topic, DefaultQos(id, 4096));
+  const dds::Qos qos = DefaultQos(id, 4096);
+  std::optional<dds::Reader<T>> reader(std::in_place, *p, topic, qos);
   dds::WaitSet ws;
-  ws.AttachReadCondition(reader);
+  dds::Handle data = ws.AttachReadCondition(*reader);
   ws.AttachShutdown();
   std::vector<dds::Handle> fired;
   std::vector<T> buf;
@@ -342,29 +368,70 @@ int HzT(const CommonArgs& a, const HzArgs& h, TopicId id) {
   std::map<std::string, std::deque<Point>> windows;
   const std::int64_t t0 = dds::WallClockNs();
   std::int64_t next_report = t0 + 1'000'000'000;
+  std::int64_t next_decision = t0 + 200'000'000;  // auto: rate check every 0.2 s
   bool matched = false;
   std::uint64_t total = 0;
   const bool stamps = id != TopicId::kStatus;
   const std::size_t window = static_cast<std::size_t>(h.window);
+  bool sliced = false;              // listening kSliceNs of every kSlicePeriodNs
+  std::int64_t slice_end = 0;       // sliced, reader attached: when it is let go
+  std::int64_t next_slice = 0;      // sliced, no reader: when the next slice starts
+  std::map<std::string, bool> slice_start;  // per key: the next point opens a slice
+  auto fastest_rate = [&] {         // the busiest key's rate, by source timestamps within slices
+    double fastest = 0;
+    for (const auto& [key, w] : windows) {
+      const Stats st = PeriodStats(w, &Point::src_ns);
+      fastest = std::max(fastest, st.rate);
+    }
+    return fastest;
+  };
   while (!dds::ShutdownRequested()) {
-    ws.Wait(std::chrono::milliseconds(50), &fired);
-    while (dds::TakeWithMeta(reader, &buf, &meta, 256) > 0) {
-      for (std::size_t i = 0; i < buf.size(); ++i) {
-        if (!meta[i].valid) continue;
-        if (h.vehicle >= 0 && buf[i].vehicle_id != h.vehicle) continue;
-        std::deque<Point>& w = windows[KeyOf(buf[i])];
-        w.push_back({meta[i].received_ns, meta[i].source_ns, buf[i].tick, buf[i].t});
-        while (w.size() > window) w.pop_front();
-        ++total;
+    if (reader) {
+      ws.Wait(std::chrono::milliseconds(sliced ? 10 : 50), &fired);
+      while (dds::TakeWithMeta(*reader, &buf, &meta, 256) > 0) {
+        for (std::size_t i = 0; i < buf.size(); ++i) {
+          if (!meta[i].valid) continue;
+          if (h.vehicle >= 0 && buf[i].vehicle_id != h.vehicle) continue;
+          const std::string key = KeyOf(buf[i]);
+          std::deque<Point>& w = windows[key];
+          bool& opens = slice_start[key];
+          w.push_back({meta[i].received_ns, meta[i].source_ns, buf[i].tick, buf[i].t, opens});
+          opens = false;
+          while (w.size() > window) w.pop_front();
+          ++total;
+        }
+        if (buf.size() < 256) break;
       }
-      if (buf.size() < 256) break;
+      if (!matched && reader->MatchedCount() > 0) matched = true;
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     const std::int64_t now = dds::WallClockNs();
-    if (!matched && reader.MatchedCount() > 0) matched = true;
     const double elapsed = static_cast<double>(now - t0) * 1e-9;
+    // Auto: above kSliceAboveHz (a lockstep run) listen in slices; a reader that receives every
+    // sample costs the plant one more send per step (bench/health_overhead.sh, condition hz).
+    if (!h.continuous && !sliced && now >= next_decision) {
+      next_decision = now + 200'000'000;
+      if (fastest_rate() > kSliceAboveHz) {
+        sliced = true;
+        slice_end = now + kSliceNs;
+      }
+    }
+    if (sliced && reader && now >= slice_end) {
+      ws.Detach(data);
+      reader.reset();  // the writers stop sending to us
+      next_slice = slice_end - kSliceNs + kSlicePeriodNs;
+      if (fastest_rate() < 0.75 * kSliceAboveHz) sliced = false;  // slowed down: listen again
+    }
+    if (!reader && (!sliced || now >= next_slice)) {
+      reader.emplace(*p, topic, qos);
+      data = ws.AttachReadCondition(*reader);
+      for (auto& [key, opens] : slice_start) opens = true;
+      slice_end = now + kSliceNs;
+    }
     if (now >= next_report) {
       next_report += 1'000'000'000;
-      for (const auto& [key, w] : windows) Report(TopicName(id), key, w, stamps, a.json);
+      for (const auto& [key, w] : windows) Report(TopicName(id), key, w, stamps, a.json, sliced);
       if (windows.empty() && !a.json) {
         std::printf("%s: %s\n", TopicName(id), matched ? "matched, no samples yet" : "waiting for a writer");
         std::fflush(stdout);
@@ -374,12 +441,12 @@ int HzT(const CommonArgs& a, const HzArgs& h, TopicId id) {
     if (total == 0 && elapsed > a.timeout_s && (h.duration_s < 0 || !matched)) {
       std::fprintf(stderr, "quadsmc hz: %s within %s on %s\n", matched ? "no sample" : "no writer matched",
                    Seconds(a.timeout_s).c_str(), DescribeConnection(a).c_str());
-      ExplainNoWriter(*p, TopicName(id), reader, DefaultQos(id, 4096));
+      if (reader) ExplainNoWriter(*p, TopicName(id), *reader, qos);
       return 5;
     }
   }
   if (!a.json) std::printf("final:\n");
-  for (const auto& [key, w] : windows) Report(TopicName(id), key, w, stamps, a.json);
+  for (const auto& [key, w] : windows) Report(TopicName(id), key, w, stamps, a.json, sliced);
   return total > 0 ? 0 : 5;
 }
 

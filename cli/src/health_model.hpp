@@ -381,6 +381,7 @@ struct HzArgs {
   double duration_s{-1};
   int vehicle{-1};
   bool now{false};
+  bool continuous{false};  // listen all the time (default: in slices above 2 kHz)
 };
 int HzMain(const CommonArgs& a, const HzArgs& h);
 /// Parses echo's --qos spec ("reliable,transient-local,deadline=10ms,keep-last=8"); throws

@@ -299,6 +299,26 @@ TEST(Health, AllRolesOkDuringALaunchAndStatusAnswersWithinOneSecond) {
   bool launcher = false;
   for (const json& o : lj["others"]) launcher = launcher || o["kind"] == "launcher";
   EXPECT_TRUE(launcher) << l.out;
+  // hz on the lockstep stream (several kHz) listens in slices, and says so; the statistics are
+  // taken within slices: no gap is invented between two of them.
+  // A window (5000 samples) longer than one slice (0.15 s, ~1200 samples at 8 kHz).
+  const Result hz = Exec({kBin, "hz", "PlantState", "--tag", tag, "--duration", "2.5", "--window", "5000", "--json"});
+  ASSERT_EQ(hz.code, 0) << hz.err;
+  std::string last;
+  std::stringstream lines(hz.out);
+  for (std::string line; std::getline(lines, line);) {
+    if (!line.empty()) last = line;
+  }
+  const json hj = json::parse(last);
+  std::printf("hz PlantState (lockstep): source %.0f Hz, sliced %d\n", hj["source"]["rate_hz"].get<double>(),
+              hj["sliced"].get<bool>() ? 1 : 0);
+  if (hj["source"]["rate_hz"].get<double>() > 2500) {  // a loaded machine may step slower
+    EXPECT_TRUE(hj["sliced"].get<bool>()) << last;
+  }
+  EXPECT_EQ(hj["stamps"]["gaps"].get<int>(), 0) << last;
+  EXPECT_EQ(hj["stamps"]["dtick_min"].get<int>(), 1) << last;
+  EXPECT_GE(hj["samples"].get<int>(), 100) << last;
+  EXPECT_GT(hj["stamps"]["steps_per_wall_s"].get<double>(), 100.0) << last;
   ::kill(launch.pid, SIGINT);
   Wait(&launch, 10);
 }
