@@ -6,4 +6,4 @@ add_executable(dds_tests
   pubsub_test.cpp
   waitset_test.cpp)
 target_link_libraries(dds_tests PRIVATE quadsmc::dds GTest::gtest_main quadsmc_warnings)
-gtest_discover_tests(dds_tests PROPERTIES LABELS dds TIMEOUT 60 DISCOVERY_TIMEOUT 30)
+gtest_discover_tests(dds_tests PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)

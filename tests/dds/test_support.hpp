@@ -15,7 +15,7 @@ namespace quadsmc::dds::test {
 /// Domain id for single-domain tests (ports 7400 + 250 * id; away from the default 0).
 inline constexpr std::uint32_t kTestDomain = 37;
 /// Every wait in these tests is bounded by this.
-inline constexpr std::chrono::seconds kTimeout{5};
+inline constexpr std::chrono::seconds kTimeout{30};  // a hang guard: tests wait for events
 
 /// A Discovery Tag unique to this process and call: "quadsmc-test-<pid>-<n>-<what>".
 inline std::string UniqueTag(const std::string& what) {

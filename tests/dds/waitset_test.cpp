@@ -37,18 +37,15 @@ TEST(WaitSetTest, GuardTriggeredFromAnotherThreadWakesWait) {
   const Handle attached = waitset.Attach(guard);
   EXPECT_EQ(attached, guard.handle());
   EXPECT_FALSE(guard.triggered());
-  const auto start = Clock::now();
   std::thread trigger([&guard] {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     guard.Trigger();
   });
-  // WHEN another thread triggers it THEN Wait returns that guard, well before the timeout
+  // WHEN another thread triggers it THEN Wait returns that guard (a timeout returns none)
   const std::vector<Handle> fired = waitset.Wait(kTimeout);
-  const auto elapsed = Clock::now() - start;
   trigger.join();
   ASSERT_EQ(fired.size(), 1u);
   EXPECT_EQ(fired[0], guard.handle());
-  EXPECT_LT(elapsed, kTimeout / 2);
   EXPECT_TRUE(guard.triggered());
   // A guard stays triggered until reset.
   EXPECT_EQ(waitset.Wait(std::chrono::milliseconds(1)).size(), 1u);

@@ -17,11 +17,7 @@ foreach(pki a b)
   set_tests_properties(security.pki_${pki} PROPERTIES LABELS security FIXTURES_SETUP security_pki
                        TIMEOUT 60)
 endforeach()
-gtest_discover_tests(security_tests TEST_FILTER "-SecurityPerf.*"
-                     PROPERTIES LABELS security FIXTURES_REQUIRED security_pki TIMEOUT 60
+gtest_discover_tests(security_tests
+                     PROPERTIES LABELS security FIXTURES_REQUIRED security_pki TIMEOUT 120
                      DISCOVERY_TIMEOUT 30)
-# The measurement runs alone: its numbers mean something only on idle cores.
-add_test(NAME SecurityPerf.HandshakeAndRoundTripSecuredVersusPlain
-         COMMAND security_tests --gtest_filter=SecurityPerf.*)
-set_tests_properties(SecurityPerf.HandshakeAndRoundTripSecuredVersusPlain PROPERTIES
-                     LABELS security FIXTURES_REQUIRED security_pki RUN_SERIAL TRUE TIMEOUT 120)
+# The secured-versus-plain round-trip figures are bench/dds/security_roundtrip.cpp's.

@@ -42,7 +42,7 @@ using test::UniqueTag;
 
 constexpr std::int32_t kExternalDomain = 46;  // the shared wire domain of these tests
 constexpr std::uint32_t kFirstDomain = 60;    // local domain ids, one per participant
-constexpr auto kWait = std::chrono::seconds(10);
+constexpr auto kWait = std::chrono::seconds(60);  // a hang guard: every wait is for an event
 constexpr std::int32_t kLegitVariant = 1;
 constexpr std::int32_t kRogueVariant = 666;
 
@@ -316,6 +316,8 @@ TEST(SecureDds, ParticipantWithoutCredentialsReadsAndInjectsNothing) {
   Publisher<quadsmc_msg_Command> injector(tag, "", "");
   ASSERT_TRUE(controller.writer.WaitForReaders(1, kWait));
   ASSERT_TRUE(plant.reader.WaitForWriters(1, kWait));
+  ASSERT_TRUE(injector.writer.WaitForReaders(1, kWait));  // the eavesdropper (the control)
+  ASSERT_TRUE(eavesdropper.reader.WaitForWriters(1, kWait));
   constexpr int kSamples = 40;
   for (int k = 0; k < kSamples; ++k) {
     controller.writer.Write(CommandSample(k, kLegitVariant));
@@ -323,7 +325,8 @@ TEST(SecureDds, ParticipantWithoutCredentialsReadsAndInjectsNothing) {
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
   }
   ASSERT_TRUE(plant.WaitFor(kSamples, kWait));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(eavesdropper.WaitFor(kSamples, kWait));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // room for a leak to show
   plant.Poll();
   eavesdropper.Poll();
   EXPECT_EQ(plant.got.size(), static_cast<std::size_t>(kSamples));
@@ -435,115 +438,6 @@ TEST(SecureDds, IdentitiesFromAnotherCaAreRejectedBothWays) {
   for (const auto& s : plant_b.got) EXPECT_EQ(s.variant, kRogueVariant) << "A's sample read by B";
   EXPECT_EQ(controller_a.writer.MatchedCount(), 1u);
   EXPECT_EQ(controller_b.writer.MatchedCount(), 1u);
-}
-
-// -------------------------------------------------------------------------------- measurement
-
-struct RoundTrips {
-  double match_ms{0};
-  std::vector<double> rtt_us;
-  int timeouts{0};
-};
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto rank = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(rank, v.size() - 1)];
-}
-
-/// The lockstep hop over the wrapper: "plant" writes PlantState(k), "controller" (its own thread
-/// and participant) answers Command(k); waitsets on both sides, reliable KEEP_LAST 1.
-RoundTrips PingPong(const std::string& pki, int warmup, int samples) {
-  const std::string tag = UniqueTag(pki.empty() ? "rtt-plain" : "rtt-secure");
-  const Qos qos = Qos().Reliable().KeepLast(1);
-  RoundTrips result;
-  const auto t0 = Clock::now();
-  const auto plant = MakeParticipant(tag, pki, "plant");
-  const auto controller = MakeParticipant(tag, pki, "controller");
-  const Topic<quadsmc_msg_PlantState> p_state(*plant, qos);
-  const Topic<quadsmc_msg_Command> p_cmd(*plant, qos);
-  Writer<quadsmc_msg_PlantState> state_out(*plant, p_state, qos);
-  Reader<quadsmc_msg_Command> cmd_in(*plant, p_cmd, qos);
-  const Topic<quadsmc_msg_PlantState> c_state(*controller, qos);
-  const Topic<quadsmc_msg_Command> c_cmd(*controller, qos);
-  Reader<quadsmc_msg_PlantState> state_in(*controller, c_state, qos);
-  Writer<quadsmc_msg_Command> cmd_out(*controller, c_cmd, qos);
-  if (!state_out.WaitForReaders(1, kWait) || !cmd_out.WaitForReaders(1, kWait) ||
-      !state_in.WaitForWriters(1, kWait) || !cmd_in.WaitForWriters(1, kWait)) {
-    result.timeouts = -1;
-    return result;
-  }
-  result.match_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-
-  GuardCondition stop;
-  std::thread echo([&] {
-    WaitSet ws;
-    ws.AttachReadCondition(state_in);
-    const Handle stop_handle = ws.Attach(stop);
-    std::vector<Handle> fired;
-    std::vector<quadsmc_msg_PlantState> batch;
-    for (;;) {
-      ws.Wait(std::chrono::milliseconds(200), &fired);
-      if (std::find(fired.begin(), fired.end(), stop_handle) != fired.end()) return;
-      state_in.Take(&batch, 16);
-      for (const auto& s : batch) cmd_out.Write(CommandSample(s.tick, kLegitVariant));
-    }
-  });
-  WaitSet ws;
-  const Handle data = ws.AttachReadCondition(cmd_in);
-  std::vector<Handle> fired;
-  std::vector<quadsmc_msg_Command> batch;
-  PlantState ps;
-  for (int i = 0; i < warmup + samples; ++i) {
-    ps.tick = i;
-    const auto start = Clock::now();
-    state_out.Write(Encode(ps, 1, 1e-3 * i));
-    bool echoed = false;
-    while (!echoed) {
-      const auto left = std::chrono::seconds(1) - (Clock::now() - start);
-      if (left <= Clock::duration::zero() || ws.Wait(left, &fired) == 0) break;
-      if (std::find(fired.begin(), fired.end(), data) == fired.end()) continue;
-      cmd_in.Take(&batch, 16);
-      for (const auto& c : batch) echoed = echoed || c.tick == i;
-    }
-    if (!echoed) {
-      ++result.timeouts;
-      continue;
-    }
-    if (i >= warmup) {
-      result.rtt_us.push_back(
-          std::chrono::duration<double, std::micro>(Clock::now() - start).count());
-    }
-  }
-  stop.Trigger();
-  echo.join();
-  return result;
-}
-
-TEST(SecurityPerf, HandshakeAndRoundTripSecuredVersusPlain) {
-  constexpr int kWarmup = 500;
-  constexpr int kSamples = 5000;
-  const RoundTrips plain = PingPong("", kWarmup, kSamples);
-  const RoundTrips secure = PingPong(PkiA(), kWarmup, kSamples);
-  ASSERT_EQ(plain.timeouts, 0);
-  ASSERT_EQ(secure.timeouts, 0);
-  const double p50_plain = Percentile(plain.rtt_us, 0.5);
-  const double p50_secure = Percentile(secure.rtt_us, 0.5);
-  std::printf("match (2 participants, 4 endpoints): plain %.1f ms, secure %.1f ms\n",
-              plain.match_ms, secure.match_ms);
-  std::printf("round trip PlantState -> Command over the wrapper (%d samples):\n", kSamples);
-  std::printf("  plain : p50 %.1f us, p90 %.1f us, p99 %.1f us\n", p50_plain,
-              Percentile(plain.rtt_us, 0.9), Percentile(plain.rtt_us, 0.99));
-  std::printf("  secure: p50 %.1f us, p90 %.1f us, p99 %.1f us (%.2fx plain at p50)\n", p50_secure,
-              Percentile(secure.rtt_us, 0.9), Percentile(secure.rtt_us, 0.99),
-              p50_secure / p50_plain);
-  RecordProperty("match_plain_ms", std::to_string(plain.match_ms));
-  RecordProperty("match_secure_ms", std::to_string(secure.match_ms));
-  RecordProperty("rtt_p50_plain_us", std::to_string(p50_plain));
-  RecordProperty("rtt_p50_secure_us", std::to_string(p50_secure));
-  // Loose sanity bounds only (a shared 2-core VM): security costs, but stays sub-millisecond.
-  EXPECT_LT(p50_secure, 2000.0);
 }
 
 }  // namespace

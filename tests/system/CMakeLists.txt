@@ -1,5 +1,5 @@
 # System tests (label system): quadsmc launch with real processes over Cyclone DDS.
-# RUN_SERIAL: each launch uses both cores; timing bounds (stop within 2 s) need them.
+# RUN_SERIAL: each launch uses both cores; one at a time keeps the hang deadlines far away.
 add_executable(system_tests launch_test.cpp swap_test.cpp)
 target_link_libraries(system_tests PRIVATE GTest::gtest_main quadsmc_warnings)
 target_compile_definitions(system_tests PRIVATE
