@@ -151,8 +151,8 @@ INSTANTIATE_TEST_SUITE_P(EachVariant, PlannedSwap,
                          ::testing::Values(std::make_pair("amsmc-fosm", 1),
                                            std::make_pair("amsmc-sta", 2),
                                            std::make_pair("pid", 3), std::make_pair("hover", 4)),
-                         [](const ::testing::TestParamInfo<std::pair<const char*, int>>& info) {
-                           std::string name = info.param.first;  // a stable test name, no address
+                         [](const ::testing::TestParamInfo<std::pair<const char*, int>>& param_info) {
+                           std::string name = param_info.param.first;  // a stable test name, no address
                            std::replace(name.begin(), name.end(), '-', '_');
                            return name;
                          });
