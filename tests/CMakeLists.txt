@@ -29,3 +29,8 @@ if(QUADSMC_WITH_DDS)
   add_subdirectory(security)
   add_subdirectory(netns)
 endif()
+
+# The suite's rule: no test bounds a wall-clock figure from above (tests/lint/wallclock_bounds.sh).
+add_test(NAME Lint.NoWallClockUpperBoundsInTests
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/wallclock_bounds.sh ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(Lint.NoWallClockUpperBoundsInTests PROPERTIES LABELS unit TIMEOUT 60)
