@@ -515,7 +515,11 @@ bool Observer::WaitDiscovery(double timeout_s) {
     }
     const std::int64_t quiet_since = std::max(last_new, discovery_->last_change_ns());
     // Every Status writer of another participant has delivered its Status, or has been silent
-    // long enough to be a process that never publishes one (the launcher).
+    // long enough to be a process that cannot (stopped, or dying before its lease ends). A role
+    // publishes its Status when it starts and every 0.25 s, transient-local, so it normally comes
+    // within milliseconds of the writer; 1 s leaves room for a loaded machine (with 0.15 s, a
+    // busy 2-core machine listed processes whose Status was still on its way, without a version).
+    constexpr std::int64_t kStatusPendingNs = 1'000'000'000;
     bool pending = false;
     for (const auto& [g, w] : discovery_->writers()) {
       if (w.topic != "quadsmc_Status" || w.participant.Participant() == discovery_->self()) continue;
@@ -523,7 +527,7 @@ bool Observer::WaitDiscovery(double timeout_s) {
       for (const auto& [k, p] : processes_) {
         if (p.participant && *p.participant == w.participant.Participant()) seen = true;
       }
-      if (!seen && now - w.first_seen_ns < 150'000'000) pending = true;
+      if (!seen && now - w.first_seen_ns < kStatusPendingNs) pending = true;
     }
     if (alive > 0 && !pending && now - quiet_since > 100'000'000) return true;
     if (now >= deadline) return alive > 0;

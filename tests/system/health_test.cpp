@@ -178,19 +178,27 @@ class Roles {
   std::map<std::string, Proc> procs_;
 };
 
-/// Runs `status --json` until it exits `want` with the plant stepping (or `timeout_s` passes);
-/// the last result, with the history of the attempts appended to its err on failure.
-Result StatusUntil(const std::string& tag, int want, double timeout_s, const std::vector<std::string>& extra = {}) {
+const std::set<std::string> kRoles = {"plant", "guidance", "disturbance", "controller", "monitor"};
+
+/// Runs `status --json` until every role is up (each of the five present, none ERROR or STALE,
+/// the plant stepping) or `timeout_s` passes; the last result, with the history of the attempts
+/// appended to its err when it never came. A WARN is up: on a loaded machine a real-time run
+/// misses deadlines and heartbeats come late, and status rightly says so.
+Result StatusUntilUp(const std::string& tag, double timeout_s, const std::vector<std::string>& extra = {}) {
   const auto t0 = Clock::now();
   Result r;
   std::string history;
   do {
     r = Exec(With({kBin, "status", "--tag", tag, "--json"}, extra));
     bool stepping = false;
+    bool down = false;
+    std::set<std::string> roles;
     try {
       const json j = json::parse(r.out);
       for (const json& p : j["processes"]) {
+        roles.insert(p["role"].get<std::string>());
         if (p["role"] == "plant" && p["state"] == "running" && p["tick"].get<long>() > 100) stepping = true;
+        if (p["level"] == "ERROR" || p["level"] == "STALE") down = true;
         if (p["level"] != "OK") history += p["role"].get<std::string>() + ": " + p["reasons"].dump() + "\n";
       }
       for (const json& v : j["vehicles"]) {
@@ -199,7 +207,7 @@ Result StatusUntil(const std::string& tag, int want, double timeout_s, const std
     } catch (const std::exception&) {
       history += "(no JSON) " + r.err + "\n";
     }
-    if (r.code == want && stepping) return r;
+    if ((r.code == 0 || r.code == 1) && stepping && !down && roles == kRoles) return r;
     history += "-- exit " + std::to_string(r.code) + " at " + std::to_string(Since(t0)) + " s\n";
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   } while (Since(t0) < timeout_s);
@@ -207,13 +215,13 @@ Result StatusUntil(const std::string& tag, int want, double timeout_s, const std
   return r;
 }
 
-/// Starts the roles by hand and waits until status says everything is OK (once: the feeders
+/// Starts the roles by hand and waits until status says every role is up (once: the feeders
 /// wait for the plant's "every role ready", so a by-hand start has no start-up race to retry).
 std::unique_ptr<Roles> StartHealthy(const std::string& name, const std::vector<std::string>& sets,
                                     std::string* why) {
   auto roles = std::make_unique<Roles>(Tag(name), sets);
-  const Result ok = StatusUntil(roles->tag(), 0, 60);
-  if (ok.code == 0) return roles;
+  const Result ok = StatusUntilUp(roles->tag(), 60);
+  if (ok.code == 0 || ok.code == 1) return roles;
   *why += ok.err + roles->Logs();
   return nullptr;
 }
@@ -245,23 +253,26 @@ bool WaitFor(const std::function<bool()>& f, double timeout_s) {
 
 // ================================================================== real processes
 
-TEST(Health, AllRolesOkDuringALaunchAndStatusAnswersEveryTime) {
+TEST(Health, AllRolesUpDuringALaunchAndStatusAnswersEveryTime) {
   const std::string tag = Tag("ok");
   // Lockstep (the default), long enough to look at it for a few seconds.
   Proc launch = Start({kBin, "launch", kPaper, "--out", Tmp("ok_out"), "--tag", tag, "--set",
                        "scenario.duration_s=200"},
                       Tmp("ok_launch.log"));
-  const Result r = StatusUntil(tag, 0, 60);
-  ASSERT_EQ(r.code, 0) << r.out << r.err << Slurp(launch.log);
+  // Every role, none ERROR or STALE (OK on a quiet machine; a WARN for late heartbeats or a lag
+  // is the tool telling the truth about a loaded one, and its reasons are printed).
+  const Result r = StatusUntilUp(tag, 60);
+  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.out << r.err << Slurp(launch.log);
   ASSERT_EQ(FindProcess(json::parse(r.out), "plant") != nullptr, true);
   const json j = json::parse(r.out);
-  EXPECT_EQ(j["level"], "OK");
+  EXPECT_TRUE(j["level"] == "OK" || j["level"] == "WARN") << r.out;
   std::set<std::string> roles;
   for (const json& p : j["processes"]) {
     roles.insert(p["role"].get<std::string>());
-    EXPECT_EQ(p["level"], "OK") << p.dump();
+    EXPECT_TRUE(p["level"] == "OK" || p["level"] == "WARN") << p.dump();
+    if (p["level"] != "OK") std::printf("WARN %s: %s\n", p["role"].get<std::string>().c_str(), p["reasons"].dump().c_str());
   }
-  EXPECT_EQ(roles, (std::set<std::string>{"plant", "guidance", "disturbance", "controller", "monitor"}));
+  EXPECT_EQ(roles, kRoles);
   ASSERT_EQ(j["vehicles"].size(), 1u);
   const json& v = j["vehicles"][0];
   EXPECT_EQ(v["mode"], "lockstep");  // read from the plant's own command line
@@ -273,7 +284,7 @@ TEST(Health, AllRolesOkDuringALaunchAndStatusAnswersEveryTime) {
   // measured by bench/health_latency.sh, not bounded here.
   for (int i = 0; i < 3; ++i) {
     const Result again = Exec({kBin, "status", "--tag", tag});
-    EXPECT_EQ(again.code, 0) << again.out;
+    EXPECT_TRUE(again.code == 0 || again.code == 1) << again.out;
     EXPECT_NE(again.out.find("controller"), std::string::npos) << again.out;
   }
   // list names every role with host, pid, version and uptime.
@@ -372,7 +383,9 @@ TEST(Health, KilledControllerTurnsStaleForAWatcher) {
     seen = FirstFrameAt(top, controller, killed, {"STALE", "ERROR"});
     return !seen.is_null();
   }, 60)) << Slurp(top.log);
-  if (!seen.is_null()) EXPECT_EQ(seen["exit_code"], 4) << seen.dump();
+  if (!seen.is_null()) {
+    EXPECT_EQ(seen["exit_code"], 4) << seen.dump();
+  }
   Kill(&top);
   // A fresh status: a dead process answers no discovery, so the role is missing: exit 4.
   const Result r = Exec({kBin, "status", "--tag", tag, "--json"});
@@ -407,7 +420,9 @@ TEST(Health, StoppedControllerTurnsStaleAndRecovers) {
     seen = FirstFrameAt(top, controller, stopped, {"STALE", "ERROR"});
     return !seen.is_null();
   }, 60)) << Slurp(top.log);
-  if (!seen.is_null()) EXPECT_EQ(LevelOf(seen, controller), "STALE") << seen.dump();
+  if (!seen.is_null()) {
+    EXPECT_EQ(LevelOf(seen, controller), "STALE") << seen.dump();
+  }
   // A fresh status on this host finds the stopped pid through /proc and says so.
   const Result local = Exec({kBin, "status", "--tag", tag, "--json"});
   EXPECT_EQ(local.code, 4) << local.out;
@@ -617,9 +632,9 @@ TEST(Health, ASecuredRunIsSeenOnlyWithItsCredentials) {
   Proc launch = Start({kBin, "launch", kPaper, "--out", Tmp("secured_out"), "--tag", tag, "--set",
                        "scenario.duration_s=200", "--set", "security.dir=" + pki},
                       Tmp("secured_launch.log"));
-  // With the `tool` identity of the run's PKI: every role, all OK.
-  const Result r = StatusUntil(tag, 0, 60, {"--security", pki});
-  ASSERT_EQ(r.code, 0) << r.out << r.err << Slurp(launch.log);
+  // With the `tool` identity of the run's PKI: every role, up.
+  const Result r = StatusUntilUp(tag, 60, {"--security", pki});
+  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.out << r.err << Slurp(launch.log);
   std::set<std::string> roles;
   const json j = json::parse(r.out);
   for (const json& p : j["processes"]) roles.insert(p["role"].get<std::string>());
