@@ -34,3 +34,14 @@ endif()
 add_test(NAME Lint.NoWallClockUpperBoundsInTests
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/wallclock_bounds.sh ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(Lint.NoWallClockUpperBoundsInTests PROPERTIES LABELS unit TIMEOUT 60)
+
+# The wire contract read by standard tools other than Cyclone's idlc (label external): the
+# strict fastddsgen (Debian) and Foxglove's OMG IDL parser (npm, tests/external/package-lock.json).
+add_test(NAME External.IdlPassesFastddsgen
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/external/fastddsgen_check.sh
+                 ${PROJECT_SOURCE_DIR}/idl/quadsmc/msg.idl)
+add_test(NAME External.IdlPassesFoxgloveOmgidlParser
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/external/run_node_check.sh idl_check.mjs
+                 ${PROJECT_SOURCE_DIR}/idl/quadsmc/msg.idl)
+set_tests_properties(External.IdlPassesFastddsgen External.IdlPassesFoxgloveOmgidlParser PROPERTIES
+                     LABELS external SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -176,7 +176,7 @@ int RunAgent(const AgentArgs& a) {
     }
     if (r.role == node::kMonitor) {
       argv.push_back("--out");
-      argv.push_back(dds::GetText(r.out));
+      argv.push_back(dds::GetText(r.out_dir));
     }
     if (r.role < node::kPlant || r.role > node::kMonitor) {
       report(r.run_id, 3, r.proc, -1, 0, "unknown role " + std::to_string(r.role));

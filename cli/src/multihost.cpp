@@ -217,7 +217,7 @@ class Remote {
       r.variant = controller::VariantId(*controller::ParseVariant(p->variant));
     }
     dds::SetText(r.host, host);
-    dds::SetText(r.out, out);
+    dds::SetText(r.out_dir, out);
     std::string joined;
     for (const std::string& s : sets) joined += s + "\n";
     if (joined.size() >= sizeof r.sets) throw std::runtime_error("--set overrides too long for AgentRequest");

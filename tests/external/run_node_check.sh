@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Runs a Node.js check of tests/external/ (its npm packages installed by `./quadsmc test` with
+# `npm ci`). Exit 77 (ctest: skipped) with the reason when Node.js or the packages are missing.
+# Usage: run_node_check.sh SCRIPT.mjs ARGS...
+set -uo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+if ! command -v node > /dev/null 2>&1; then
+  echo "SKIP: Node.js not installed (the external checks need node and npm)"
+  exit 77
+fi
+if [ ! -d "$here/node_modules/@foxglove/omgidl-parser" ]; then
+  echo "SKIP: npm packages missing: (cd tests/external && npm ci) — ./quadsmc test does it"
+  exit 77
+fi
+exec node "$here/$1" "${@:2}"
