@@ -544,7 +544,10 @@ TEST(Netns, LinkDownTowardsTheActiveControllerFailsOverToTheStandbyOnAnotherHost
   Lab lab;
   ASSERT_TRUE(lab.ok());
   // Real time, 6 s: cut host b (amsmc-ssosm) for 0.7 s once the run is under way.
-  const pid_t launch = lab.LaunchAsync(lab.dir() + "/fo", {"scenario.duration_s=6", "scenario.mode=realtime"});
+  // Half speed (2 ms of wall time per step): a loaded machine keeps up; the failover timeout and
+  // the cut are wall time as at full speed.
+  const pid_t launch = lab.LaunchAsync(lab.dir() + "/fo", {"scenario.duration_s=6", "scenario.mode=realtime",
+                                                           "scenario.speed_factor=0.5"});
   ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 90))
       << lab.LaunchLog();
   ASSERT_EQ(Sh("ip -n " + Ns("b") + " link set " + Veth("b") + " down"), 0);
@@ -574,7 +577,10 @@ TEST(Netns, LinkDownForGoodTowardsTheActiveControllerLogsEveryStepWithoutItsLast
   // PlantState; what it sent last is lost with the link): the monitor logs them without it.
   // A 200 ms failover timeout: a start-up hiccup of the loaded VM (late commands for > 50 ms)
   // must not hand the run to hover before the cut; it would then not be the active one's link.
+  // Half speed, as above: under load a full-speed run held so many late commands that the
+  // paper's law diverged (the plant then stops it on invalid commands) before the cut.
   const pid_t launch = lab.LaunchAsync(lab.dir() + "/lost", {"scenario.duration_s=6", "scenario.mode=realtime",
+                                                             "scenario.speed_factor=0.5",
                                                              "dds.failover_timeout_s=0.2"});
   auto count = [](const std::string& text, const std::string& what) {
     long long n = 0;

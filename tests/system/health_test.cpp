@@ -366,7 +366,7 @@ json FirstFrameAt(const Proc& top, pid_t pid, double t_fault, const std::set<std
 
 TEST(Health, KilledControllerTurnsStaleForAWatcher) {
   std::string why;
-  const auto started = StartHealthy("kill", {"scenario.mode=realtime", "scenario.duration_s=300"}, &why);
+  const auto started = StartHealthy("kill", {"scenario.mode=realtime", "scenario.speed_factor=0.5", "scenario.duration_s=300"}, &why);
   ASSERT_NE(started, nullptr) << why;
   Roles& roles = *started;
   const std::string tag = roles.tag();
@@ -405,7 +405,7 @@ TEST(Health, KilledControllerTurnsStaleForAWatcher) {
 
 TEST(Health, StoppedControllerTurnsStaleAndRecovers) {
   std::string why;
-  const auto started = StartHealthy("stop", {"scenario.mode=realtime", "scenario.duration_s=300"}, &why);
+  const auto started = StartHealthy("stop", {"scenario.mode=realtime", "scenario.speed_factor=0.5", "scenario.duration_s=300"}, &why);
   ASSERT_NE(started, nullptr) << why;
   Roles& roles = *started;
   const std::string tag = roles.tag();
@@ -485,7 +485,7 @@ TEST(Health, DoctorNamesTheRoleThatHoldsALockstepStep) {
 
 TEST(Health, DoctorNamesAMismatchedQos) {
   std::string why;
-  const auto started = StartHealthy("qos", {"scenario.mode=realtime", "scenario.duration_s=300"}, &why);
+  const auto started = StartHealthy("qos", {"scenario.mode=realtime", "scenario.speed_factor=0.5", "scenario.duration_s=300"}, &why);
   ASSERT_NE(started, nullptr) << why;
   Roles& roles = *started;
   const std::string tag = roles.tag();
@@ -550,7 +550,7 @@ TEST(Health, HzReportsTheRealTimeStreamFromItsStamps) {
   // The accuracy of the rates (within 1 % of 1 kHz on a quiet machine) is measured by
   // bench/health_latency.sh; here: the report's shape and what the stamps prove exactly.
   std::string why;
-  const auto started = StartHealthy("hz", {"scenario.mode=realtime", "scenario.duration_s=300"}, &why);
+  const auto started = StartHealthy("hz", {"scenario.mode=realtime", "scenario.speed_factor=0.5", "scenario.duration_s=300"}, &why);
   ASSERT_NE(started, nullptr) << why;
   Roles& roles = *started;
   const std::string tag = roles.tag();
@@ -578,7 +578,7 @@ TEST(Health, HzReportsTheRealTimeStreamFromItsStamps) {
 TEST(Health, TopShowsTheTableInATerminalAndQuitsOnQ) {
   if (std::system("command -v tmux > /dev/null 2>&1") != 0) GTEST_SKIP() << "tmux not installed";
   std::string why;
-  const auto started = StartHealthy("top", {"scenario.mode=realtime", "scenario.duration_s=300"}, &why);
+  const auto started = StartHealthy("top", {"scenario.mode=realtime", "scenario.speed_factor=0.5", "scenario.duration_s=300"}, &why);
   ASSERT_NE(started, nullptr) << why;
   Roles& roles = *started;
   const std::string tag = roles.tag();

@@ -225,14 +225,15 @@ TEST(Launch, SigtermStopsEveryChild) {
 TEST(Launch, RealtimeModePacesToTheWallClockAndReportsMisses) {
   const std::string out = Tmp("realtime");
   const auto t0 = std::chrono::steady_clock::now();
-  const Proc p = Launch(out, {"scenario.mode=realtime", "scenario.duration_s=3"});
+  // Half speed: 2 ms of wall time per step leaves a loaded machine room to keep up.
+  const Proc p = Launch(out, {"scenario.mode=realtime", "scenario.speed_factor=0.5", "scenario.duration_s=3"});
   KillOnExit guard_p{p.pid};
   const int rc = Wait(p, 120);
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(rc == 0 || rc == 1) << Slurp(p.log);
-  // A lower bound only, which load cannot break: 3 simulated seconds at speed factor 1 cannot
-  // finish sooner. The achieved rate and the misses are bench/lockstep.sh's figures.
-  EXPECT_GT(took, 3.0);
+  // A lower bound only, which load cannot break: 3 simulated seconds at speed factor 0.5 cannot
+  // finish sooner than 6 s. The achieved rate and the misses at 1 kHz are bench/failover.sh's.
+  EXPECT_GT(took, 6.0);
   const std::string summary = Slurp(out + "/summary.json");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"achieved_rate_hz\": ([0-9.e+-]+)")))
