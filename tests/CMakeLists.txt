@@ -21,7 +21,8 @@ quadsmc_test(integration_tests integration
   integration/paper_scenario_test.cpp
   integration/variants_test.cpp
   integration/robustness_test.cpp
-  integration/cli_test.cpp)
+  integration/cli_test.cpp
+  integration/guidance_test.cpp)
 
 if(QUADSMC_WITH_DDS)
   add_subdirectory(dds)

@@ -79,6 +79,15 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
       {"theta_end", m.theta_end},
       {"all_finite", m.all_finite},
   };
+  if (m.has_path) {  // path laws only (monitor.path): the paper's summary is unchanged
+    j["metrics"]["cross_track_rms_after"] = m.cross_track_rms_after;
+    j["metrics"]["cross_track_max_after"] = m.cross_track_max_after;
+    j["metrics"]["settling_time_s"] = m.settling_time_s;
+    j["metrics"]["heading_error_rms_after"] = m.heading_error_rms_after;
+    j["metrics"]["effort_u1_after"] = m.effort_u1_after;
+    j["metrics"]["effort_u0_after"] = m.effort_u0_after;
+    j["metrics"]["effort_u1_total"] = m.effort_u1_total;
+  }
   // Controller variants: the hot set and the transient measured at every swap (monitor).
   auto name_of = [](std::int32_t id) -> std::string {
     const std::optional<controller::VariantKind> k = controller::VariantFromId(id);
@@ -156,6 +165,9 @@ std::vector<std::string> RenderFigures(const std::string& out_dir) {
   }
   std::vector<std::string> figs;
   for (int i = 2; i <= 5; ++i) figs.push_back(out_dir + "/fig" + std::to_string(i) + ".png");
+  for (const char* f : {"/path.png", "/cross_track.png"}) {  // path laws only (figures.py)
+    if (std::ifstream(out_dir + f).good()) figs.push_back(out_dir + f);
+  }
   return figs;
 }
 

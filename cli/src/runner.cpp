@@ -14,7 +14,7 @@ namespace quadsmc::app {
 RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
-  const guidance::Guidance guid(sc.guidance);
+  const guidance::Guidance guid(sc.guidance, sc.plant.drag);
   // The active controller variant plus its hot standbys (variants.initial, variants.standbys and
   // the scheduled ones); with no swap the paper's AmsmcController is the one applied, unchanged.
   const controller::VariantBank bank(sc.HotVariants(), sc.controller, sc.variants.params,
@@ -42,8 +42,14 @@ RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
     if (next_swap < swaps.size() && swaps[next_swap].step == k) take_over = swaps[next_swap++].to;
     const controller::AmsmcOutput cout = bank.Step(cin, h, take_over, &cs);
     const DisturbanceSample dsm = dist.Step({k, t}, h, &ds);
-    const monitor::TelemetryRow row{t,           ps,          cout.surfaces,
-                                    cout.command, dsm.start, controller::VariantId(bank.Active(cs))};
+    monitor::TelemetryRow row{t,           ps,        cout.surfaces,
+                              cout.command, dsm.start, controller::VariantId(bank.Active(cs)),
+                              false,       {}};
+    const guidance::PathPoint pp = guid.Path(t);  // path laws: the vehicle against p*(t)
+    if (pp.valid) {
+      const guidance::PathError pe = guidance::ErrorFrom(pp, ps.x, ps.y);
+      row.path = {true, pp.x, pp.y, pe.cross, pe.along};
+    }
     mon.Step(row, &res.monitor);
     if (writer != nullptr) writer->Write(row);
     if (k < last) plant.Step({cout.command, dsm}, h, &ps);

@@ -457,11 +457,11 @@ void Validate(const Scenario& s, Context* ctx) {
     Require(&e, std::fabs(steps - std::round(steps)) < 1e-6 && steps <= 1e9, "scenario.duration_s",
             "a whole number of tick_ns steps (at most 1e9)", b.duration_s);
   }
-  const double min_cos = s.guidance.MinAbsCosPsi();
-  if (min_cos < s.controller.d2_min) {
-    e.push_back({"guidance", "|cos psi*| reaches " + Num(min_cos) +
-                                 ", below controller.d2_min = " + Num(s.controller.d2_min) +
-                                 " (d2 = cos psi* divides u1_bar in (18))"});
+  const bool timing_ok = b.tick_ns > 0 && b.duration_s > 0 && b.duration_s * 1e9 <= 1e18;
+  if (timing_ok && s.guidance.Validate().empty() && s.plant.Validate().empty()) {
+    // The reference must be flyable over the whole run (docs/guidance.md).
+    AppendPrefixed(&e, "guidance", guidance::Guidance(s.guidance, s.plant.drag)
+                                       .CheckFlyable(b.duration_s, s.dt()));
   }
   ValidateVariants(s, &e);
   ValidateHosts(s, &e);
@@ -483,11 +483,12 @@ controller::VehicleConstants Scenario::vehicle() const {
   v.iz = plant.iz;
   v.gravity = plant.gravity;
   v.yaw_through_tau4 = plant.model == plant::PlantModel::kLevelD;
+  v.drag = plant.drag;
   return v;
 }
 
 PlantState Scenario::InitialPlantState() const {
-  const guidance::Guidance g(guidance);
+  const guidance::Guidance g(guidance, plant.drag);
   guidance::GuidanceState gs;
   const Reference r0 = g.Step({0, TimeOf(0)}, dt(), &gs);
   PlantState p;

@@ -40,6 +40,8 @@ std::vector<FieldError> AmsmcParams::Validate() const {
   Require(&e, options.u1_limit >= 0, "options.u1_limit", ">= 0 (0 = off)", options.u1_limit);
   Require(&e, options.detector_deadband >= 0, "options.detector_deadband", ">= 0",
           options.detector_deadband);
+  Require(&e, turning.k > 0, "turning.k", "> 0 [1/s]", turning.k);
+  Require(&e, turning.rate_eps > 0, "turning.rate_eps", "> 0 [rad/s]", turning.rate_eps);
   Require(&e, pitch.gain_over_iy > 0, "pitch.gain_over_iy", "> 0", pitch.gain_over_iy);
   Require(&e, pitch.zero_s >= 0, "pitch.zero_s", ">= 0", pitch.zero_s);
   Require(&e, pitch.pole_s > 0, "pitch.pole_s", "> 0", pitch.pole_s);
@@ -127,19 +129,55 @@ Surfaces ComputeSurfaces(const AmsmcParams& p, Phase phase, double x0, double x1
   }
   return s;
 }
+
+/// psi' = psi*' + u0 (Level K: the commanded rate, u0 = -k0 x0) or the measured rate (Level D).
+double YawRate(const AmsmcParams& p, const VehicleConstants& v, const AmsmcInput& in, double x0) {
+  if (v.yaw_through_tau4) return in.measured.psi_rate;
+  return in.reference.psi_rate - p.k0 * x0;
+}
+
+/// The turning law's surfaces (amsmc.hpp, TurningParams) and alpha1' [m/s^2].
+Surfaces TurningSurfaces(const AmsmcParams& p, const VehicleConstants& v, const AmsmcInput& in,
+                         const Chained& c, double* alpha1_dot) {
+  const double k = p.turning.k;
+  const double eps2 = p.turning.rate_eps * p.turning.rate_eps;
+  const double sx0 = std::sin(c.x0);
+  const double cx0 = std::cos(c.x0);
+  const double u0 = -p.k0 * c.x0;
+  const double w = YawRate(p, v, in, c.x0);
+  const double w_dot = in.reference.psi_accel - p.k0 * u0;  // u0' = -k0 x0' = -k0 u0
+  const double den = w * w + eps2;
+  const double g = w / den;
+  const double g_dot = (eps2 - w * w) / (den * den) * w_dot;
+  const double n = -k * c.x1 + c.a_f * sx0 - c.a_l * cx0;
+  // N' from the model x1' (disturbance-free; a_f' and a_l' are neglected: they enter through
+  // s_x0 -> 0 and a_l = 0 for a flyable reference).
+  const double x1_dot = w * c.x2 - c.a_f * sx0 + c.a_l * cx0 - v.drag * c.x1;
+  const double n_dot = -k * x1_dot + (c.a_f * cx0 + c.a_l * sx0) * u0;
+  Surfaces s;
+  s.z1 = 0.0;
+  s.s1 = c.x1;
+  s.alpha1 = n * g;
+  *alpha1_dot = n_dot * g + n * g_dot;
+  return s;
+}
 }  // namespace
 
 AmsmcState AmsmcController::MakeInitialState(const AmsmcInput& first) const {
   AmsmcState st;
-  const Chained c = ToChained(first.measured, first.reference);
+  const Chained c = ToChained(first.measured, first.reference, vehicle_.drag);
   const int nb = 2 * params_.fourier.harmonics + 1;
   st.w1_hat = BasisVec::Zero(nb);
   st.w2_hat = BasisVec::Zero(nb);
-  if (std::fabs(c.x0) <= params_.terminal.eps0) {
+  if (!params_.turning.enabled && std::fabs(c.x0) <= params_.terminal.eps0) {
     st.phase = Phase::kPreliminary;  // A3 violated: move x0 away from zero first
     st.preliminary_end_t = first.t + params_.preliminary.duration_s;
   }
-  const Surfaces s = ComputeSurfaces(params_, st.phase, c.x0, c.x1, 0.0);
+  Surfaces s = ComputeSurfaces(params_, st.phase, c.x0, c.x1, 0.0);
+  if (params_.turning.enabled) {
+    double unused = 0.0;
+    s = TurningSurfaces(params_, vehicle_, first, c, &unused);
+  }
   st.alpha1_filtered = s.alpha1;
   st.ssosm = MakeSsosmState(c.x2 - s.alpha1);
   st.x0_prev = c.x0;
@@ -149,7 +187,7 @@ AmsmcState AmsmcController::MakeInitialState(const AmsmcInput& first) const {
 AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* st) const {
   const AmsmcParams& p = params_;
   const Reference& r = in.reference;
-  const Chained c = ToChained(in.measured, r);
+  const Chained c = ToChained(in.measured, r, vehicle_.drag);
 
   bool reinit_detector = false;
   if (st->phase == Phase::kPreliminary && in.t >= st->preliminary_end_t) {
@@ -159,7 +197,7 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
     st->x0_prev = c.x0;
     reinit_detector = true;
   }
-  if (st->phase == Phase::kNormal && p.terminal.enabled &&
+  if (st->phase == Phase::kNormal && p.terminal.enabled && !p.turning.enabled &&
       (std::fabs(c.x0) < p.terminal.eps0 || c.x0 * st->x0_prev <= 0.0)) {
     st->phase = Phase::kTerminal;  // latched for the rest of the run
     reinit_detector = true;
@@ -170,12 +208,14 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   Basis(in.t, &b, &b_dot);
   const double delta1_hat = st->w1_hat.dot(b);
   const double delta2_hat = st->w2_hat.dot(b);
-  const Surfaces sf = ComputeSurfaces(p, st->phase, c.x0, c.x1, delta1_hat);
+  Surfaces sf = ComputeSurfaces(p, st->phase, c.x0, c.x1, delta1_hat);
+  double alpha1_dot_turning = 0.0;
+  if (p.turning.enabled) sf = TurningSurfaces(p, vehicle_, in, c, &alpha1_dot_turning);
 
   // s2 = z2 - alpha1, or z2 - alpha1_filtered with the dynamic-surface option O3.
   double alpha_used = sf.alpha1;
   double alpha_dot_known = 0.0;
-  const bool dsc = p.options.dsc_tau_s > 0.0;
+  const bool dsc = p.options.dsc_tau_s > 0.0 && !p.turning.enabled;
   if (dsc) {
     if (reinit_detector) st->alpha1_filtered = sf.alpha1;
     alpha_used = st->alpha1_filtered;
@@ -188,12 +228,22 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
 
   // (18); with O3 the known filter derivative replaces the analytic k1 z2 term of (16).
   double bracket = p.k2 * s2 + delta2_hat + (dsc ? -alpha_dot_known : p.k1 * c.x2);
+  if (p.turning.enabled) bracket = p.k2 * s2 + delta2_hat - alpha1_dot_turning;
   BasisVec w1_dot = p.adaptation.gain1 * (b * sf.s1 - p.adaptation.leakage * st->w1_hat);
-  if (p.options.o2_delta1_dot_compensation && st->phase == Phase::kNormal && !dsc) {
+  if (p.options.o2_delta1_dot_compensation && st->phase == Phase::kNormal && !dsc &&
+      !p.turning.enabled) {
     const double delta1_hat_dot = w1_dot.dot(b) + st->w1_hat.dot(b_dot);
     bracket -= delta1_hat_dot / p.k0;
   }
-  const double u1_bar = -bracket / c.d2;
+  // Known terms of x2' in the heading frame (chained.hpp), fed forward: the psi*' coupling of the
+  // rotating frame (psi*' x1), the required acceleration (a_f c_x0 + a_l s_x0) and the drag D x2.
+  // All are 0 for the paper's constant reference (psi*' = 0, v*' = 0, D = 0); the u0 x1 part of
+  // psi' x1 stays lumped in Delta2 as in the paper.
+  // The turning law feeds forward all of psi' x1 (psi' = psi*' + u0 is known there).
+  const double yaw_rate_ff = p.turning.enabled ? YawRate(p, vehicle_, in, c.x0) : r.psi_rate;
+  const double feed_forward = yaw_rate_ff * c.x1 + c.a_f * std::cos(c.x0) +
+                              c.a_l * std::sin(c.x0) + vehicle_.drag * c.x2;
+  const double u1_bar = -bracket / c.d2 + feed_forward;
 
   SsosmOutput so;
   if (st->phase != Phase::kPreliminary) {
@@ -227,7 +277,7 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   if (p.options.u1_limit > 0.0) u1 = Clamp(u1, p.options.u1_limit);
 
   // Adaptation (E10): w_dot = +Q^-1 b s (Euler at the control period); w1 frozen off-phase.
-  if (st->phase == Phase::kNormal) st->w1_hat += dt * w1_dot;
+  if (st->phase == Phase::kNormal && !p.turning.enabled) st->w1_hat += dt * w1_dot;
   st->w2_hat += (dt * p.adaptation.gain2) * (b * s2 - p.adaptation.leakage * st->w2_hat);
   if (dsc) st->alpha1_filtered += dt * alpha_dot_known;
 
@@ -261,8 +311,10 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   cmd.forward_accel = u1;
   PitchAndAltitude(p, vehicle_, in, dt, &st->pitch_q, &cmd);
 
-  // Yaw: Level K commands the rate directly; Level D tracks u0 through tau4 (E20).
-  cmd.yaw_rate = r.psi_rate + u0;
+  // Yaw: Level K commands the rate directly; Level D tracks u0 through tau4 (E20). The rate is held
+  // over the step while psi* advances by h psi*' + (h^2/2) psi*'': the half-step term keeps x0
+  // from lagging a turning reference by ~h psi*''/(2 k0) (0 for the paper's psi*'' = 0).
+  cmd.yaw_rate = r.psi_rate + 0.5 * dt * r.psi_accel + u0;
   if (vehicle_.yaw_through_tau4) {
     const double u0_measured = in.measured.psi_rate - r.psi_rate;
     const double u0_dot_desired = (st->phase == Phase::kPreliminary) ? 0.0 : -p.k0 * u0_measured;

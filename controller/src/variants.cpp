@@ -102,7 +102,7 @@ VariantState VariantController::MakeInitialState(const AmsmcInput& first) const 
   if (IsAmsmc(kind_)) {
     st.amsmc = amsmc_.MakeInitialState(first);
   } else {
-    const Chained c = ToChained(first.measured, first.reference);
+    const Chained c = ToChained(first.measured, first.reference, amsmc_.vehicle().drag);
     st.base.x0_prev = c.x0;
   }
   return st;
@@ -114,7 +114,7 @@ AmsmcOutput VariantController::StepBaseline(const AmsmcInput& in, double dt,
   const VehicleConstants& vehicle = amsmc_.vehicle();
   const Reference& r = in.reference;
   BaselineState* st = &vs->base;
-  const Chained c = ToChained(in.measured, r);
+  const Chained c = ToChained(in.measured, r, vehicle.drag);
 
   // The paper's surfaces, with the AMSMC's terminal rule, for the telemetry and the monitor.
   if (st->phase == Phase::kNormal && p.terminal.enabled &&
@@ -146,8 +146,7 @@ AmsmcOutput VariantController::StepBaseline(const AmsmcInput& in, double dt,
                q.yaw_rate_limit);
     // Forward: feed-forward of the reference acceleration along the x2 direction (delta2 of (7a)),
     // then PI on x2 through the known gain d2.
-    const double ff =
-        (r.ax * std::cos(c.x0) + r.ay * std::sin(c.x0)) / c.d2;
+    const double ff = (c.a_f * std::cos(c.x0) + c.a_l * std::sin(c.x0)) / c.d2;
     u1_bar = ff - q.speed_kp * c.x2 / c.d2;
     u1_tilde = st->integral / c.d2;
     const double unsat = u1_bar + u1_tilde;

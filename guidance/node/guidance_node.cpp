@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
   return node::Main(argc, argv, node::kGuidance, "quadsmc guidance node: the velocity guidance law",
                     [](const app::Scenario& sc, const node::NodeArgs& args) {
     node::Bus bus(sc, args, node::kGuidance);
-    const guidance::Guidance law(sc.guidance);
+    const guidance::Guidance law(sc.guidance, sc.plant.drag);
     guidance::GuidanceState state;
     dds::Writer<quadsmc_msg_Reference> out(bus.participant, bus.reference_topic(),
                                            node::Bus::DataQos());

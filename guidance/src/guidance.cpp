@@ -6,31 +6,151 @@
 namespace quadsmc::guidance {
 namespace {
 constexpr double kTwoPi = 6.283185307179586;
+
+struct V2 {
+  double x{0}, y{0};
+};
+V2 operator+(V2 a, V2 b) { return {a.x + b.x, a.y + b.y}; }
+V2 operator*(double k, V2 a) { return {k * a.x, k * a.y}; }
+double Cross(V2 a, V2 b) { return a.x * b.y - a.y * b.x; }
+double Dot(V2 a, V2 b) { return a.x * b.x + a.y * b.y; }
+
+/// A desired planar motion and its time derivatives: p, v = p', a = p'', j = p''', s = p''''.
+struct Kinematics {
+  bool has_position{false};
+  V2 p, v, a, j, s;
+};
+
+/// |a| below this [m/s^2] leaves psi* undefined (CheckFlyable refuses it before a run).
+constexpr double kUndefinedAccel = 1e-6;
+
+Kinematics SineHeading(const SineHeadingLaw& q, double t) {
+  // chi = psi0 + A sin(w t); v = V T, T = (c chi, s chi), N = (-s chi, c chi), T' = chi' N,
+  // N' = -chi' T:  v' = V chi' N,  v'' = V (chi'' N - chi'^2 T),
+  // v''' = V ((chi''' - chi'^3) N - 3 chi' chi'' T).
+  const double w = kTwoPi * q.frequency_hz;
+  const double sw = std::sin(w * t);
+  const double cw = std::cos(w * t);
+  const double chi = q.psi0 + q.amplitude * sw;
+  const double c1 = q.amplitude * w * cw;
+  const double c2 = -q.amplitude * w * w * sw;
+  const double c3 = -q.amplitude * w * w * w * cw;
+  const V2 tt{std::cos(chi), std::sin(chi)};
+  const V2 nn{-tt.y, tt.x};
+  Kinematics k;
+  k.v = q.speed * tt;
+  k.a = (q.speed * c1) * nn;
+  k.j = (q.speed * c2) * nn + (-q.speed * c1 * c1) * tt;
+  k.s = (q.speed * (c3 - c1 * c1 * c1)) * nn + (-3.0 * q.speed * c1 * c2) * tt;
+  return k;
+}
+
+Kinematics Orbit(const OrbitLaw& q, double t) {
+  // p = c + R u(phi), phi' = W = dir V / R, u = (c, s), u' = (-s, c) = J u:
+  // v = R W J u, a = -R W^2 u, j = -R W^3 J u, s = R W^4 u.
+  const double w = static_cast<double>(q.direction) * q.speed / q.radius;
+  const double phi = q.phase + w * t;
+  const V2 u{std::cos(phi), std::sin(phi)};
+  const V2 ju{-u.y, u.x};
+  Kinematics k;
+  k.has_position = true;
+  k.p = V2{q.center_x, q.center_y} + q.radius * u;
+  k.v = (q.radius * w) * ju;
+  k.a = (-q.radius * w * w) * u;
+  k.j = (-q.radius * w * w * w) * ju;
+  k.s = (q.radius * w * w * w * w) * u;
+  return k;
+}
+
+Kinematics Lemniscate(const LemniscateLaw& q, double t) {
+  // x = A sin phi, y = (B/2) sin 2 phi, phi' = W.
+  const double w = kTwoPi / q.period_s;
+  const double phi = q.phase + w * t;
+  const double s1 = std::sin(phi);
+  const double c1 = std::cos(phi);
+  const double s2 = std::sin(2.0 * phi);
+  const double c2 = std::cos(2.0 * phi);
+  const double a = q.half_width;
+  const double b = 0.5 * q.height;
+  Kinematics k;
+  k.has_position = true;
+  k.p = {q.center_x + a * s1, q.center_y + b * s2};
+  k.v = {a * w * c1, 2.0 * b * w * c2};
+  k.a = {-a * w * w * s1, -4.0 * b * w * w * s2};
+  k.j = {-a * w * w * w * c1, -8.0 * b * w * w * w * c2};
+  k.s = {a * w * w * w * w * s1, 16.0 * b * w * w * w * w * s2};
+  return k;
+}
+
+Kinematics Evaluate(const GuidanceParams& p, double t) {
+  switch (p.law) {
+    case GuidanceLaw::kSineHeading:
+      return SineHeading(p.sine_heading, t);
+    case GuidanceLaw::kOrbit:
+      return Orbit(p.orbit, t);
+    case GuidanceLaw::kLemniscate:
+      return Lemniscate(p.lemniscate, t);
+    case GuidanceLaw::kConstant:
+      break;
+  }
+  Kinematics k;
+  k.v = {p.constant.vx, p.constant.vy};
+  return k;
+}
+
+/// The flyable heading of a curved law and its derivatives (header comment). |acc| is the
+/// required acceleration magnitude.
+struct Heading {
+  double psi{0}, rate{0}, accel{0}, acc{0};
+};
+Heading FlyableHeading(const Kinematics& k, double drag) {
+  const V2 a = k.a + drag * k.v;
+  const V2 a1 = k.j + drag * k.a;
+  const V2 a2 = k.s + drag * k.j;
+  Heading h;
+  const double n2 = Dot(a, a);
+  h.acc = std::sqrt(n2);
+  if (h.acc < kUndefinedAccel) return h;  // undefined: refused by CheckFlyable
+  h.psi = std::atan2(a.y, a.x);
+  const double cross1 = Cross(a, a1);
+  h.rate = cross1 / n2;
+  h.accel = Cross(a, a2) / n2 - 2.0 * cross1 * Dot(a, a1) / (n2 * n2);
+  return h;
+}
+}  // namespace
+
+PathError ErrorFrom(const PathPoint& p, double x, double y) {
+  const double dx = x - p.x;
+  const double dy = y - p.y;
+  return {p.tx * dy - p.ty * dx, p.tx * dx + p.ty * dy};
 }
 
 std::vector<FieldError> GuidanceParams::Validate() const {
   std::vector<FieldError> e;
-  Require(&e, sine_heading.speed >= 0, "sine_heading.speed", ">= 0", sine_heading.speed);
+  Require(&e, sine_heading.speed > 0, "sine_heading.speed", "> 0", sine_heading.speed);
   Require(&e, sine_heading.amplitude >= 0, "sine_heading.amplitude", ">= 0",
           sine_heading.amplitude);
   Require(&e, sine_heading.frequency_hz >= 0, "sine_heading.frequency_hz", ">= 0",
           sine_heading.frequency_hz);
+  Require(&e, orbit.radius > 0, "orbit.radius", "> 0 [m]", orbit.radius);
+  Require(&e, orbit.speed > 0, "orbit.speed", "> 0 [m/s]", orbit.speed);
+  Require(&e, orbit.direction == 1 || orbit.direction == -1, "orbit.direction",
+          "+1 (counter-clockwise) or -1 (clockwise)", orbit.direction);
+  Require(&e, lemniscate.half_width > 0, "lemniscate.half_width", "> 0 [m]",
+          lemniscate.half_width);
+  Require(&e, lemniscate.height > 0, "lemniscate.height", "> 0 [m]", lemniscate.height);
+  Require(&e, lemniscate.period_s > 0, "lemniscate.period_s", "> 0 [s]", lemniscate.period_s);
+  Require(&e, limits.max_yaw_rate > 0, "limits.max_yaw_rate", "> 0 [rad/s]", limits.max_yaw_rate);
+  Require(&e, limits.max_yaw_accel > 0, "limits.max_yaw_accel", "> 0 [rad/s^2]",
+          limits.max_yaw_accel);
+  Require(&e, limits.max_accel > 0, "limits.max_accel", "> 0 [m/s^2]", limits.max_accel);
   return e;
 }
 
-double GuidanceParams::MinAbsCosPsi() const {
-  if (law == GuidanceLaw::kConstant) return std::fabs(std::cos(constant.psi));
-  // psi* sweeps [psi0 - A, psi0 + A]; |cos| is smallest at an end or where it crosses pi/2 + n pi.
-  const double lo = sine_heading.psi0 - sine_heading.amplitude;
-  const double hi = sine_heading.psi0 + sine_heading.amplitude;
-  const double half_pi = kTwoPi / 4.0;
-  const double n = std::ceil((lo - half_pi) / (kTwoPi / 2.0));
-  if (half_pi + n * (kTwoPi / 2.0) <= hi) return 0.0;
-  return std::min(std::fabs(std::cos(lo)), std::fabs(std::cos(hi)));
-}
-
-Guidance::Guidance(GuidanceParams params) : params_(params) {
-  ThrowIfAny(params_.Validate(), "guidance");
+Guidance::Guidance(GuidanceParams params, double drag) : params_(params), drag_(drag) {
+  std::vector<FieldError> e = params_.Validate();
+  Require(&e, drag_ >= 0, "drag", ">= 0 [1/s] (plant.drag)", drag_);
+  ThrowIfAny(e, "guidance");
 }
 
 Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* /*state*/) const {
@@ -43,20 +163,90 @@ Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* 
     r.theta = params_.constant.theta;
     return r;
   }
-  const SineHeadingLaw& p = params_.sine_heading;
-  const double w = kTwoPi * p.frequency_hz;
-  const double sw = std::sin(w * in.t);
-  const double cw = std::cos(w * in.t);
-  r.psi = p.psi0 + p.amplitude * sw;
-  r.psi_rate = p.amplitude * w * cw;
-  r.psi_accel = -p.amplitude * w * w * sw;
-  const double cp = std::cos(r.psi);
-  const double sp = std::sin(r.psi);
-  r.vx = p.speed * cp;
-  r.vy = p.speed * sp;
-  r.ax = -p.speed * sp * r.psi_rate;
-  r.ay = p.speed * cp * r.psi_rate;
+  const Kinematics k = Evaluate(params_, in.t);
+  const Heading h = FlyableHeading(k, drag_);
+  r.vx = k.v.x;
+  r.vy = k.v.y;
+  r.ax = k.a.x;
+  r.ay = k.a.y;
+  r.psi = h.psi;
+  r.psi_rate = h.rate;
+  r.psi_accel = h.accel;
   return r;
+}
+
+PathPoint Guidance::Path(double t) const {
+  PathPoint pp;
+  const Kinematics k = Evaluate(params_, t);
+  if (!k.has_position) return pp;
+  const double speed = std::hypot(k.v.x, k.v.y);
+  pp.valid = speed > 0.0;
+  pp.x = k.p.x;
+  pp.y = k.p.y;
+  if (pp.valid) {
+    pp.tx = k.v.x / speed;
+    pp.ty = k.v.y / speed;
+  }
+  return pp;
+}
+
+std::vector<FieldError> Guidance::CheckFlyable(double duration_s, double dt) const {
+  std::vector<FieldError> e;
+  const FlyableLimits& lim = params_.limits;
+  if (params_.law == GuidanceLaw::kConstant) {
+    const ConstantLaw& c = params_.constant;
+    // Required acceleration D v*: its lateral part in the psi* frame must vanish.
+    const double lateral = drag_ * (std::cos(c.psi) * c.vy - std::sin(c.psi) * c.vx);
+    if (std::fabs(lateral) > 1e-9) {
+      e.push_back({"constant.psi",
+                   "not flyable with plant.drag = " + Num(drag_) +
+                       ": straight flight against drag needs psi* = atan2(vy, vx) = " +
+                       Num(std::atan2(c.vy, c.vx)) + " (got " + Num(c.psi) + ")"});
+    }
+    const double need = drag_ * std::hypot(c.vx, c.vy);
+    Require(&e, need <= lim.max_accel, "constant",
+            "within limits.max_accel = " + Num(lim.max_accel) + " m/s^2 (drag D V)", need);
+    return e;
+  }
+  if (!(dt > 0) || !(duration_s >= 0)) return e;
+  const char* law = params_.law == GuidanceLaw::kOrbit        ? "orbit"
+                    : params_.law == GuidanceLaw::kLemniscate ? "lemniscate"
+                                                              : "sine_heading";
+  const auto steps = static_cast<long long>(std::llround(duration_s / dt));
+  bool undefined = false;
+  bool rate = false;
+  bool accel = false;
+  bool big = false;
+  for (long long i = 0; i <= steps; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    const Heading h = FlyableHeading(Evaluate(params_, t), drag_);
+    // Below 1e-3 m/s^2 the heading swings by up to pi within a step: undefined, not flyable.
+    if (!undefined && h.acc < 1e-3) {
+      undefined = true;
+      e.push_back({law, "heading undefined at t = " + Num(t) +
+                            " s: the required acceleration v*' + D v* vanishes (" + Num(h.acc) +
+                            " m/s^2) so psi* would jump; set plant.drag > 0 (D v* then sets "
+                            "the heading on straight parts)"});
+    }
+    if (undefined) continue;
+    if (!rate && std::fabs(h.rate) > lim.max_yaw_rate) {
+      rate = true;
+      e.push_back({law, "needs |psi*'| = " + Num(std::fabs(h.rate)) + " rad/s at t = " + Num(t) +
+                            " s, beyond limits.max_yaw_rate = " + Num(lim.max_yaw_rate)});
+    }
+    if (!accel && std::fabs(h.accel) > lim.max_yaw_accel) {
+      accel = true;
+      e.push_back({law, "needs |psi*''| = " + Num(std::fabs(h.accel)) + " rad/s^2 at t = " +
+                            Num(t) + " s, beyond limits.max_yaw_accel = " +
+                            Num(lim.max_yaw_accel)});
+    }
+    if (!big && h.acc > lim.max_accel) {
+      big = true;
+      e.push_back({law, "needs |v*' + D v*| = " + Num(h.acc) + " m/s^2 at t = " + Num(t) +
+                            " s, beyond limits.max_accel = " + Num(lim.max_accel)});
+    }
+  }
+  return e;
 }
 
 }  // namespace quadsmc::guidance

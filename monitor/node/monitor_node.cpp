@@ -12,6 +12,7 @@
 
 #include "quadsmc/app/runner.hpp"
 #include "quadsmc/controller/variants.hpp"
+#include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/monitor/assembler.hpp"
 #include "quadsmc/monitor/monitor.hpp"
 #include "quadsmc/node/node.hpp"
@@ -124,7 +125,14 @@ int main(int argc, char** argv) {
       }
       return "";
     };
-    auto log_row = [&](const monitor::TelemetryRow& row) {
+    // Path laws: the vehicle against p*(t), a pure function of t (the same as the in-process run).
+    const guidance::Guidance guid(sc.guidance, sc.plant.drag);
+    auto log_row = [&](monitor::TelemetryRow row) {
+      const guidance::PathPoint pp = guid.Path(row.t);
+      if (pp.valid) {
+        const guidance::PathError pe = guidance::ErrorFrom(pp, row.state.x, row.state.y);
+        row.path = {true, pp.x, pp.y, pe.cross, pe.along};
+      }
       judge.Step(row, &res.monitor);
       writer.Write(row);
     };

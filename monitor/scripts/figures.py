@@ -12,6 +12,11 @@ Writes OUT_DIR/fig2.png .. OUT_DIR/fig5.png and prints one line per figure
   fig4  u0 and u1 versus t (u1 on symlog, plus u1 for t >= 0.5 s on a linear scale)
   fig5  chained coordinates x0, x1, x2 for t in [0, 0.5] s
 
+Path runs (the columns x_ref, y_ref, cross_track present: guidance laws with a
+reference position, docs/guidance.md) also get
+  path.png         top view: the flown path (x, y) over the reference path p*(t)
+  cross_track.png  cross-track error and heading error x0 versus t
+
 Optional columns: `swap` (1 at a step where a controller swap took effect) draws
 a dashed vertical line at each swap time in every time-series axis; `variant`
 (active controller variant id) is used to label those lines.
@@ -39,7 +44,7 @@ PROG = "figures.py"
 
 REQUIRED = ("t", "x", "y", "z", "theta", "psi", "x0", "x1", "x2",
             "s2", "s2dot", "u0", "u1")
-OPTIONAL = ("swap", "variant")
+OPTIONAL = ("swap", "variant", "x_ref", "y_ref", "cross_track", "along_track")
 
 DPI = 110
 FIGSIZE = (10.0, 4.0)
@@ -353,6 +358,42 @@ def fig5(c, events, out_dir, written):
 
 # --------------------------------------------------------------------------- main
 
+def fig_path(c, events, out_dir, written):
+    """Top view of a path run: flown path over the reference, start and end marked."""
+    if "x_ref" not in c:
+        return
+    fig, ax = plt.subplots(figsize=(6.0, 6.0))
+    ax.plot(c["x_ref"], c["y_ref"], color="0.6", lw=3.0, label="reference path p*(t)")
+    ax.plot(c["x"], c["y"], color="C0", lw=1.0, label="flown path")
+    ax.plot(c["x"][:1], c["y"][:1], "o", color="C2", label="start")
+    ax.plot(c["x"][-1:], c["y"][-1:], "s", color="C3", label="end")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("top view")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    save(fig, out_dir, "path.png", written)
+
+
+def fig_cross_track(c, events, out_dir, written):
+    """Cross-track error (symlog) and heading error versus time for a path run."""
+    if "cross_track" not in c:
+        return
+    t = c["t"]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10.0, 6.0), sharex=True)
+    time_axis(a1, t, c["cross_track"], "cross-track [m]", title="cross-track error from p*(t)",
+              symlog=1e-3)
+    if "along_track" in c:
+        a1.plot(t, c["along_track"], color="C1", lw=0.8, label="along-track [m]")
+        a1.legend(loc="best", fontsize=8)
+    time_axis(a2, t, c["x0"], "x0 = psi - psi* [rad]", title="heading error", symlog=1e-4)
+    a2.set_xlabel("t [s]")
+    fig.tight_layout()
+    save(fig, out_dir, "cross_track.png", written)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(
         prog=PROG,
@@ -386,7 +427,7 @@ def main(argv=None):
         # all-NaN or constant series make matplotlib warn about limits; the plots say so instead
         warnings.simplefilter("ignore", UserWarning)
         warnings.simplefilter("ignore", RuntimeWarning)
-        for make in (fig2, fig3, fig4, fig5):
+        for make in (fig2, fig3, fig4, fig5, fig_path, fig_cross_track):
             make(cols, events, args.out_dir, written)
     return 0
 

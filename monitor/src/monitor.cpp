@@ -23,6 +23,17 @@ std::vector<FieldError> MonitorParams::Validate() const {
   Require(&e, rms_s2_bound > 0, "rms_s2_bound", "> 0", rms_s2_bound);
   Require(&e, u1_transient_s >= 0, "u1_transient_s", ">= 0", u1_transient_s);
   Require(&e, max_du1 > 0, "max_du1", "> 0", max_du1);
+  Require(&e, path.after_s >= 0, "path.after_s", ">= 0", path.after_s);
+  Require(&e, path.cross_track_rms_bound > 0, "path.cross_track_rms_bound", "> 0 [m]",
+          path.cross_track_rms_bound);
+  Require(&e, path.cross_track_max_bound > 0, "path.cross_track_max_bound", "> 0 [m]",
+          path.cross_track_max_bound);
+  Require(&e, path.settle_band > 0, "path.settle_band", "> 0 [m]", path.settle_band);
+  Require(&e, path.max_settling_time_s >= 0, "path.max_settling_time_s", ">= 0 [s]",
+          path.max_settling_time_s);
+  Require(&e, path.heading_error_rms_bound > 0, "path.heading_error_rms_bound", "> 0 [rad]",
+          path.heading_error_rms_bound);
+  Require(&e, path.effort_u1_bound > 0, "path.effort_u1_bound", "> 0", path.effort_u1_bound);
   return e;
 }
 
@@ -93,6 +104,7 @@ void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
   } else {
     ++m.rows_without_telemetry;
   }
+  if (row.path.valid) StepPath(row, st);
   m.x_end = p.x;
   m.y_end = p.y;
   m.z_end = p.z;
@@ -100,6 +112,41 @@ void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
   m.theta_end = p.theta;
   m.t_end = t;
   ++m.steps;
+}
+
+void Monitor::StepPath(const TelemetryRow& row, MonitorState* st) const {
+  Metrics& m = st->m;
+  const PathCriteria& c = params_.path;
+  const double t = row.t;
+  const double ct = std::fabs(row.path.cross_track);
+  if (!m.has_path) m.settling_time_s = t;  // inside the band from the start, until it leaves
+  m.has_path = true;
+  if (ct > c.settle_band || !std::isfinite(ct)) {
+    st->last_outside_band_t = t;
+    m.settling_time_s = -1.0;
+  } else if (m.settling_time_s < 0) {
+    m.settling_time_s = t;  // the start of the current stretch inside the band
+  }
+  const bool known = !row.telemetry_missing;
+  // Rectangle rule with the step h = t_k - t_{k-1} (u1 is held over each step).
+  if (m.steps > 0 && known) {
+    const double h = t - m.t_end;
+    m.effort_u1_total += h * row.surfaces.u1 * row.surfaces.u1;
+  }
+  if (t < c.after_s) return;
+  ++st->n_path;
+  st->sum_ct_sq += ct * ct;
+  m.cross_track_rms_after = std::sqrt(st->sum_ct_sq / static_cast<double>(st->n_path));
+  m.cross_track_max_after = std::max(m.cross_track_max_after, ct);
+  if (known) {
+    st->sum_x0_sq += row.surfaces.x0 * row.surfaces.x0;
+    m.heading_error_rms_after = std::sqrt(st->sum_x0_sq / static_cast<double>(st->n_path));
+    if (m.steps > 0) {
+      const double h = t - m.t_end;
+      m.effort_u1_after += h * row.surfaces.u1 * row.surfaces.u1;
+      m.effort_u0_after += h * row.surfaces.u0 * row.surfaces.u0;
+    }
+  }
 }
 
 void Monitor::StepSwaps(const TelemetryRow& row, MonitorState* st) const {
@@ -161,6 +208,34 @@ void Monitor::StepSwaps(const TelemetryRow& row, MonitorState* st) const {
   }
 }
 
+void Monitor::JudgePath(const Metrics& m, std::vector<std::string>* failures) const {
+  const PathCriteria& c = params_.path;
+  auto check = [failures](bool ok, const std::string& what) {
+    if (!ok) failures->push_back(what);
+  };
+  if (!m.has_path) {
+    failures->push_back("monitor.path.enabled but the guidance law has no reference position");
+    return;
+  }
+  const std::string after = " for t >= " + Num(c.after_s) + " s";
+  check(m.cross_track_rms_after <= c.cross_track_rms_bound,
+        "cross-track rms" + after + " is " + Num(m.cross_track_rms_after) + " m > " +
+            Num(c.cross_track_rms_bound));
+  check(m.cross_track_max_after <= c.cross_track_max_bound,
+        "max |cross-track|" + after + " is " + Num(m.cross_track_max_after) + " m > " +
+            Num(c.cross_track_max_bound));
+  check(m.settling_time_s >= 0 && m.settling_time_s <= c.max_settling_time_s,
+        "cross-track settling time (band " + Num(c.settle_band) + " m) " +
+            (m.settling_time_s < 0 ? std::string("never") : Num(m.settling_time_s) + " s") +
+            " (limit " + Num(c.max_settling_time_s) + " s)");
+  check(m.heading_error_rms_after <= c.heading_error_rms_bound,
+        "heading error rms" + after + " is " + Num(m.heading_error_rms_after) + " rad > " +
+            Num(c.heading_error_rms_bound));
+  check(m.effort_u1_after <= c.effort_u1_bound,
+        "control effort integral u1^2 dt" + after + " is " + Num(m.effort_u1_after) + " > " +
+            Num(c.effort_u1_bound));
+}
+
 Verdict Monitor::Judge(const MonitorState& st) const {
   const Metrics& m = st.m;
   const MonitorParams& c = params_;
@@ -190,6 +265,7 @@ Verdict Monitor::Judge(const MonitorState& st) const {
   check(m.max_du1_after_transient <= c.max_du1,
         "u1 discontinuity: max |du1| per step " + Num(m.max_du1_after_transient) + " > " +
             Num(c.max_du1));
+  if (c.path.enabled) JudgePath(m, &v.failures);
   v.pass = v.failures.empty();
   return v;
 }
@@ -202,19 +278,32 @@ const char* TelemetryWriter::Header() {
          "tau4,tau_d1,tau_d3,tau_d4,wind_x,wind_y,wind_z,terminal,phase,variant,swap";
 }
 
+const char* TelemetryWriter::PathHeader() { return ",x_ref,y_ref,cross_track,along_track"; }
+
 TelemetryWriter::TelemetryWriter(const std::string& path) : path_(path) {
   f_ = std::fopen(path.c_str(), "w");
   if (f_ == nullptr) {
     throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
   }
-  std::fprintf(f_, "%s\n", Header());
+}
+
+void TelemetryWriter::WriteHeader(bool path_columns) {
+  header_written_ = true;
+  path_columns_ = path_columns;
+  if (std::fprintf(f_, "%s%s\n", Header(), path_columns ? PathHeader() : "") < 0) {
+    throw std::runtime_error("write failed: " + path_);
+  }
 }
 
 TelemetryWriter::~TelemetryWriter() {
-  if (f_ != nullptr) std::fclose(f_);
+  if (f_ != nullptr) {
+    if (!header_written_) std::fprintf(f_, "%s\n", Header());  // a file without rows
+    std::fclose(f_);
+  }
 }
 
 void TelemetryWriter::Write(const TelemetryRow& r) {
+  if (!header_written_) WriteHeader(r.path.valid);
   const PlantState& p = r.state;
   const SlidingTelemetry& s = r.surfaces;
   const Command& c = r.command;
@@ -251,6 +340,12 @@ void TelemetryWriter::Write(const TelemetryRow& r) {
   q = std::to_chars(q, end, r.variant).ptr;
   *q++ = ',';
   *q++ = (has_prev_ && r.variant != variant_prev_) ? '1' : '0';
+  if (path_columns_) {
+    for (double x : {r.path.x_ref, r.path.y_ref, r.path.cross_track, r.path.along_track}) {
+      *q++ = ',';
+      q = std::to_chars(q, buf + sizeof buf, x).ptr;
+    }
+  }
   variant_prev_ = r.variant;
   has_prev_ = true;
   *q++ = '\n';
@@ -262,6 +357,7 @@ void TelemetryWriter::Write(const TelemetryRow& r) {
 }
 
 void TelemetryWriter::Flush() {
+  if (!header_written_) WriteHeader(false);
   if (std::fflush(f_) != 0) throw std::runtime_error("flush failed: " + path_);
 }
 

@@ -42,6 +42,7 @@ std::vector<FieldError> PlantParams::Validate() const {
   Require(&e, iz > 0, "iz", "> 0", iz);
   Require(&e, arm_length > 0, "arm_length", "> 0", arm_length);
   Require(&e, gravity >= 0, "gravity", ">= 0", gravity);
+  Require(&e, drag >= 0, "drag", ">= 0 [1/s]", drag);
   return e;
 }
 
@@ -60,6 +61,10 @@ PlantDerivative Plant::Derivative(const PlantState& s, const Command& u, const W
   const double thrust_dist_horizontal = w.tau_d1 * sth / m;  // d_x = tau_d1 c_psi s_theta / m
   d.vx = u.forward_accel * cpsi + thrust_dist_horizontal * cpsi + w.fx / m;
   d.vy = u.forward_accel * spsi + thrust_dist_horizontal * spsi + w.fy / m;
+  if (params_.drag != 0.0) {  // an optional model term: absent (not "times zero") in the paper
+    d.vx -= params_.drag * s.vx;
+    d.vy -= params_.drag * s.vy;
+  }
   d.vz = (u.tau1 + w.tau_d1) * cth / m - params_.gravity + w.fz / m;
   d.theta = s.theta_rate;
   d.theta_rate = (u.tau3 + w.tau_d3) / params_.iy;

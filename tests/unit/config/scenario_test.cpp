@@ -81,11 +81,17 @@ TEST(Scenario, MissingKeyWrongTypeAndRangeAllReportedAtOnce) {
 
 TEST(Scenario, OutOfRangeValuesViaSet) {
   const std::string err = ErrorsOf(quadsmc::testing::PaperConfig(),
-                                   {"controller.k0=-1", "controller.gamma=0", "guidance.constant.psi=1.5"});
+                                   {"controller.k0=-1", "controller.gamma=0", "guidance.constant.psi=1.5",
+                                    "plant.drag=0.5"});
   EXPECT_NE(err.find("--set controller.k0=-1: controller.k0: must be > 0 (got -1)"), std::string::npos)
       << err;
   EXPECT_NE(err.find("controller.gamma: must be > 0 (got 0)"), std::string::npos) << err;
-  EXPECT_NE(err.find("|cos psi*| reaches 0.07"), std::string::npos) << err;
+  // Any heading is flyable without drag (heading-frame coordinates, d2 = 1); with drag straight
+  // flight must point along the course (docs/guidance.md).
+  EXPECT_NE(err.find("guidance.constant.psi: not flyable with plant.drag = 0.5: straight flight "
+                     "against drag needs psi* = atan2(vy, vx) = 0 (got 1.5)"),
+            std::string::npos)
+      << err;
 }
 
 TEST(Scenario, SetOverridesAndUnknownSetKey) {

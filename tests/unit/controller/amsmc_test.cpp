@@ -43,18 +43,64 @@ TEST_F(AmsmcTest, PaperInitialSurfacesAndControl) {
   EXPECT_NEAR(out.command.yaw_rate, out.surfaces.u0, 1e-15);  // psi_dot* = 0
 }
 
-TEST_F(AmsmcTest, D2IsCosPsiStar) {
+TEST_F(AmsmcTest, HeadingFrameChainedStatesAreBodyFrameErrors) {
+  // x2 is the forward and -x1 the lateral body-frame velocity error whatever psi*, and u1 enters
+  // with unit gain (d2 = 1): the world-frame version had d2 = cos psi*.
   Reference r;
-  r.psi = 0.7;
+  r.psi = 2.3;
+  r.vx = 0.4;
+  r.vy = -1.1;
   PlantState s;
-  s.psi = 0.2;
+  s.psi = 1.9;
   s.vx = 1.0;
+  s.vy = 0.3;
   const Chained ch = ToChained(s, r);
-  EXPECT_NEAR(ch.d2, std::cos(0.7), 1e-15);
-  // E6: c_psi c_x0 + s_psi s_x0 == cos(psi*)
-  EXPECT_NEAR(std::cos(s.psi) * std::cos(ch.x0) + std::sin(s.psi) * std::sin(ch.x0), ch.d2, 1e-15);
+  const double ex = s.vx - r.vx;
+  const double ey = s.vy - r.vy;
+  EXPECT_NEAR(ch.x2, ex * std::cos(s.psi) + ey * std::sin(s.psi), 1e-15);
+  EXPECT_NEAR(ch.x1, ex * std::sin(s.psi) - ey * std::cos(s.psi), 1e-15);
+  EXPECT_EQ(ch.d2, 1.0);
+  double vx = 0;
+  double vy = 0;
+  VelocityFromChained(s.psi, r, ch.x1, ch.x2, &vx, &vy);
+  EXPECT_NEAR(vx, s.vx, 1e-15);
+  EXPECT_NEAR(vy, s.vy, 1e-15);
   EXPECT_NEAR(WrapAngle(3 * M_PI), M_PI, 1e-12);
   EXPECT_NEAR(WrapAngle(-M_PI), M_PI, 1e-12);  // (-pi, pi]
+}
+
+TEST_F(AmsmcTest, ChainedStatesAreInvariantUnderARotationOfTheScene) {
+  Reference r;
+  r.psi = 0.2;
+  r.vx = 1.2;
+  r.vy = 0.1;
+  r.ax = 0.3;
+  r.ay = -0.2;
+  PlantState s;
+  s.psi = -0.5;
+  s.vx = 0.7;
+  s.vy = -0.4;
+  const Chained a = ToChained(s, r, 0.3);
+  for (double th : {0.5, 2.0, -2.8, M_PI}) {
+    const double c = std::cos(th);
+    const double sn = std::sin(th);
+    Reference rr = r;
+    PlantState ss = s;
+    rr.psi += th;
+    rr.vx = c * r.vx - sn * r.vy;
+    rr.vy = sn * r.vx + c * r.vy;
+    rr.ax = c * r.ax - sn * r.ay;
+    rr.ay = sn * r.ax + c * r.ay;
+    ss.psi += th;
+    ss.vx = c * s.vx - sn * s.vy;
+    ss.vy = sn * s.vx + c * s.vy;
+    const Chained b = ToChained(ss, rr, 0.3);
+    EXPECT_NEAR(a.x0, b.x0, 1e-14);
+    EXPECT_NEAR(a.x1, b.x1, 1e-14);
+    EXPECT_NEAR(a.x2, b.x2, 1e-14);
+    EXPECT_NEAR(a.a_f, b.a_f, 1e-14);
+    EXPECT_NEAR(a.a_l, b.a_l, 1e-14);
+  }
 }
 
 // delta1 = x1_dot - x2 u0, computed from the plant's own derivative by the chain rule.

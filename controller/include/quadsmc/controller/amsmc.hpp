@@ -3,12 +3,14 @@
 /// pitch loop R_theta(s) and an altitude hold (which the paper leaves unspecified).
 ///
 /// Per step t_k (ZOH, period h):
-///   x0, x1, x2, d2 = cos psi*                           chained coordinates (7a)
+///   x0, x1, x2, d2 = 1                                  chained coordinates (7a), written in
+///                                                        the desired-heading frame (chained.hpp)
 ///   u0 = -k0 x0                                          (12)
 ///   s1 = z1 = x1 / x0                                    (13a)
 ///   alpha1 = (k1 s1 + Delta1_hat) / k0                   (14)
 ///   s2 = x2 - alpha1                                     (13b)
-///   u1_bar = -(k2 s2 + Delta2_hat + k1 x2) / d2          (18)
+///   u1_bar = -(k2 s2 + Delta2_hat + k1 x2) / d2 + ff     (18), ff = psi*' x1 + a_f c_x0 +
+///            a_l s_x0 + D x2: the known terms of x2' (0 in the paper scenario)
 ///   u1 = u1_bar + u1_tilde,  u1_tilde' = nu              (17), SSOSM (21)/(23)
 ///   Delta_i_hat = w_i' b(t), w_i' = +q_i b(t) s_i        Fourier FAT estimates (E9, E10)
 /// Phases: preliminary (x0(t0) = 0: u0 = u0* for T_p, A3/E22), normal, terminal (|x0| < eps0 or a
@@ -100,6 +102,28 @@ struct OptionParams {
   }
 };
 
+/// The turning law (docs/guidance.md section 4): on a curve psi' -> psi*' != 0, so the scaled
+/// Delta1 = delta1 / x0 contains psi*' x2 / x0 and the paper's design cannot converge. Instead x2
+/// steers x1 through the yaw rate (x1' = psi' x2 - a_f s_x0 + a_l c_x0 - D x1):
+///   alpha1 = N g(psi'),  N = -k x1 + a_f s_x0 - a_l c_x0,  g(w) = w / (w^2 + eps^2)
+/// g is the regularised inverse of the yaw rate: exactly 1/psi' for |psi'| >> eps, continuous and
+/// 0 at psi' = 0 (then alpha1 = 0, the paper's terminal-phase rule), so it never divides by a
+/// vanishing psi' or x0 and a turn-rate sign change (figure 8) passes bumplessly. alpha1' is fed
+/// forward analytically; with drag D > 0, x1 also decays by itself where psi' ~ 0.
+///   s2 = x2 - alpha1,  u1_bar = -(k2 s2 + Delta2_hat) + psi' x1 + a_f c_x0 + a_l s_x0 + D x2 +
+///   alpha1'  (then the SSOSM on s2 as in the paper). No preliminary or terminal phase.
+struct TurningParams {
+  bool enabled{false};    // off: the paper's scaled law (straight references)
+  double k{2.0};          // x1 decay rate [1/s], > 0
+  double rate_eps{0.05};  // eps [rad/s], > 0
+  template <class A>
+  void Visit(A& a) {
+    a("enabled", enabled);
+    a("k", k);
+    a("rate_eps", rate_eps);
+  }
+};
+
 /// R_theta(s) = gain_over_iy * Iy * (1 + zero_s s) / (1 + pole_s s), tau3 = R_theta (theta* - theta).
 struct PitchParams {
   double gain_over_iy{0.09};
@@ -132,12 +156,13 @@ struct AmsmcParams {
   double k2{200.0};    // s2 gain [1/s], > 0
   double gamma{10.0};  // SSOSM gain [m/s^3], > 2 f_bar
   double alpha_star{1.0};
-  double d2_min{0.2};  // G1: smallest admissible |d2| = |cos psi*|
+  double d2_min{0.2};  // G1: smallest admissible |d2| (d2 = 1 in the heading frame, so always met)
   FourierParams fourier;
   AdaptationParams adaptation;
   TerminalParams terminal;
   PreliminaryParams preliminary;
   OptionParams options;
+  TurningParams turning;
   PitchParams pitch;
   AltitudeParams altitude;
   double yaw_rate_gain{50.0};  // k_r of the Level D yaw-rate loop [1/s] (E20)
@@ -155,6 +180,7 @@ struct AmsmcParams {
     a("terminal", terminal);
     a("preliminary", preliminary);
     a("options", options);
+    a("turning", turning);
     a("pitch", pitch);
     a("altitude", altitude);
     a("yaw_rate_gain", yaw_rate_gain);
@@ -169,6 +195,7 @@ struct VehicleConstants {
   double iz{2.8e-3};
   double gravity{9.81};
   bool yaw_through_tau4{false};  // Level D plant
+  double drag{0.0};              // plant linear drag D [1/s] (plant.drag)
 };
 
 /// Which robustifying term u1_tilde the law uses (see the file comment).

@@ -1,10 +1,24 @@
 #pragma once
-/// Velocity guidance laws: the reference (x_dot*, y_dot*, psi*, theta* and their derivatives) as a
-/// pure function of simulated time.
+/// Guidance laws: the reference (x_dot*, y_dot*, psi* and their derivatives) as a pure function of
+/// simulated time. Equations, derivations and the feasibility rule: docs/guidance.md.
 ///
-///  - constant (the paper's Section V law): x_dot* = vx, y_dot* = vy, psi* = psi, theta* = theta.
-///  - sine_heading: heading psi*(t) = psi0 + A sin(2 pi f t) flown at a constant speed V,
-///    x_dot* = V cos psi*, y_dot* = V sin psi* (exercises d2 = cos psi* != 1 and psi_dot* != 0).
+///  - constant (the paper's Section V law): x_dot* = vx, y_dot* = vy, psi* = psi, theta* = theta,
+///    for any heading. With plant drag D > 0 the constant velocity needs u1 = D V along the course,
+///    so psi* must be the course atan2(vy, vx) (checked).
+///  - the curved laws give a desired velocity v*(t) and its derivatives; the heading is made
+///    flyable: psi* is the direction of the required horizontal acceleration
+///        a = v*' + D v*,   psi* = atan2(a_y, a_x),
+///        psi*'  = (a x a') / |a|^2,
+///        psi*'' = (a x a'') / |a|^2 - 2 (a x a')(a . a') / |a|^4        (x: planar cross product)
+///    so that R(psi*)^T a has no lateral part: at zero error u1 = |a| along the heading flies it.
+///      sine_heading: course chi = psi0 + A sin(2 pi f t) at speed V (v* = V (cos chi, sin chi));
+///      orbit:        p* = c + R (cos phi, sin phi), phi = phase + dir (V / R) t (a loiter circle);
+///      lemniscate:   p* = c + (A sin phi, (B/2) sin 2 phi), phi = phase + 2 pi t / T (figure 8;
+///                    the turn rate changes sign at the crossing).
+///    Where |a| vanishes (D = 0 and no curvature) psi* is undefined and would jump by pi: such a
+///    reference is refused by CheckFlyable, which samples the whole run (a pure function of t).
+/// None of these laws feeds back position: the reference is a function of the tick only, so the
+/// guidance node publishes ahead of the plant and the lockstep trace equals the in-process one.
 #include <vector>
 
 #include "quadsmc/config.hpp"
@@ -12,7 +26,7 @@
 
 namespace quadsmc::guidance {
 
-enum class GuidanceLaw { kConstant, kSineHeading };
+enum class GuidanceLaw { kConstant, kSineHeading, kOrbit, kLemniscate };
 
 struct ConstantLaw {
   double vx{1.5707963267948966};  // x_dot* [m/s]
@@ -29,10 +43,10 @@ struct ConstantLaw {
 };
 
 struct SineHeadingLaw {
-  double speed{1.0};          // V [m/s]
-  double psi0{0.0};           // mean heading [rad]
-  double amplitude{0.3};      // A [rad]
-  double frequency_hz{0.05};  // f [Hz]
+  double speed{1.0};          // V [m/s], > 0
+  double psi0{0.0};           // mean course [rad]
+  double amplitude{0.3};      // A [rad], >= 0
+  double frequency_hz{0.05};  // f [Hz], >= 0
   template <class A>
   void Visit(A& a) {
     a("speed", speed);
@@ -42,21 +56,76 @@ struct SineHeadingLaw {
   }
 };
 
+struct OrbitLaw {
+  double center_x{0.0};  // [m]
+  double center_y{0.0};  // [m]
+  double radius{10.0};   // R [m], > 0
+  double speed{2.0};     // V [m/s], > 0
+  int direction{1};      // +1 counter-clockwise (left turns), -1 clockwise
+  double phase{0.0};     // polar angle of p*(0) about the centre [rad]
+  template <class A>
+  void Visit(A& a) {
+    a("center_x", center_x);
+    a("center_y", center_y);
+    a("radius", radius);
+    a("speed", speed);
+    a("direction", direction);
+    a("phase", phase);
+  }
+};
+
+struct LemniscateLaw {
+  double center_x{0.0};  // [m]
+  double center_y{0.0};  // [m]
+  double half_width{8.0};  // A [m], > 0
+  double height{8.0};      // B [m], > 0: y* spans [-B/2, B/2]
+  double period_s{30.0};   // T [s], > 0
+  double phase{0.0};       // phi(0) [rad]
+  template <class A>
+  void Visit(A& a) {
+    a("center_x", center_x);
+    a("center_y", center_y);
+    a("half_width", half_width);
+    a("height", height);
+    a("period_s", period_s);
+    a("phase", phase);
+  }
+};
+
+/// What the vehicle can fly; CheckFlyable refuses a reference beyond them.
+struct FlyableLimits {
+  double max_yaw_rate{3.0};    // |psi*'| [rad/s], > 0
+  double max_yaw_accel{20.0};  // |psi*''| [rad/s^2], > 0
+  double max_accel{20.0};      // |v*' + D v*| [m/s^2], > 0
+  template <class A>
+  void Visit(A& a) {
+    a("max_yaw_rate", max_yaw_rate);
+    a("max_yaw_accel", max_yaw_accel);
+    a("max_accel", max_accel);
+  }
+};
+
 struct GuidanceParams {
   GuidanceLaw law{GuidanceLaw::kConstant};
   ConstantLaw constant;
   SineHeadingLaw sine_heading;
+  OrbitLaw orbit;
+  LemniscateLaw lemniscate;
+  FlyableLimits limits;
   template <class A>
   void Visit(A& a) {
     static constexpr EnumName<GuidanceLaw> kLaws[] = {{"constant", GuidanceLaw::kConstant},
-                                                      {"sine_heading", GuidanceLaw::kSineHeading}};
+                                                      {"sine_heading", GuidanceLaw::kSineHeading},
+                                                      {"orbit", GuidanceLaw::kOrbit},
+                                                      {"lemniscate", GuidanceLaw::kLemniscate}};
     a.Enum("law", law, kLaws);
     a("constant", constant);
     a("sine_heading", sine_heading);
+    a("orbit", orbit);
+    a("lemniscate", lemniscate);
+    a("limits", limits);
   }
   [[nodiscard]] std::vector<FieldError> Validate() const;
-  /// Largest |psi*| - |psi0| excursion the law can produce, for the d2 = cos psi* check.
-  [[nodiscard]] double MinAbsCosPsi() const;
 };
 
 struct GuidanceInput {
@@ -65,13 +134,38 @@ struct GuidanceInput {
 };
 struct GuidanceState {};  // the laws are stateless; kept for the common Step shape
 
+/// The reference point of a path law at one instant (for the path metrics and figures).
+struct PathPoint {
+  bool valid{false};      // false: the law has no reference position (constant, sine_heading)
+  double x{0}, y{0};      // p*(t) in W [m]
+  double tx{1}, ty{0};    // unit tangent of the path at p*(t)
+};
+
+/// Signed lateral (cross-track) error of (x, y) from the reference point, positive to the left of
+/// the tangent [m], and the along-track error [m].
+struct PathError {
+  double cross{0};
+  double along{0};
+};
+[[nodiscard]] PathError ErrorFrom(const PathPoint& p, double x, double y);
+
 class Guidance {
  public:
-  explicit Guidance(GuidanceParams params);  // throws ConfigError
+  /// `drag` is the plant's linear drag D [1/s] (the heading is that of v*' + D v*).
+  explicit Guidance(GuidanceParams params, double drag = 0.0);  // throws ConfigError
+  [[nodiscard]] const GuidanceParams& params() const { return params_; }
   [[nodiscard]] Reference Step(const GuidanceInput& in, double dt, GuidanceState* state) const;
+  /// p*(t) and its tangent (valid for orbit and lemniscate).
+  [[nodiscard]] PathPoint Path(double t) const;
+  /// Samples every step of [0, duration_s] and reports what cannot be flown: |psi*'|, |psi*''| or
+  /// |a| beyond `limits`, an undefined heading (|a| ~ 0 on a curve: needs plant.drag > 0), or a
+  /// constant reference whose heading is not its course under drag. Paths are "guidance.<key>";
+  /// each message names the first time it happens.
+  [[nodiscard]] std::vector<FieldError> CheckFlyable(double duration_s, double dt) const;
 
  private:
   GuidanceParams params_;
+  double drag_;
 };
 
 }  // namespace quadsmc::guidance

@@ -18,6 +18,33 @@
 
 namespace quadsmc::monitor {
 
+/// Path criteria (laws with a reference position p*(t): orbit, lemniscate). The cross-track error
+/// is the signed lateral distance from p*(t), left of the path tangent (guidance::ErrorFrom).
+/// Settling time: the first t after which |cross-track| stays <= settle_band for good.
+/// The rms/max, the heading error x0 = psi - psi* and the control effort integrals are taken over
+/// t >= after_s.
+struct PathCriteria {
+  bool enabled{false};                 // judge them (needs a law with a reference position)
+  double after_s{5.0};                 // [s]
+  double cross_track_rms_bound{0.1};   // [m]
+  double cross_track_max_bound{0.3};   // [m]
+  double settle_band{0.1};             // [m]
+  double max_settling_time_s{5.0};     // [s]
+  double heading_error_rms_bound{0.05};  // rms x0 [rad]
+  double effort_u1_bound{1e3};         // integral of u1^2 dt over t >= after_s [m^2/s^3]
+  template <class A>
+  void Visit(A& a) {
+    a("enabled", enabled);
+    a("after_s", after_s);
+    a("cross_track_rms_bound", cross_track_rms_bound);
+    a("cross_track_max_bound", cross_track_max_bound);
+    a("settle_band", settle_band);
+    a("max_settling_time_s", max_settling_time_s);
+    a("heading_error_rms_bound", heading_error_rms_bound);
+    a("effort_u1_bound", effort_u1_bound);
+  }
+};
+
 /// Convergence criteria of the verdict.
 struct MonitorParams {
   double reach_threshold{1e-3};      // |s2| at or below this counts as reached [m/s]
@@ -31,6 +58,7 @@ struct MonitorParams {
   double rms_s2_bound{1e-3};         // [m/s]
   double u1_transient_s{0.5};        // continuity of u1 is checked for t >= this [s]
   double max_du1{0.5};               // max |u1_k - u1_{k-1}| [m/s^2]
+  PathCriteria path;
   template <class A>
   void Visit(A& a) {
     a("reach_threshold", reach_threshold);
@@ -44,8 +72,18 @@ struct MonitorParams {
     a("rms_s2_bound", rms_s2_bound);
     a("u1_transient_s", u1_transient_s);
     a("max_du1", max_du1);
+    a("path", path);
   }
   [[nodiscard]] std::vector<FieldError> Validate() const;
+};
+
+/// The vehicle against the reference path at one step (filled by the drivers from the guidance;
+/// valid only for laws with a reference position).
+struct PathSample {
+  bool valid{false};
+  double x_ref{0}, y_ref{0};  // p*(t) [m]
+  double cross_track{0};      // signed, left of the tangent [m]
+  double along_track{0};      // ahead of p*(t) [m]
 };
 
 /// Everything logged for one step k: plant state at t_k and what was computed from it.
@@ -60,6 +98,7 @@ struct TelemetryRow {
   /// monitor/assembler.hpp): `surfaces` is NaN and unknown, `command` is the one the plant
   /// applied. The judge skips the unknown values; the writer writes them as nan.
   bool telemetry_missing{false};
+  PathSample path;  // not from the controller; the writer adds its columns when valid
 };
 
 /// Steps before a swap over which the ordinary step-to-step |du1| is taken.
@@ -103,6 +142,15 @@ struct Metrics {
   std::int64_t first_nonfinite_step{-1};
   std::int64_t rows_without_telemetry{0};  // rows with telemetry_missing (skipped by the judge)
   std::vector<SwapTransient> swaps;  // in step order (grows only at a swap)
+  // Path metrics (PathCriteria; only when rows carry a valid PathSample).
+  bool has_path{false};
+  double cross_track_rms_after{0};  // [m]
+  double cross_track_max_after{0};  // [m]
+  double settling_time_s{-1};       // -1: never settled (or no path)
+  double heading_error_rms_after{0};  // rms x0 [rad]
+  double effort_u1_after{0};        // integral u1^2 dt over t >= after_s
+  double effort_u0_after{0};        // integral u0^2 dt over t >= after_s [rad^2/s]
+  double effort_u1_total{0};        // over the whole run
 };
 
 struct MonitorState {
@@ -117,6 +165,10 @@ struct MonitorState {
   int du1_count{0};
   int du1_head{0};
   std::size_t first_open_swap{0};  // swaps before this one are fully measured
+  double sum_ct_sq{0};
+  double sum_x0_sq{0};
+  std::int64_t n_path{0};
+  double last_outside_band_t{-1};  // last t with |cross-track| > settle_band
 };
 
 struct Verdict {
@@ -132,6 +184,8 @@ class Monitor {
 
  private:
   void StepSwaps(const TelemetryRow& row, MonitorState* state) const;
+  void StepPath(const TelemetryRow& row, MonitorState* state) const;
+  void JudgePath(const Metrics& m, std::vector<std::string>* failures) const;
   MonitorParams params_;
 };
 
@@ -139,6 +193,8 @@ class Monitor {
 /// mean equal doubles.
 class TelemetryWriter {
  public:
+  /// The header is written with the first row: a row with a valid PathSample adds the columns
+  /// x_ref, y_ref, cross_track, along_track (path laws only; the paper's file is unchanged).
   explicit TelemetryWriter(const std::string& path);  // throws std::runtime_error
   ~TelemetryWriter();
   TelemetryWriter(const TelemetryWriter&) = delete;
@@ -152,6 +208,7 @@ class TelemetryWriter {
   /// killed with SIGKILL leaves a file of complete rows (the monitor node does this).
   void set_flush_every_row(bool on) { flush_every_row_ = on; }
   static const char* Header();
+  static const char* PathHeader();  // the extra columns, with their leading comma
 
  private:
   std::FILE* f_{nullptr};
@@ -159,6 +216,9 @@ class TelemetryWriter {
   bool flush_every_row_{false};
   std::int32_t variant_prev_{0};
   bool has_prev_{false};
+  bool header_written_{false};
+  bool path_columns_{false};
+  void WriteHeader(bool path_columns);
 };
 
 }  // namespace quadsmc::monitor

@@ -3,8 +3,10 @@
 ///
 /// Level K (default, notes E3/E20): u1 is applied directly as the forward acceleration along the
 /// heading and the yaw rate is commanded (psi_dot = psi_dot* + u0, an ideal inner yaw loop):
-///   vx' = u1 c_psi + tau_d1 c_psi s_theta / m + fx / m
-///   vy' = u1 s_psi + tau_d1 s_psi s_theta / m + fy / m
+///   vx' = u1 c_psi + tau_d1 c_psi s_theta / m + fx / m - D vx
+///   vy' = u1 s_psi + tau_d1 s_psi s_theta / m + fy / m - D vy
+/// (D >= 0: optional linear horizontal drag [1/s], 0 in the paper; with D > 0 straight flight
+/// needs u1 = D V along the course, so the heading points along the velocity, docs/guidance.md)
 ///   vz' = (tau1 + tau_d1) c_theta / m - g + fz / m          (gravity kept, E2)
 ///   theta'' = (tau3 + tau_d3) / Iy                          (7c)
 ///   psi' = yaw_rate                                          (Level K)
@@ -28,6 +30,7 @@ struct PlantParams {
   double iz{2.8e-3};       // yaw inertia [kg m^2], Table I
   double arm_length{8.84e-2};  // L [m], Table I (unused by the reduced model)
   double gravity{9.81};    // g [m/s^2]
+  double drag{0.0};        // D: linear horizontal drag [1/s] (not in the paper)
 
   template <class A>
   void Visit(A& a) {
@@ -40,6 +43,7 @@ struct PlantParams {
     a("iz", iz);
     a("arm_length", arm_length);
     a("gravity", gravity);
+    a("drag", drag);
   }
   [[nodiscard]] std::vector<FieldError> Validate() const;
 };
