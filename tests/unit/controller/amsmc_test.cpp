@@ -207,3 +207,75 @@ TEST(AmsmcParamsTest, ValidateNamesEveryBadValue) {
 
 }  // namespace
 }  // namespace quadsmc::controller
+
+namespace quadsmc::controller {
+namespace {
+
+// The turning law's model of the heading-frame error dynamics is exact for a constant-speed
+// orbit without disturbances (a_f constant, a_l = 0): at the first step (u1_tilde = 0,
+// Delta2_hat = 0) the true s2' obtained by moving the plant along its own derivative is -k2 s2,
+// and x1' = -(k + D) x1 + psi' s2 up to the eps regularisation. A wrong sign in the psi*'
+// coupling, a derivative off by a factor or a missing feed-forward term breaks these equalities.
+class TurningLawModel : public ::testing::TestWithParam<double> {};
+
+TEST_P(TurningLawModel, ClosedLoopSurfaceDynamicsMatchTheDesign) {
+  const double drag = GetParam();
+  guidance::GuidanceParams gp;
+  gp.law = guidance::GuidanceLaw::kOrbit;
+  gp.orbit.radius = 8.0;
+  gp.orbit.speed = 2.0;
+  gp.orbit.direction = -1;
+  const guidance::Guidance guid(gp, drag);
+  AmsmcParams p = quadsmc::testing::Paper().controller;
+  p.turning.enabled = true;
+  VehicleConstants v;
+  v.drag = drag;
+  plant::PlantParams pp;
+  pp.drag = drag;
+  const plant::Plant plant(pp);
+  const AmsmcController ctl(p, v);
+  guidance::GuidanceState gs;
+  const double t = 3.0;
+  const double dt = 1e-3;
+  const Reference r = guid.Step({0, t}, dt, &gs);
+  PlantState s;
+  s.z = 6.0;
+  s.psi = r.psi + 0.2;
+  s.vx = r.vx + 0.05;
+  s.vy = r.vy - 0.08;
+  const AmsmcInput in{s, r, t};
+  AmsmcState st = ctl.MakeInitialState(in);
+  const AmsmcOutput out = ctl.Step(in, dt, &st);
+  ASSERT_EQ(out.surfaces.u1_tilde, 0.0);
+  ASSERT_GT(std::fabs(out.surfaces.x1), 1e-2);
+  // Move the plant along its derivative by a small delta with this command, no disturbance.
+  const double delta = 1e-7;
+  const plant::PlantDerivative d = plant.Derivative(s, out.command, Wrench{});
+  PlantState s2 = s;
+  s2.vx += delta * d.vx;
+  s2.vy += delta * d.vy;
+  s2.psi += delta * d.psi;
+  const Reference r2 = guid.Step({0, t + delta}, dt, &gs);
+  const AmsmcInput in2{s2, r2, t + delta};
+  AmsmcState st2 = ctl.MakeInitialState(in2);
+  const AmsmcOutput out2 = ctl.Step(in2, dt, &st2);
+  const double s2_dot = (out2.surfaces.s2 - out.surfaces.s2) / delta;
+  const double x1_dot = (out2.surfaces.x1 - out.surfaces.x1) / delta;
+  // The half-step psi*'' term of the yaw command is 0 on an orbit (psi*'' = 0).
+  EXPECT_NEAR(s2_dot, -p.k2 * out.surfaces.s2, 1e-4 * (1.0 + std::fabs(p.k2 * out.surfaces.s2)));
+  // x2 = alpha1 + s2, alpha1 = N g(psi'): x1' = -(k G + D) x1 + (G - 1)(a_f s_x0 - a_l c_x0)
+  // + psi' s2 with G = psi' g(psi') = psi'^2 / (psi'^2 + eps^2) (1 without the regularisation).
+  const double w = out.command.yaw_rate;  // psi' (Level K)
+  const double big_g = w * w / (w * w + p.turning.rate_eps * p.turning.rate_eps);
+  const Chained c = ToChained(s, r, drag);
+  const double x1_dot_design =
+      -(p.turning.k * big_g + drag) * c.x1 +
+      (big_g - 1.0) * (c.a_f * std::sin(c.x0) - c.a_l * std::cos(c.x0)) + w * out.surfaces.s2;
+  EXPECT_NEAR(x1_dot, x1_dot_design, 1e-4 * (1.0 + std::fabs(x1_dot_design)))
+      << "x1 " << out.surfaces.x1 << " s2 " << out.surfaces.s2;
+}
+
+INSTANTIATE_TEST_SUITE_P(Drag, TurningLawModel, ::testing::Values(0.0, 0.5));
+
+}  // namespace
+}  // namespace quadsmc::controller
