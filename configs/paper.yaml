@@ -61,6 +61,7 @@ guidance:
     max_yaw_rate: 3.0        # |psi*'| [rad/s]
     max_yaw_accel: 20.0      # |psi*''| [rad/s^2]
     max_accel: 20.0          # |v*' + D v*| [m/s^2]
+  position_gain: 0.0         # K [1/s]: position feedback of orbit / lemniscate (0: none; the node then publishes ahead)
 
 disturbance:                 # a sin(2 pi f t + phase); constants as f = 0, phase = pi/2
   tau_d1:                    # [N 8] 0.5 N (about 10 % of m g) at 0.1 Hz along the thrust axis

@@ -35,7 +35,7 @@ RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
   std::size_t next_swap = 0;
   for (Tick k = 0; k <= last; ++k) {
     const double t = sc.TimeOf(k);
-    const Reference ref = guid.Step({k, t}, h, &gs);
+    const Reference ref = guid.Step({k, t}, h, &gs, &ps);  // ps is used by position feedback
     const controller::AmsmcInput cin{ps, ref, t};
     if (k == 0) cs = bank.MakeInitialState(cin);
     std::optional<controller::VariantKind> take_over;

@@ -490,12 +490,21 @@ controller::VehicleConstants Scenario::vehicle() const {
 PlantState Scenario::InitialPlantState() const {
   const guidance::Guidance g(guidance, plant.drag);
   guidance::GuidanceState gs;
-  const Reference r0 = g.Step({0, TimeOf(0)}, dt(), &gs);
   PlantState p;
   p.tick = 0;
   p.x = initial.position[0];
   p.y = initial.position[1];
   p.z = initial.position[2];
+  Reference r0 = g.Step({0, TimeOf(0)}, dt(), &gs);
+  if (g.FeedsBackPosition()) {
+    // The x1, x2 of `initial` are relative to the commanded v_c = v* + K (p* - p), which depends
+    // on the position only; evaluate it at the initial position moving at v_c (two passes).
+    for (int pass = 0; pass < 2; ++pass) {
+      p.vx = r0.vx;
+      p.vy = r0.vy;
+      r0 = g.Step({0, TimeOf(0)}, dt(), &gs, &p);
+    }
+  }
   p.theta = initial.theta;
   p.theta_rate = initial.theta_rate;
   p.psi = initial.psi;

@@ -144,6 +144,12 @@ std::vector<FieldError> GuidanceParams::Validate() const {
   Require(&e, limits.max_yaw_accel > 0, "limits.max_yaw_accel", "> 0 [rad/s^2]",
           limits.max_yaw_accel);
   Require(&e, limits.max_accel > 0, "limits.max_accel", "> 0 [m/s^2]", limits.max_accel);
+  Require(&e, position_gain >= 0, "position_gain", ">= 0 [1/s]", position_gain);
+  if (position_gain > 0 && law != GuidanceLaw::kOrbit && law != GuidanceLaw::kLemniscate) {
+    e.push_back({"position_gain", "must be 0 for a law without a reference position (only orbit "
+                                  "and lemniscate feed back position; got " +
+                                      Num(position_gain) + ")"});
+  }
   return e;
 }
 
@@ -153,7 +159,17 @@ Guidance::Guidance(GuidanceParams params, double drag) : params_(params), drag_(
   ThrowIfAny(e, "guidance");
 }
 
-Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* /*state*/) const {
+bool Guidance::FeedsBackPosition() const {
+  return params_.position_gain > 0 &&
+         (params_.law == GuidanceLaw::kOrbit || params_.law == GuidanceLaw::kLemniscate);
+}
+
+Reference Guidance::Step(const GuidanceInput& in, double dt, GuidanceState* state) const {
+  return Step(in, dt, state, nullptr);
+}
+
+Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* /*state*/,
+                         const PlantState* measured) const {
   Reference r;
   r.tick = in.tick;
   if (params_.law == GuidanceLaw::kConstant) {
@@ -163,7 +179,20 @@ Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* 
     r.theta = params_.constant.theta;
     return r;
   }
-  const Kinematics k = Evaluate(params_, in.t);
+  Kinematics k = Evaluate(params_, in.t);
+  if (measured != nullptr && FeedsBackPosition()) {
+    // v_c = v* + K (p* - p) and its derivatives (header comment).
+    const double gain = params_.position_gain;
+    const V2 v_meas{measured->vx, measured->vy};
+    const V2 v_c = k.v + gain * (k.p + (-1.0) * V2{measured->x, measured->y});
+    const V2 a_c = k.a + gain * (k.v + (-1.0) * v_meas);
+    const V2 j_c = k.j + gain * (k.a + (-1.0) * a_c);
+    const V2 s_c = k.s + gain * (k.j + (-1.0) * j_c);
+    k.v = v_c;
+    k.a = a_c;
+    k.j = j_c;
+    k.s = s_c;
+  }
   const Heading h = FlyableHeading(k, drag_);
   r.vx = k.v.x;
   r.vy = k.v.y;

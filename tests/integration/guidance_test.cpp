@@ -129,8 +129,8 @@ TEST_P(PathScenario, PassesItsVerdict) {
 
 INSTANTIATE_TEST_SUITE_P(Configs, PathScenario,
                          ::testing::Values("orbit.yaml", "figure8.yaml", "sine_heading.yaml"),
-                         [](const auto& info) {
-                           std::string n = info.param;
+                         [](const auto& param_info) {
+                           std::string n = param_info.param;
                            return n.substr(0, n.find('.'));
                          });
 

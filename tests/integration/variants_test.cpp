@@ -132,7 +132,7 @@ TEST(Variants, DefaultRunAppliesThePapersLawUnchangedAlongsideTheHotStandby) {
       if (k == 0) cs = ctrl.MakeInitialState(cin);
       const controller::AmsmcOutput out = ctrl.Step(cin, sc.dt(), &cs);
       const DisturbanceSample dsm = dist.Step({k, t}, sc.dt(), &ds);
-      w.Write({t, ps, out.surfaces, out.command, dsm.start});
+      w.Write({t, ps, out.surfaces, out.command, dsm.start, 0, false, {}});
       if (k < sc.last_tick()) plant.Step({out.command, dsm}, sc.dt(), &ps);
     }
   }

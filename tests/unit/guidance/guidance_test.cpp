@@ -100,7 +100,7 @@ INSTANTIATE_TEST_SUITE_P(Laws, CurvedLaws,
                                            LawCase{GuidanceLaw::kOrbit, 0.5, "orbit_D05"},
                                            LawCase{GuidanceLaw::kLemniscate, 0.5, "lemniscate"},
                                            LawCase{GuidanceLaw::kSineHeading, 0.5, "sine"}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 TEST(Guidance, OrbitFlyableWithoutDragPointsAtTheCentre) {
   // D = 0: the only required acceleration is centripetal, so the vehicle points at the centre.
@@ -175,6 +175,60 @@ TEST(Guidance, PathErrorIsSignedLeftOfTheTangent) {
   const PathError e = ErrorFrom(p, 0.5, 2.25);
   EXPECT_NEAR(e.cross, 0.5, 1e-15);
   EXPECT_NEAR(e.along, 0.25, 1e-15);
+}
+
+}  // namespace
+}  // namespace quadsmc::guidance
+
+namespace quadsmc::guidance {
+namespace {
+
+TEST(GuidancePositionFeedback, CommandsTheVelocityThatClosesThePositionError) {
+  GuidanceParams p = Law(GuidanceLaw::kOrbit);
+  p.position_gain = 0.8;
+  const Guidance g(p, 0.5);
+  ASSERT_TRUE(g.FeedsBackPosition());
+  GuidanceState s;
+  const double t = 4.2;
+  const Reference nominal = g.Step({0, t}, 0, &s);  // no measured state: the nominal reference
+  const PathPoint pp = g.Path(t);
+  // On the path at the reference velocity: v_c = v*, a_c = a*.
+  PlantState on;
+  on.x = pp.x;
+  on.y = pp.y;
+  on.vx = nominal.vx;
+  on.vy = nominal.vy;
+  const Reference r0 = g.Step({0, t}, 0, &s, &on);
+  EXPECT_NEAR(r0.vx, nominal.vx, 1e-12);
+  EXPECT_NEAR(r0.ay, nominal.ay, 1e-12);
+  EXPECT_NEAR(r0.psi, nominal.psi, 1e-12);
+  // Off the path and slow: v_c = v* + K (p* - p), a_c = a* + K (v* - v), heading along a_c + D v_c.
+  PlantState off = on;
+  off.x += 0.5;
+  off.y -= 0.25;
+  off.vx -= 0.1;
+  const Reference r = g.Step({0, t}, 0, &s, &off);
+  EXPECT_NEAR(r.vx, nominal.vx - 0.8 * 0.5, 1e-12);
+  EXPECT_NEAR(r.vy, nominal.vy + 0.8 * 0.25, 1e-12);
+  EXPECT_NEAR(r.ax, nominal.ax + 0.8 * 0.1, 1e-12);
+  EXPECT_NEAR(r.ay, nominal.ay, 1e-12);
+  const double lateral =
+      -std::sin(r.psi) * (r.ax + 0.5 * r.vx) + std::cos(r.psi) * (r.ay + 0.5 * r.vy);
+  EXPECT_NEAR(lateral, 0.0, 1e-12);
+}
+
+TEST(GuidancePositionFeedback, OnlyForLawsWithAReferencePosition) {
+  GuidanceParams p;
+  p.position_gain = 1.0;  // constant law
+  const auto e = p.Validate();
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].path, "position_gain");
+  p.position_gain = -1.0;
+  p.law = GuidanceLaw::kOrbit;
+  ASSERT_EQ(p.Validate().size(), 1u);
+  EXPECT_NE(p.Validate()[0].message.find(">= 0"), std::string::npos);
+  p.position_gain = 0.0;
+  EXPECT_FALSE(Guidance(p, 0.0).FeedsBackPosition());
 }
 
 }  // namespace

@@ -17,8 +17,15 @@
 ///                    the turn rate changes sign at the crossing).
 ///    Where |a| vanishes (D = 0 and no curvature) psi* is undefined and would jump by pi: such a
 ///    reference is refused by CheckFlyable, which samples the whole run (a pure function of t).
-/// None of these laws feeds back position: the reference is a function of the tick only, so the
-/// guidance node publishes ahead of the plant and the lockstep trace equals the in-process one.
+/// Position feedback (orbit, lemniscate with position_gain K > 0): the commanded velocity is
+///        v_c = v* + K (p* - p),   v_c' = v*' + K (v* - v)          (p, v measured)
+/// and the heading is made flyable from a_c = v_c' + D v_c; its derivatives use v' ~ v_c' (the
+/// velocity loop tracks v_c): v_c'' ~ v*'' + K (v*' - v_c'), v_c''' ~ v*''' + K (v*'' - v_c'').
+/// Then (p* - p)' = -K (p* - p) + (v_c - v): the position error decays at the rate K.
+/// Such a law needs the PlantState of the step: the in-process runner passes it, and the guidance
+/// node then answers each PlantState(k) with Reference(k) (FeedsBackPosition), so the lockstep
+/// trace still equals the in-process one. With K = 0 the reference is a function of the tick only
+/// and the node publishes ahead of the plant.
 #include <vector>
 
 #include "quadsmc/config.hpp"
@@ -112,6 +119,7 @@ struct GuidanceParams {
   OrbitLaw orbit;
   LemniscateLaw lemniscate;
   FlyableLimits limits;
+  double position_gain{0.0};  // K [1/s] >= 0: position feedback of orbit / lemniscate (0 = none)
   template <class A>
   void Visit(A& a) {
     static constexpr EnumName<GuidanceLaw> kLaws[] = {{"constant", GuidanceLaw::kConstant},
@@ -124,6 +132,7 @@ struct GuidanceParams {
     a("orbit", orbit);
     a("lemniscate", lemniscate);
     a("limits", limits);
+    a("position_gain", position_gain);
   }
   [[nodiscard]] std::vector<FieldError> Validate() const;
 };
@@ -155,6 +164,11 @@ class Guidance {
   explicit Guidance(GuidanceParams params, double drag = 0.0);  // throws ConfigError
   [[nodiscard]] const GuidanceParams& params() const { return params_; }
   [[nodiscard]] Reference Step(const GuidanceInput& in, double dt, GuidanceState* state) const;
+  /// With position feedback the measured state of the same step (nullptr: none, as K = 0).
+  [[nodiscard]] Reference Step(const GuidanceInput& in, double dt, GuidanceState* state,
+                               const PlantState* measured) const;
+  /// Whether Step uses the measured state (position_gain > 0 on a law with a reference position).
+  [[nodiscard]] bool FeedsBackPosition() const;
   /// p*(t) and its tangent (valid for orbit and lemniscate).
   [[nodiscard]] PathPoint Path(double t) const;
   /// Samples every step of [0, duration_s] and reports what cannot be flown: |psi*'|, |psi*''| or
