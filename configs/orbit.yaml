@@ -60,6 +60,15 @@ guidance:
     height: 8.0
     period_s: 30.0
     phase: 0.0
+  pursuit:                   # chase a target: line p_T = (x, y) + (vx, vy) t, or a circle about (x, y) if target_radius > 0
+    target_x: 20.0
+    target_y: 10.0
+    target_vx: 1.0
+    target_vy: 0.0
+    target_radius: 0.0
+    target_speed: 1.0
+    gain: 1.0                # K [1/s]
+    max_closing_speed: 2.0   # c [m/s]: v_c = v_T + sat_c(K (p_T - p))
   limits:                    # what CheckFlyable lets through (the config check samples the run)
     max_yaw_rate: 3.0        # |psi*'| [rad/s]
     max_yaw_accel: 20.0      # |psi*''| [rad/s^2]
@@ -140,6 +149,10 @@ monitor:                     # verdict criteria (issue 2: the paper's claims as 
     max_settling_time_s: 5.0
     heading_error_rms_bound: 1.0e-3
     effort_u1_bound: 100.0
+  capture:                   # pursuit: range to the target <= radius by max_time_s (off here)
+    enabled: false
+    radius: 0.5
+    max_time_s: 20.0
 
 variants:                    # controller variants, swappable live (none of this is in the paper)
   initial: amsmc-ssosm       # [P IV] the paper's law is the one active at t0 (and, with no swap, the only one applied)

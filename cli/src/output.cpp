@@ -87,6 +87,9 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
     j["metrics"]["effort_u1_after"] = m.effort_u1_after;
     j["metrics"]["effort_u0_after"] = m.effort_u0_after;
     j["metrics"]["effort_u1_total"] = m.effort_u1_total;
+    j["metrics"]["capture_time_s"] = m.capture_time_s;
+    j["metrics"]["min_range"] = m.min_range;
+    j["metrics"]["range_end"] = m.range_end;
   }
   // Controller variants: the hot set and the transient measured at every swap (monitor).
   auto name_of = [](std::int32_t id) -> std::string {

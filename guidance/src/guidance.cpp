@@ -82,8 +82,26 @@ Kinematics Lemniscate(const LemniscateLaw& q, double t) {
   return k;
 }
 
+Kinematics Target(const PursuitLaw& q, double t) {
+  if (q.target_radius > 0) {
+    OrbitLaw o;
+    o.center_x = q.target_x;
+    o.center_y = q.target_y;
+    o.radius = q.target_radius;
+    o.speed = q.target_speed;
+    return Orbit(o, t);
+  }
+  Kinematics k;
+  k.has_position = true;
+  k.p = {q.target_x + q.target_vx * t, q.target_y + q.target_vy * t};
+  k.v = {q.target_vx, q.target_vy};
+  return k;
+}
+
 Kinematics Evaluate(const GuidanceParams& p, double t) {
   switch (p.law) {
+    case GuidanceLaw::kPursuit:
+      return Target(p.pursuit, t);
     case GuidanceLaw::kSineHeading:
       return SineHeading(p.sine_heading, t);
     case GuidanceLaw::kOrbit:
@@ -144,6 +162,13 @@ std::vector<FieldError> GuidanceParams::Validate() const {
   Require(&e, limits.max_yaw_accel > 0, "limits.max_yaw_accel", "> 0 [rad/s^2]",
           limits.max_yaw_accel);
   Require(&e, limits.max_accel > 0, "limits.max_accel", "> 0 [m/s^2]", limits.max_accel);
+  Require(&e, pursuit.target_radius >= 0, "pursuit.target_radius", ">= 0 [m] (0: a straight line)",
+          pursuit.target_radius);
+  Require(&e, pursuit.target_radius == 0 || pursuit.target_speed > 0, "pursuit.target_speed",
+          "> 0 [m/s] for a circling target", pursuit.target_speed);
+  Require(&e, pursuit.gain > 0, "pursuit.gain", "> 0 [1/s]", pursuit.gain);
+  Require(&e, pursuit.max_closing_speed > 0, "pursuit.max_closing_speed", "> 0 [m/s]",
+          pursuit.max_closing_speed);
   Require(&e, position_gain >= 0, "position_gain", ">= 0 [1/s]", position_gain);
   if (position_gain > 0 && law != GuidanceLaw::kOrbit && law != GuidanceLaw::kLemniscate) {
     e.push_back({"position_gain", "must be 0 for a law without a reference position (only orbit "
@@ -160,6 +185,7 @@ Guidance::Guidance(GuidanceParams params, double drag) : params_(params), drag_(
 }
 
 bool Guidance::FeedsBackPosition() const {
+  if (params_.law == GuidanceLaw::kPursuit) return true;
   return params_.position_gain > 0 &&
          (params_.law == GuidanceLaw::kOrbit || params_.law == GuidanceLaw::kLemniscate);
 }
@@ -180,7 +206,40 @@ Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* 
     return r;
   }
   Kinematics k = Evaluate(params_, in.t);
-  if (measured != nullptr && FeedsBackPosition()) {
+  if (params_.law == GuidanceLaw::kPursuit) {
+    // v_c = v_T + sigma(K e), e = p_T - p (PursuitLaw). Without a measured state: on the target.
+    const PursuitLaw& q = params_.pursuit;
+    V2 e{0.0, 0.0};
+    V2 e_dot{0.0, 0.0};
+    if (measured != nullptr) {
+      e = k.p + (-1.0) * V2{measured->x, measured->y};
+      e_dot = k.v + (-1.0) * V2{measured->vx, measured->vy};
+    }
+    const double c2 = q.max_closing_speed * q.max_closing_speed;
+    const V2 u = q.gain * e;
+    const V2 u_dot = q.gain * e_dot;
+    // sigma = u / s, s = sqrt(1 + |u|^2 / c^2): s' = (u . u') / (c^2 s),
+    // sigma' = u' / s - u s' / s^2,
+    // sigma'' = u'' / s - 2 u' s' / s^2 - u s'' / s^2 + 2 u s'^2 / s^3,
+    // s'' = (|u'|^2 + u . u'') / (c^2 s) - s'^2 / s, with u'' = K (a_T - v') and v' ~ v_c' (the
+    // velocity loop tracks v_c); sigma''' is taken with the saturation frozen.
+    const double s = std::sqrt(1.0 + Dot(u, u) / c2);
+    const double s_dot = Dot(u, u_dot) / (c2 * s);
+    const V2 sigma = (1.0 / s) * u;
+    const V2 sigma_dot = (1.0 / s) * u_dot + (-s_dot / (s * s)) * u;
+    const V2 v_c = k.v + sigma;
+    const V2 a_c = k.a + sigma_dot;
+    const V2 u_ddot = q.gain * (k.a + (-1.0) * a_c);
+    const double s_ddot = (Dot(u_dot, u_dot) + Dot(u, u_ddot)) / (c2 * s) - s_dot * s_dot / s;
+    const V2 sigma_ddot = (1.0 / s) * u_ddot + (-2.0 * s_dot / (s * s)) * u_dot +
+                          (-s_ddot / (s * s) + 2.0 * s_dot * s_dot / (s * s * s)) * u;
+    const V2 j_c = k.j + sigma_ddot;
+    const V2 s_c = k.s + (q.gain / s) * (k.j + (-1.0) * j_c);
+    k.v = v_c;
+    k.a = a_c;
+    k.j = j_c;
+    k.s = s_c;
+  } else if (measured != nullptr && FeedsBackPosition()) {
     // v_c = v* + K (p* - p) and its derivatives (header comment).
     const double gain = params_.position_gain;
     const V2 v_meas{measured->vx, measured->vy};
@@ -240,6 +299,7 @@ std::vector<FieldError> Guidance::CheckFlyable(double duration_s, double dt) con
   if (!(dt > 0) || !(duration_s >= 0)) return e;
   const char* law = params_.law == GuidanceLaw::kOrbit        ? "orbit"
                     : params_.law == GuidanceLaw::kLemniscate ? "lemniscate"
+                    : params_.law == GuidanceLaw::kPursuit    ? "pursuit"
                                                               : "sine_heading";
   const auto steps = static_cast<long long>(std::llround(duration_s / dt));
   bool undefined = false;

@@ -34,6 +34,8 @@ std::vector<FieldError> MonitorParams::Validate() const {
   Require(&e, path.heading_error_rms_bound > 0, "path.heading_error_rms_bound", "> 0 [rad]",
           path.heading_error_rms_bound);
   Require(&e, path.effort_u1_bound > 0, "path.effort_u1_bound", "> 0", path.effort_u1_bound);
+  Require(&e, capture.radius > 0, "capture.radius", "> 0 [m]", capture.radius);
+  Require(&e, capture.max_time_s >= 0, "capture.max_time_s", ">= 0 [s]", capture.max_time_s);
   return e;
 }
 
@@ -119,6 +121,10 @@ void Monitor::StepPath(const TelemetryRow& row, MonitorState* st) const {
   const PathCriteria& c = params_.path;
   const double t = row.t;
   const double ct = std::fabs(row.path.cross_track);
+  const double range = std::hypot(row.path.cross_track, row.path.along_track);
+  m.min_range = m.has_path ? std::min(m.min_range, range) : range;
+  m.range_end = range;
+  if (m.capture_time_s < 0 && range <= params_.capture.radius) m.capture_time_s = t;
   if (!m.has_path) m.settling_time_s = t;  // inside the band from the start, until it leaves
   m.has_path = true;
   if (ct > c.settle_band || !std::isfinite(ct)) {
@@ -266,6 +272,17 @@ Verdict Monitor::Judge(const MonitorState& st) const {
         "u1 discontinuity: max |du1| per step " + Num(m.max_du1_after_transient) + " > " +
             Num(c.max_du1));
   if (c.path.enabled) JudgePath(m, &v.failures);
+  if (c.capture.enabled) {
+    if (!m.has_path) {
+      v.failures.push_back("monitor.capture.enabled but the guidance law has no target");
+    } else {
+      check(m.capture_time_s >= 0 && m.capture_time_s <= c.capture.max_time_s,
+            "capture (range <= " + Num(c.capture.radius) + " m) " +
+                (m.capture_time_s < 0 ? std::string("never, min range ") + Num(m.min_range) + " m"
+                                      : "at t = " + Num(m.capture_time_s) + " s") +
+                " (limit " + Num(c.capture.max_time_s) + " s)");
+    }
+  }
   v.pass = v.failures.empty();
   return v;
 }

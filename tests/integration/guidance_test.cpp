@@ -128,7 +128,8 @@ TEST_P(PathScenario, PassesItsVerdict) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Configs, PathScenario,
-                         ::testing::Values("orbit.yaml", "figure8.yaml", "sine_heading.yaml"),
+                         ::testing::Values("orbit.yaml", "figure8.yaml", "sine_heading.yaml",
+                                           "pursuit.yaml"),
                          [](const auto& param_info) {
                            std::string n = param_info.param;
                            return n.substr(0, n.find('.'));
@@ -145,6 +146,28 @@ TEST(GuidanceScenarios, OrbitAndFigureEightTrackThePath) {
     EXPECT_GE(m.settling_time_s, 0.0) << name;
     EXPECT_LT(m.heading_error_rms_after, 1e-3) << name;
   }
+}
+
+// Position feedback: orbit and figure 8 start 2 m / 1 m off the path and settle into the band.
+TEST(GuidanceScenarios, PositionFeedbackSettlesOntoThePath) {
+  for (const char* name : {"orbit.yaml", "figure8.yaml"}) {
+    const app::RunResult r = app::RunInProcess(Config(name), nullptr);
+    EXPECT_GT(r.monitor.m.settling_time_s, 0.5) << name;  // it did start outside the band
+    EXPECT_LT(r.monitor.m.settling_time_s, 5.0) << name;
+  }
+  // Without feedback the initial offset stays: never inside the 0.1 m band.
+  const app::RunResult open =
+      app::RunInProcess(Config("orbit.yaml", {"guidance.position_gain=0"}), nullptr);
+  EXPECT_LT(open.monitor.m.settling_time_s, 0.0);
+}
+
+// Pursuit captures the target within the configured radius and closes the range further.
+TEST(GuidanceScenarios, PursuitCapturesTheTarget) {
+  const app::Scenario sc = Config("pursuit.yaml");
+  const app::RunResult r = app::RunInProcess(sc, nullptr);
+  EXPECT_GT(r.monitor.m.capture_time_s, 5.0);  // 22 m at a closing speed below 2 m/s
+  EXPECT_LT(r.monitor.m.capture_time_s, sc.monitor.capture.max_time_s);
+  EXPECT_LT(r.monitor.m.range_end, 1e-3);
 }
 
 // Why the turning law: the paper's scaled law (alpha1 = k1 x1 / (k0 x0)) on the orbit divides

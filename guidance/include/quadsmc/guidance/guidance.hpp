@@ -33,7 +33,7 @@
 
 namespace quadsmc::guidance {
 
-enum class GuidanceLaw { kConstant, kSineHeading, kOrbit, kLemniscate };
+enum class GuidanceLaw { kConstant, kSineHeading, kOrbit, kLemniscate, kPursuit };
 
 struct ConstantLaw {
   double vx{1.5707963267948966};  // x_dot* [m/s]
@@ -99,6 +99,33 @@ struct LemniscateLaw {
   }
 };
 
+/// Pursuit of a moving target p_T(t) (a straight line at constant velocity, or a circle when
+/// target_radius > 0), by a saturated pursuit law with target-velocity feed-forward:
+///   v_c = v_T + sigma(K (p_T - p)),  sigma(u) = u / sqrt(1 + |u|^2 / c^2)  (|sigma| < c)
+/// so the closing speed is at most c and the range decays at K when close. Always feeds back
+/// position. Capture (range <= capture radius) is judged by monitor.capture.
+struct PursuitLaw {
+  double target_x{20.0};    // line: p_T(0); circle: centre [m]
+  double target_y{10.0};
+  double target_vx{1.0};    // line: constant target velocity [m/s]
+  double target_vy{0.0};
+  double target_radius{0.0};  // > 0: the target circles (target_x, target_y) at this radius [m]
+  double target_speed{1.0};   // circle: target speed [m/s], counter-clockwise from angle 0
+  double gain{1.0};           // K [1/s], > 0
+  double max_closing_speed{2.0};  // c [m/s], > 0
+  template <class A>
+  void Visit(A& a) {
+    a("target_x", target_x);
+    a("target_y", target_y);
+    a("target_vx", target_vx);
+    a("target_vy", target_vy);
+    a("target_radius", target_radius);
+    a("target_speed", target_speed);
+    a("gain", gain);
+    a("max_closing_speed", max_closing_speed);
+  }
+};
+
 /// What the vehicle can fly; CheckFlyable refuses a reference beyond them.
 struct FlyableLimits {
   double max_yaw_rate{3.0};    // |psi*'| [rad/s], > 0
@@ -118,6 +145,7 @@ struct GuidanceParams {
   SineHeadingLaw sine_heading;
   OrbitLaw orbit;
   LemniscateLaw lemniscate;
+  PursuitLaw pursuit;
   FlyableLimits limits;
   double position_gain{0.0};  // K [1/s] >= 0: position feedback of orbit / lemniscate (0 = none)
   template <class A>
@@ -125,12 +153,14 @@ struct GuidanceParams {
     static constexpr EnumName<GuidanceLaw> kLaws[] = {{"constant", GuidanceLaw::kConstant},
                                                       {"sine_heading", GuidanceLaw::kSineHeading},
                                                       {"orbit", GuidanceLaw::kOrbit},
-                                                      {"lemniscate", GuidanceLaw::kLemniscate}};
+                                                      {"lemniscate", GuidanceLaw::kLemniscate},
+                                                      {"pursuit", GuidanceLaw::kPursuit}};
     a.Enum("law", law, kLaws);
     a("constant", constant);
     a("sine_heading", sine_heading);
     a("orbit", orbit);
     a("lemniscate", lemniscate);
+    a("pursuit", pursuit);
     a("limits", limits);
     a("position_gain", position_gain);
   }
@@ -146,7 +176,7 @@ struct GuidanceState {};  // the laws are stateless; kept for the common Step sh
 /// The reference point of a path law at one instant (for the path metrics and figures).
 struct PathPoint {
   bool valid{false};      // false: the law has no reference position (constant, sine_heading)
-  double x{0}, y{0};      // p*(t) in W [m]
+  double x{0}, y{0};      // p*(t) in W [m] (pursuit: the target)
   double tx{1}, ty{0};    // unit tangent of the path at p*(t)
 };
 

@@ -45,6 +45,20 @@ struct PathCriteria {
   }
 };
 
+/// Capture criterion (pursuit: the reference point is the target): the range |p - p_T| must reach
+/// `radius` by `max_time_s`. Capture time = the first t with range <= radius.
+struct CaptureCriteria {
+  bool enabled{false};
+  double radius{0.5};       // [m], > 0
+  double max_time_s{20.0};  // [s], >= 0
+  template <class A>
+  void Visit(A& a) {
+    a("enabled", enabled);
+    a("radius", radius);
+    a("max_time_s", max_time_s);
+  }
+};
+
 /// Convergence criteria of the verdict.
 struct MonitorParams {
   double reach_threshold{1e-3};      // |s2| at or below this counts as reached [m/s]
@@ -59,6 +73,7 @@ struct MonitorParams {
   double u1_transient_s{0.5};        // continuity of u1 is checked for t >= this [s]
   double max_du1{0.5};               // max |u1_k - u1_{k-1}| [m/s^2]
   PathCriteria path;
+  CaptureCriteria capture;
   template <class A>
   void Visit(A& a) {
     a("reach_threshold", reach_threshold);
@@ -73,6 +88,7 @@ struct MonitorParams {
     a("u1_transient_s", u1_transient_s);
     a("max_du1", max_du1);
     a("path", path);
+    a("capture", capture);
   }
   [[nodiscard]] std::vector<FieldError> Validate() const;
 };
@@ -151,6 +167,9 @@ struct Metrics {
   double effort_u1_after{0};        // integral u1^2 dt over t >= after_s
   double effort_u0_after{0};        // integral u0^2 dt over t >= after_s [rad^2/s]
   double effort_u1_total{0};        // over the whole run
+  double capture_time_s{-1};        // first t with range <= capture.radius (-1: never)
+  double min_range{0};              // min |p - p*| over the run [m]
+  double range_end{0};              // |p - p*| at the end [m]
 };
 
 struct MonitorState {
