@@ -141,8 +141,8 @@ Surfaces TurningSurfaces(const AmsmcParams& p, const VehicleConstants& v, const 
                          const Chained& c, double* alpha1_dot) {
   const double k = p.turning.k;
   const double eps2 = p.turning.rate_eps * p.turning.rate_eps;
-  const double sx0 = std::sin(c.x0);
-  const double cx0 = std::cos(c.x0);
+  const double sx0 = c.sx0;
+  const double cx0 = c.cx0;
   const double u0 = -p.k0 * c.x0;
   const double w = YawRate(p, v, in, c.x0);
   const double w_dot = in.reference.psi_accel - p.k0 * u0;  // u0' = -k0 x0' = -k0 u0
@@ -241,8 +241,8 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   // psi' x1 stays lumped in Delta2 as in the paper.
   // The turning law feeds forward all of psi' x1 (psi' = psi*' + u0 is known there).
   const double yaw_rate_ff = p.turning.enabled ? YawRate(p, vehicle_, in, c.x0) : r.psi_rate;
-  const double feed_forward = yaw_rate_ff * c.x1 + c.a_f * std::cos(c.x0) +
-                              c.a_l * std::sin(c.x0) + vehicle_.drag * c.x2;
+  const double feed_forward =
+      yaw_rate_ff * c.x1 + c.a_f * c.cx0 + c.a_l * c.sx0 + vehicle_.drag * c.x2;
   const double u1_bar = -bracket / c.d2 + feed_forward;
 
   SsosmOutput so;

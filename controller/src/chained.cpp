@@ -26,6 +26,8 @@ Chained ToChained(const PlantState& s, const Reference& r, double drag) {
   const double el = cp * ey - sp * ex;
   const double sx0 = std::sin(c.x0);
   const double cx0 = std::cos(c.x0);
+  c.sx0 = sx0;
+  c.cx0 = cx0;
   c.x1 = ef * sx0 - el * cx0;
   c.x2 = ef * cx0 + el * sx0;
   c.d2 = 1.0;

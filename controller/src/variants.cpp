@@ -146,7 +146,7 @@ AmsmcOutput VariantController::StepBaseline(const AmsmcInput& in, double dt,
                q.yaw_rate_limit);
     // Forward: feed-forward of the reference acceleration along the x2 direction (delta2 of (7a)),
     // then PI on x2 through the known gain d2.
-    const double ff = (c.a_f * std::cos(c.x0) + c.a_l * std::sin(c.x0)) / c.d2;
+    const double ff = (c.a_f * c.cx0 + c.a_l * c.sx0) / c.d2;
     u1_bar = ff - q.speed_kp * c.x2 / c.d2;
     u1_tilde = st->integral / c.d2;
     const double unsat = u1_bar + u1_tilde;

@@ -23,6 +23,7 @@ namespace quadsmc::controller {
 
 struct Chained {
   double x0{0}, x1{0}, x2{0};
+  double sx0{0}, cx0{1};  // sin x0, cos x0
   double d2{1};
   double a_f{0};  // required acceleration along psi* [m/s^2]
   double a_l{0};  // required acceleration to the left of psi* [m/s^2] (0 when flyable)
