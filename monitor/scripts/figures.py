@@ -363,7 +363,7 @@ def fig_path(c, events, out_dir, written):
     if "x_ref" not in c:
         return
     fig, ax = plt.subplots(figsize=(6.0, 6.0))
-    ax.plot(c["x_ref"], c["y_ref"], color="0.6", lw=3.0, label="reference path p*(t)")
+    ax.plot(c["x_ref"], c["y_ref"], color="0.6", lw=3.0, label="reference p*(t) (pursuit: target)")
     ax.plot(c["x"], c["y"], color="C0", lw=1.0, label="flown path")
     ax.plot(c["x"][:1], c["y"][:1], "o", color="C2", label="start")
     ax.plot(c["x"][-1:], c["y"][-1:], "s", color="C3", label="end")
@@ -383,8 +383,8 @@ def fig_cross_track(c, events, out_dir, written):
         return
     t = c["t"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10.0, 6.0), sharex=True)
-    time_axis(a1, t, c["cross_track"], "cross-track [m]", title="cross-track error from p*(t)",
-              symlog=1e-3)
+    time_axis(a1, t, c["cross_track"], "error [m]", title="cross-track error from p*(t)",
+              symlog=1e-3, label="cross-track [m]")
     if "along_track" in c:
         a1.plot(t, c["along_track"], color="C1", lw=0.8, label="along-track [m]")
         a1.legend(loc="best", fontsize=8)
