@@ -147,7 +147,7 @@ void Monitor::StepPath(const TelemetryRow& row, MonitorState* st) const {
   if (known) {
     st->sum_x0_sq += row.surfaces.x0 * row.surfaces.x0;
     m.heading_error_rms_after = std::sqrt(st->sum_x0_sq / static_cast<double>(st->n_path));
-    if (m.steps > 0) {
+    if (m.steps > 0 && m.t_end >= c.after_s) {  // steps inside [after_s, t]
       const double h = t - m.t_end;
       m.effort_u1_after += h * row.surfaces.u1 * row.surfaces.u1;
       m.effort_u0_after += h * row.surfaces.u0 * row.surfaces.u0;

@@ -181,3 +181,116 @@ TEST(TelemetryWriterTest, VariantAndSwapColumnsComeLast) {
 
 }  // namespace
 }  // namespace quadsmc::monitor
+
+namespace quadsmc::monitor {
+namespace {
+
+// A path run: cross-track 1 m decaying at 1/s, the reference point moving east; the target range
+// is the same offset.
+MonitorState FeedPath(const Monitor& m) {
+  MonitorState st;
+  for (int k = 0; k <= 10000; ++k) {
+    const double t = k * 1e-3;
+    TelemetryRow r;
+    r.t = t;
+    r.state.tick = k;
+    r.surfaces.u1 = 2.0;
+    r.surfaces.u0 = 0.1;
+    r.surfaces.x0 = 1e-4;
+    r.path.valid = true;
+    r.path.x_ref = t;
+    r.path.cross_track = std::exp(-t);
+    m.Step(r, &st);
+  }
+  return st;
+}
+
+TEST(MonitorPath, CrossTrackSettlingHeadingAndEffort) {
+  MonitorParams c;
+  c.path.enabled = true;
+  c.path.after_s = 5.0;
+  c.path.settle_band = 0.1;
+  c.capture.radius = 0.5;
+  const Monitor m(c);
+  const MonitorState st = FeedPath(m);
+  EXPECT_TRUE(st.m.has_path);
+  EXPECT_NEAR(st.m.settling_time_s, std::log(10.0), 1.5e-3);  // e^-t <= 0.1 from t = ln 10
+  EXPECT_NEAR(st.m.cross_track_max_after, std::exp(-5.0), 1e-12);
+  EXPECT_LT(st.m.cross_track_rms_after, st.m.cross_track_max_after);
+  EXPECT_NEAR(st.m.heading_error_rms_after, 1e-4, 1e-12);
+  EXPECT_NEAR(st.m.effort_u1_after, 4.0 * 5.0, 1e-6);  // u1^2 = 4 over [5, 10] s
+  EXPECT_NEAR(st.m.effort_u0_after, 0.01 * 5.0, 1e-6);
+  EXPECT_NEAR(st.m.capture_time_s, std::log(2.0), 1.5e-3);  // range e^-t <= 0.5
+  EXPECT_NEAR(st.m.range_end, std::exp(-10.0), 1e-12);
+  const Verdict v = m.Judge(st);
+  EXPECT_TRUE(v.pass) << (v.failures.empty() ? "" : v.failures[0]);
+
+  c.path.max_settling_time_s = 2.0;  // settles at 2.3 s
+  c.path.cross_track_rms_bound = 1e-3;
+  c.capture.enabled = true;
+  c.capture.max_time_s = 0.5;  // captured at 0.69 s
+  const Monitor strict(c);
+  const Verdict f = strict.Judge(FeedPath(strict));
+  ASSERT_EQ(f.failures.size(), 3u);
+  EXPECT_NE(f.failures[0].find("cross-track rms for t >= 5 s"), std::string::npos) << f.failures[0];
+  EXPECT_NE(f.failures[1].find("settling time (band 0.1 m) 2.30"), std::string::npos) << f.failures[1];
+  EXPECT_NE(f.failures[2].find("capture (range <= 0.5 m) at t = 0.69"), std::string::npos)
+      << f.failures[2];
+}
+
+TEST(MonitorPath, EnabledWithoutAPathFails) {
+  MonitorParams c;
+  c.path.enabled = true;
+  c.capture.enabled = true;
+  const Monitor m(c);
+  MonitorState st;
+  TelemetryRow r;
+  m.Step(r, &st);
+  const Verdict v = m.Judge(st);
+  bool path = false;
+  bool capture = false;
+  for (const std::string& f : v.failures) {
+    path = path || f.find("monitor.path.enabled but the guidance law has no reference") == 0;
+    capture = capture || f.find("monitor.capture.enabled but the guidance law has no target") == 0;
+  }
+  EXPECT_TRUE(path && capture);
+}
+
+TEST(MonitorPath, CriteriaErrorsNameTheKey) {
+  MonitorParams c;
+  c.path.settle_band = 0;
+  c.capture.radius = -1;
+  const auto e = c.Validate();
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[0].path, "path.settle_band");
+  EXPECT_EQ(e[1].path, "capture.radius");
+}
+
+TEST(TelemetryWriterTest, PathColumnsOnlyForPathRuns) {
+  const std::string plain = std::string(QUADSMC_BINARY_DIR) + "/writer_plain.csv";
+  const std::string path = std::string(QUADSMC_BINARY_DIR) + "/writer_path.csv";
+  {
+    TelemetryWriter w(plain);
+    w.Write(TelemetryRow{});
+  }
+  {
+    TelemetryWriter w(path);
+    TelemetryRow r;
+    r.path = {true, 1.5, -2.0, 0.25, -0.5};
+    w.Write(r);
+  }
+  std::ifstream a(plain);
+  std::ifstream b(path);
+  std::string ha;
+  std::string hb;
+  std::string row;
+  std::getline(a, ha);
+  std::getline(b, hb);
+  std::getline(b, row);
+  EXPECT_EQ(ha, TelemetryWriter::Header());
+  EXPECT_EQ(hb, std::string(TelemetryWriter::Header()) + TelemetryWriter::PathHeader());
+  EXPECT_EQ(row.substr(row.size() - 17), ",1.5,-2,0.25,-0.5");
+}
+
+}  // namespace
+}  // namespace quadsmc::monitor
