@@ -3,7 +3,7 @@
 # and position feedback K = 1/s, from a start 1 m off the path.
 # The rest is the paper scenario; its sources:
 #   [P ...]  the paper (equation, table or section)
-#   [N ...]  ../shared/notes/paper-implementation.md (section or erratum E#), for what the paper omits
+#   [N ...]  the implementation notes on the paper (section or erratum E#; docs/reproduction.md), for what the paper omits
 scenario:
   name: figure8
   random_seed: 1             # [N B4] seeds the disturbance phases when random_phases is on

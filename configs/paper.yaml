@@ -1,6 +1,6 @@
 # The paper's Section V scenario. Every value names its source:
 #   [P ...]  the paper (equation, table or section)
-#   [N ...]  ../shared/notes/paper-implementation.md (section or erratum E#), for what the paper omits
+#   [N ...]  the implementation notes on the paper (section or erratum E#; docs/reproduction.md), for what the paper omits
 scenario:
   name: paper
   random_seed: 1             # [N B4] seeds the disturbance phases when random_phases is on

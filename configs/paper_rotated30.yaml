@@ -4,7 +4,7 @@
 # the rotated path (tests/integration/guidance_test.cpp checks it for several angles).
 # Everything else is the paper scenario; its sources:
 #   [P ...]  the paper (equation, table or section)
-#   [N ...]  ../shared/notes/paper-implementation.md (section or erratum E#), for what the paper omits
+#   [N ...]  the implementation notes on the paper (section or erratum E#; docs/reproduction.md), for what the paper omits
 scenario:
   name: paper_rotated30
   random_seed: 1             # [N B4] seeds the disturbance phases when random_phases is on

@@ -2,7 +2,7 @@
 # v*' + D v*, plant drag D = 0.5 1/s), the paper's disturbances; the turning law.
 # The rest is the paper scenario; its sources:
 #   [P ...]  the paper (equation, table or section)
-#   [N ...]  ../shared/notes/paper-implementation.md (section or erratum E#), for what the paper omits
+#   [N ...]  the implementation notes on the paper (section or erratum E#; docs/reproduction.md), for what the paper omits
 scenario:
   name: sine_heading
   random_seed: 1             # [N B4] seeds the disturbance phases when random_phases is on
