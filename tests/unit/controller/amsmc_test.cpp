@@ -43,18 +43,64 @@ TEST_F(AmsmcTest, PaperInitialSurfacesAndControl) {
   EXPECT_NEAR(out.command.yaw_rate, out.surfaces.u0, 1e-15);  // psi_dot* = 0
 }
 
-TEST_F(AmsmcTest, D2IsCosPsiStar) {
+TEST_F(AmsmcTest, HeadingFrameChainedStatesAreBodyFrameErrors) {
+  // x2 is the forward and -x1 the lateral body-frame velocity error whatever psi*, and u1 enters
+  // with unit gain (d2 = 1): the world-frame version had d2 = cos psi*.
   Reference r;
-  r.psi = 0.7;
+  r.psi = 2.3;
+  r.vx = 0.4;
+  r.vy = -1.1;
   PlantState s;
-  s.psi = 0.2;
+  s.psi = 1.9;
   s.vx = 1.0;
+  s.vy = 0.3;
   const Chained ch = ToChained(s, r);
-  EXPECT_NEAR(ch.d2, std::cos(0.7), 1e-15);
-  // E6: c_psi c_x0 + s_psi s_x0 == cos(psi*)
-  EXPECT_NEAR(std::cos(s.psi) * std::cos(ch.x0) + std::sin(s.psi) * std::sin(ch.x0), ch.d2, 1e-15);
+  const double ex = s.vx - r.vx;
+  const double ey = s.vy - r.vy;
+  EXPECT_NEAR(ch.x2, ex * std::cos(s.psi) + ey * std::sin(s.psi), 1e-15);
+  EXPECT_NEAR(ch.x1, ex * std::sin(s.psi) - ey * std::cos(s.psi), 1e-15);
+  EXPECT_EQ(ch.d2, 1.0);
+  double vx = 0;
+  double vy = 0;
+  VelocityFromChained(s.psi, r, ch.x1, ch.x2, &vx, &vy);
+  EXPECT_NEAR(vx, s.vx, 1e-15);
+  EXPECT_NEAR(vy, s.vy, 1e-15);
   EXPECT_NEAR(WrapAngle(3 * M_PI), M_PI, 1e-12);
   EXPECT_NEAR(WrapAngle(-M_PI), M_PI, 1e-12);  // (-pi, pi]
+}
+
+TEST_F(AmsmcTest, ChainedStatesAreInvariantUnderARotationOfTheScene) {
+  Reference r;
+  r.psi = 0.2;
+  r.vx = 1.2;
+  r.vy = 0.1;
+  r.ax = 0.3;
+  r.ay = -0.2;
+  PlantState s;
+  s.psi = -0.5;
+  s.vx = 0.7;
+  s.vy = -0.4;
+  const Chained a = ToChained(s, r, 0.3);
+  for (double th : {0.5, 2.0, -2.8, M_PI}) {
+    const double c = std::cos(th);
+    const double sn = std::sin(th);
+    Reference rr = r;
+    PlantState ss = s;
+    rr.psi += th;
+    rr.vx = c * r.vx - sn * r.vy;
+    rr.vy = sn * r.vx + c * r.vy;
+    rr.ax = c * r.ax - sn * r.ay;
+    rr.ay = sn * r.ax + c * r.ay;
+    ss.psi += th;
+    ss.vx = c * s.vx - sn * s.vy;
+    ss.vy = sn * s.vx + c * s.vy;
+    const Chained b = ToChained(ss, rr, 0.3);
+    EXPECT_NEAR(a.x0, b.x0, 1e-14);
+    EXPECT_NEAR(a.x1, b.x1, 1e-14);
+    EXPECT_NEAR(a.x2, b.x2, 1e-14);
+    EXPECT_NEAR(a.a_f, b.a_f, 1e-14);
+    EXPECT_NEAR(a.a_l, b.a_l, 1e-14);
+  }
 }
 
 // delta1 = x1_dot - x2 u0, computed from the plant's own derivative by the chain rule.
@@ -158,6 +204,78 @@ TEST(AmsmcParamsTest, ValidateNamesEveryBadValue) {
   EXPECT_EQ(paths, (std::vector<std::string>{"k0", "k1", "gamma", "fourier.period_s"}));
   EXPECT_THROW(AmsmcController(p, VehicleConstants{}), ConfigError);
 }
+
+}  // namespace
+}  // namespace quadsmc::controller
+
+namespace quadsmc::controller {
+namespace {
+
+// The turning law's model of the heading-frame error dynamics is exact for a constant-speed
+// orbit without disturbances (a_f constant, a_l = 0): at the first step (u1_tilde = 0,
+// Delta2_hat = 0) the true s2' obtained by moving the plant along its own derivative is -k2 s2,
+// and x1' = -(k + D) x1 + psi' s2 up to the eps regularisation. A wrong sign in the psi*'
+// coupling, a derivative off by a factor or a missing feed-forward term breaks these equalities.
+class TurningLawModel : public ::testing::TestWithParam<double> {};
+
+TEST_P(TurningLawModel, ClosedLoopSurfaceDynamicsMatchTheDesign) {
+  const double drag = GetParam();
+  guidance::GuidanceParams gp;
+  gp.law = guidance::GuidanceLaw::kOrbit;
+  gp.orbit.radius = 8.0;
+  gp.orbit.speed = 2.0;
+  gp.orbit.direction = -1;
+  const guidance::Guidance guid(gp, drag);
+  AmsmcParams p = quadsmc::testing::Paper().controller;
+  p.turning.enabled = true;
+  VehicleConstants v;
+  v.drag = drag;
+  plant::PlantParams pp;
+  pp.drag = drag;
+  const plant::Plant plant(pp);
+  const AmsmcController ctl(p, v);
+  guidance::GuidanceState gs;
+  const double t = 3.0;
+  const double dt = 1e-3;
+  const Reference r = guid.Step({0, t}, dt, &gs);
+  PlantState s;
+  s.z = 6.0;
+  s.psi = r.psi + 0.2;
+  s.vx = r.vx + 0.05;
+  s.vy = r.vy - 0.08;
+  const AmsmcInput in{s, r, t};
+  AmsmcState st = ctl.MakeInitialState(in);
+  const AmsmcOutput out = ctl.Step(in, dt, &st);
+  ASSERT_EQ(out.surfaces.u1_tilde, 0.0);
+  ASSERT_GT(std::fabs(out.surfaces.x1), 1e-2);
+  // Move the plant along its derivative by a small delta with this command, no disturbance.
+  const double delta = 1e-7;
+  const plant::PlantDerivative d = plant.Derivative(s, out.command, Wrench{});
+  PlantState s2 = s;
+  s2.vx += delta * d.vx;
+  s2.vy += delta * d.vy;
+  s2.psi += delta * d.psi;
+  const Reference r2 = guid.Step({0, t + delta}, dt, &gs);
+  const AmsmcInput in2{s2, r2, t + delta};
+  AmsmcState st2 = ctl.MakeInitialState(in2);
+  const AmsmcOutput out2 = ctl.Step(in2, dt, &st2);
+  const double s2_dot = (out2.surfaces.s2 - out.surfaces.s2) / delta;
+  const double x1_dot = (out2.surfaces.x1 - out.surfaces.x1) / delta;
+  // The half-step psi*'' term of the yaw command is 0 on an orbit (psi*'' = 0).
+  EXPECT_NEAR(s2_dot, -p.k2 * out.surfaces.s2, 1e-4 * (1.0 + std::fabs(p.k2 * out.surfaces.s2)));
+  // x2 = alpha1 + s2, alpha1 = N g(psi'): x1' = -(k G + D) x1 + (G - 1)(a_f s_x0 - a_l c_x0)
+  // + psi' s2 with G = psi' g(psi') = psi'^2 / (psi'^2 + eps^2) (1 without the regularisation).
+  const double w = out.command.yaw_rate;  // psi' (Level K)
+  const double big_g = w * w / (w * w + p.turning.rate_eps * p.turning.rate_eps);
+  const Chained c = ToChained(s, r, drag);
+  const double x1_dot_design =
+      -(p.turning.k * big_g + drag) * c.x1 +
+      (big_g - 1.0) * (c.a_f * std::sin(c.x0) - c.a_l * std::cos(c.x0)) + w * out.surfaces.s2;
+  EXPECT_NEAR(x1_dot, x1_dot_design, 1e-4 * (1.0 + std::fabs(x1_dot_design)))
+      << "x1 " << out.surfaces.x1 << " s2 " << out.surfaces.s2;
+}
+
+INSTANTIATE_TEST_SUITE_P(Drag, TurningLawModel, ::testing::Values(0.0, 0.5));
 
 }  // namespace
 }  // namespace quadsmc::controller
