@@ -1,33 +1,34 @@
 # The paper's Section V scenario. Every value names its source:
 #   [P ...]  the paper (equation, table or section)
-#   [N ...]  ../shared/notes/paper-implementation.md (section or erratum E#), for what the paper omits
+#   [R ...]  docs/reproduction.md, for what the paper omits: an erratum E# (anchor #e#) or a
+#            section (#defaults, #ssosm, #adaptation, #terminal-phase, #options, #randomness)
 scenario:
   name: paper
-  random_seed: 1             # [N B4] seeds the disturbance phases when random_phases is on
-  tick_ns: 1000000           # [P V-A] fixed step 1e-3 s; controller at the same rate (ZOH) [N E27]
+  random_seed: 1             # [R randomness] seeds the disturbance phases when random_phases is on
+  tick_ns: 1000000           # [P V-A] fixed step 1e-3 s; controller at the same rate (ZOH) [R E27]
   duration_s: 30.0           # [P V-A] simulation window
   vehicle_id: 1
   mode: lockstep             # distributed runs: the plant owns the clock
   speed_factor: 1.0          # realtime mode only
 
 plant:
-  model: level_k             # [N E3, E20] u1 and psi_dot* + u0 applied directly ("Level K")
+  model: level_k             # [R E3, E20] u1 and psi_dot* + u0 applied directly ("Level K")
   mass: 0.5                  # [P Table I] kg
   ix: 1.5e-3                 # [P Table I] kg m^2
   iy: 1.5e-3                 # [P Table I] kg m^2
   iz: 2.8e-3                 # [P Table I] kg m^2
   arm_length: 8.84e-2        # [P Table I] m
-  gravity: 9.81              # [N 8] m/s^2, kept in (3) [N E2]
+  gravity: 9.81              # [R defaults] m/s^2, kept in (3) [R E2]
 
 initial:
   position: [2.5, 0.0, 6.0]  # [P V-A] p(0), m
   theta: 0.2617993877991494  # [P V-A] pi/12 rad
   psi: -0.7853981633974483   # [P V-A] -pi/4 rad  (x0(0) = -pi/4 [P V-B])
-  x1: 0.5                    # [P V-B] x1(0), m/s -> x_dot(0) = pi/2, y_dot(0) = -0.7071 [N E24]
+  x1: 0.5                    # [P V-B] x1(0), m/s -> x_dot(0) = pi/2, y_dot(0) = -0.7071 [R E24]
   x2: 0.5                    # [P V-B] x2(0), m/s
-  vz: 0.0                    # [N E24]
-  theta_rate: 0.0            # [N E24]
-  psi_rate: 0.0              # [N E24] (Level D only; Level K starts at psi_dot* + u0(0))
+  vz: 0.0                    # [R E24]
+  theta_rate: 0.0            # [R E24]
+  psi_rate: 0.0              # [R E24] (Level D only; Level K starts at psi_dot* + u0(0))
 
 guidance:
   law: constant              # [P V-A] the paper's constant velocity guidance
@@ -43,12 +44,12 @@ guidance:
     frequency_hz: 0.05
 
 disturbance:                 # a sin(2 pi f t + phase); constants as f = 0, phase = pi/2
-  tau_d1:                    # [N 8] 0.5 N (about 10 % of m g) at 0.1 Hz along the thrust axis
+  tau_d1:                    # [R defaults] 0.5 N (about 10 % of m g) at 0.1 Hz along the thrust axis
     - {amplitude: 0.5, frequency_hz: 0.1, phase: 0.0}
-  tau_d2: []                 # [N 8] roll is held at zero
-  tau_d3:                    # [N 8] 2e-5 N m at 0.1 Hz (R_theta is weak: about +-1.1 deg)
+  tau_d2: []                 # [R defaults] roll is held at zero
+  tau_d3:                    # [R defaults] 2e-5 N m at 0.1 Hz (R_theta is weak: about +-1.1 deg)
     - {amplitude: 2.0e-5, frequency_hz: 0.1, phase: 0.0}
-  tau_d4: []                 # [N 8] not applied in Level K (ideal u0)
+  tau_d4: []                 # [R defaults] not applied in Level K (ideal u0)
   wind_x: []                 # unmatched world force: off in the paper scenario
   wind_y: []
   wind_z: []
@@ -59,44 +60,44 @@ controller:
   k1: 100.0                  # [P V-B]
   k2: 200.0                  # [P V-B]
   gamma: 10.0                # [P V-B] SSOSM gain V_M
-  alpha_star: 1.0            # [N 1.2, E18] 1 reproduces (23)
-  d2_min: 0.2                # [N 8, E6] G1: smallest admissible |cos psi*|
+  alpha_star: 1.0            # [R ssosm, E18] 1 reproduces (23)
+  d2_min: 0.2                # [R defaults, E6] G1: smallest admissible |cos psi*|
   fourier:
-    harmonics: 5             # [N 2, 8] N = 5: 11 basis functions
-    period_s: 30.0           # [N 2, 8] T_s = the simulation window
+    harmonics: 5             # [R adaptation, defaults] N = 5: 11 basis functions
+    period_s: 30.0           # [R adaptation, defaults] T_s = the simulation window
   adaptation:
-    gain1: 100.0             # [N 8] Q1^-1 = 100 I
-    gain2: 100.0             # [N 8] Q2^-1 = 100 I
-    leakage: 0.0             # [N 2] sigma-modification off (faithful)
+    gain1: 100.0             # [R defaults] Q1^-1 = 100 I
+    gain2: 100.0             # [R defaults] Q2^-1 = 100 I
+    leakage: 0.0             # [R adaptation] sigma-modification off (faithful)
   terminal:
-    enabled: true            # [N 3] terminal-phase guard
-    eps0: 1.0e-6             # [N 8] Level K value; engages at t = 2.7 s
+    enabled: true            # [R terminal-phase] terminal-phase guard
+    eps0: 1.0e-6             # [R defaults] Level K value; engages at t = 2.7 s
   preliminary:
-    u0: 0.5                  # [N 3, E22] used only if x0(t0) = 0
-    duration_s: 0.2          # [N 3, E22]
-  options:                   # [N 7] all off by default
+    u0: 0.5                  # [R terminal-phase, E22] used only if x0(t0) = 0
+    duration_s: 0.2          # [R terminal-phase, E22]
+  options:                   # [R options] all off by default
     o1_k0z1_compensation: false
     o2_delta1_dot_compensation: false
     dsc_tau_s: 0.0
     u1_tilde_limit: 0.0
     u1_limit: 0.0
     detector_deadband: 0.0
-  pitch:                     # [P V-B] R_theta(s) = 0.09 Iy (1 + 10 s)/(1 + 0.1 s) [N E21]
+  pitch:                     # [P V-B] R_theta(s) = 0.09 Iy (1 + 10 s)/(1 + 0.1 s) [R E21]
     gain_over_iy: 0.09
     zero_s: 10.0
     pole_s: 0.1
-  altitude:                  # [N 8] tau1 = m (g + a_z)/c_theta, a_z = -4 (z - 6) - 4 z_dot
+  altitude:                  # [R defaults] tau1 = m (g + a_z)/c_theta, a_z = -4 (z - 6) - 4 z_dot
     z_ref: 6.0
     kp: 4.0
     kd: 4.0
-  yaw_rate_gain: 50.0        # [N E20] k_r of the Level D yaw-rate loop
+  yaw_rate_gain: 50.0        # [R E20] k_r of the Level D yaw-rate loop
 
 monitor:                     # verdict criteria (issue 2: the paper's claims as bounds)
   reach_threshold: 1.0e-3    # |s2| <= this counts as reached
   max_reaching_time_s: 2.0   # [P Fig. 2] s2 reaches zero in finite time (SSOSM, gamma = 10)
   s2_bound_after_reach: 1.0e-2
   states_after_s: 0.5
-  x0_bound: 0.07             # [N E26] x0(0.5) = -0.064
+  x0_bound: 0.07             # [R E26] x0(0.5) = -0.064
   x1_bound: 1.0e-3
   x2_bound: 1.0e-2
   rms_after_s: 5.0
@@ -114,7 +115,7 @@ variants:                    # controller variants, swappable live (none of this
   fosm:                      # amsmc-fosm: u1 = u1_bar - (K/d2) sat(s2/phi)
     gain: 3.0                # K [m/s^2] > |eps2| after a swap: the w2_hat drift the SSOSM's u1_tilde was cancelling reaches 1.7
     boundary_layer: 2.0e-3   # phi [m/s]: K/phi = 1500/s, (k2 + K/phi) h = 1.7 < 2 (stable in the layer); rms s2 after a 10 s swap ~ (K/phi)^-1/2: 1.46e-3 at 250/s, 0.80e-3 here
-  sta:                       # amsmc-sta: super-twisting, Levant's gains for |d eps2/dt| <= L = gamma/2 = 5 [N E17]
+  sta:                       # amsmc-sta: super-twisting, Levant's gains for |d eps2/dt| <= L = gamma/2 = 5 [R E17]
     k_a: 3.3541019662496847  # 1.5 sqrt(L)
     k_b: 5.5                 # 1.1 L [m/s^3]
   pid:                       # classical baseline, tuned here for the paper scenario

@@ -1,6 +1,6 @@
 // Fuzz target: raw CDR payloads of every quadsmc topic through Cyclone's own receive-side
-// validation and deserialisation (exported symbols of the Debian libddsc, /work/shared/notes
-// dds.md 4.1): dds_stream_normalize_data (what the receive path applies to untrusted data), then
+// validation and deserialisation (symbols the Debian libddsc exports, though not in its public
+// headers): dds_stream_normalize_data (what the receive path applies to untrusted data), then
 // dds_istream_init + dds_stream_read into a sample, then our Decode oracle (wire_check.hpp).
 //
 // Input layout: byte 0 selects the topic (mod 6, msg.idl order) and the validators' receiver

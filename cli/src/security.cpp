@@ -223,7 +223,7 @@ std::string TopicList(const std::vector<std::string>& topics) {
 std::string Permissions(const SecurityGrant& g, const std::string& subject,
                         const std::string& not_before, const std::string& not_after) {
   // <partitions><partition>*</partition></partitions>: without it a grant covers only the
-  // default partition (shared/notes/dds.md 1.2 pitfall).
+  // default (empty) partition, and a process using partitions is then denied.
   const std::string partitions = "<partitions><partition>*</partition></partitions>";
   std::string x = R"(<?xml version="1.0" encoding="UTF-8"?>
 <!-- quadsmc DDS-Security permissions of ')" + Xml(g.identity) +

@@ -70,7 +70,7 @@ void PitchAndAltitude(const AmsmcParams& p, const VehicleConstants& vehicle, con
   cmd->tau3 = k_theta * (ratio * e_theta + (1.0 - ratio) * *pitch_q);
   *pitch_q += (1.0 - std::exp(-dt / p.pitch.pole_s)) * (e_theta - *pitch_q);
 
-  // Altitude hold (not given by the paper; notes section 8).
+  // Altitude hold (not given by the paper; docs/reproduction.md#defaults).
   const double a_z = -p.altitude.kp * (in.measured.z - p.altitude.z_ref) -
                      p.altitude.kd * in.measured.vz;
   cmd->tau1 = vehicle.mass * (vehicle.gravity + a_z) / std::cos(in.measured.theta);

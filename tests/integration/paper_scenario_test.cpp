@@ -40,7 +40,7 @@ TEST_F(PaperScenario, ChainedStatesConverge) {
 
 TEST_F(PaperScenario, SlidingVariableConvergesWithSecondOrderAccuracy) {
   EXPECT_LT(M().rms_s2_after, 1e-3);
-  // gamma h^2 = 1e-5: the SSOSM residual is of that order (notes: 1.9e-5), far below 1e-3.
+  // gamma h^2 = 1e-5: the SSOSM residual is of that order (docs/reproduction.md: 1.97e-5), far below 1e-3.
   EXPECT_LT(M().rms_s2_after, 5e-5);
   EXPECT_GT(M().reaching_time_s, 0.0);
   EXPECT_LT(M().reaching_time_s, 2.0);
@@ -82,7 +82,7 @@ TEST(PaperDeterminism, TwoRunsGiveByteIdenticalTelemetry) {
 }
 
 TEST(PaperPitchLoop, RThetaResponseWithoutPitchDisturbance) {
-  // Notes E21: theta from pi/12 to 0.024 rad at 2 s, -0.020 rad at 5 s, -0.0014 rad at 30 s.
+  // docs/reproduction.md E21: theta from pi/12 to 0.024 rad at 2 s, -0.020 rad at 5 s, -0.0014 rad at 30 s.
   const app::Scenario sc = quadsmc::testing::Paper({"disturbance.tau_d3=[]"});
   const double want[][2] = {{2.0, 0.024}, {5.0, -0.0205}, {30.0, -0.0014}};
   for (const auto& w : want) {

@@ -1,4 +1,4 @@
-// Where the method holds and where it breaks (notes sections 3 and 9), each shown with a run.
+// Where the method holds and where it breaks (docs/reproduction.md, "Where the method breaks"), each shown with a run.
 #include <gtest/gtest.h>
 
 #include <cmath>

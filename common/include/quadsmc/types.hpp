@@ -65,7 +65,7 @@ struct DisturbanceSample {
   Wrench end;                    // at t_k + h
 };
 
-/// Controller phase (paper section IV plus the notes' section 3 guards).
+/// Controller phase (paper section IV plus the guards of docs/reproduction.md#terminal-phase).
 enum class Phase : std::int32_t {
   kPreliminary = 0,  // x0(t0) = 0: open-loop u0* moves x0 away from zero (assumption A3)
   kNormal = 1,       // the paper's law

@@ -1,4 +1,4 @@
-// The SSOSM law alone (notes section 1): finite-time convergence on a double integrator with a
+// The SSOSM law alone (docs/reproduction.md#ssosm): finite-time convergence on a double integrator with a
 // bounded drift, residual ~ h^2, and the signed extremum detector.
 #include <gtest/gtest.h>
 

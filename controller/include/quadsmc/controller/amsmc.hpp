@@ -12,7 +12,7 @@
 ///   u1 = u1_bar + u1_tilde,  u1_tilde' = nu              (17), SSOSM (21)/(23)
 ///   Delta_i_hat = w_i' b(t), w_i' = +q_i b(t) s_i        Fourier FAT estimates (E9, E10)
 /// Phases: preliminary (x0(t0) = 0: u0 = u0* for T_p, A3/E22), normal, terminal (|x0| < eps0 or a
-/// sign change of x0: s1 := 0, alpha1 := 0, w1 frozen, sigma_M re-initialised; notes section 3).
+/// sign change of x0: s1 := 0, alpha1 := 0, w1 frozen, sigma_M re-initialised; docs/reproduction.md#terminal-phase).
 /// Outputs: Command (yaw rate, u1, tau1, tau3, tau4) and the sliding telemetry. Units SI.
 ///
 /// The robustifying term u1_tilde of (17) is the paper's SSOSM by default. `RobustTerm` selects an
@@ -81,7 +81,7 @@ struct PreliminaryParams {
   }
 };
 
-/// Notes section 7 options, all off by default.
+/// The options of docs/reproduction.md#options, all off by default.
 struct OptionParams {
   bool o1_k0z1_compensation{false};     // alpha1 = ((k1 + k0) s1 + Delta1_hat) / k0 (E7)
   bool o2_delta1_dot_compensation{false};  // add Delta1_hat_dot / k0 to u1_bar (E14)
@@ -208,7 +208,7 @@ struct AmsmcOutput {
 };
 
 /// The loops every controller variant shares (not part of the paper's law):
-/// pitch R_theta(s) (paper V-B, E21) and the altitude hold (notes section 8). Fills cmd->tau3 and
+/// pitch R_theta(s) (paper V-B, E21) and the altitude hold (docs/reproduction.md#defaults). Fills cmd->tau3 and
 /// cmd->tau1 from the measured state and advances the R_theta lag state *pitch_q (exact ZOH).
 void PitchAndAltitude(const AmsmcParams& p, const VehicleConstants& vehicle, const AmsmcInput& in,
                       double dt, double* pitch_q, Command* cmd);

@@ -5,7 +5,7 @@
 ///   nu = -alpha V_M sign(g) sign(sigma - sigma_M / 2)
 ///   alpha = alpha*  if (sigma - sigma_M/2)(sigma_M - sigma) > 0, 1 otherwise
 /// sigma_M is the signed last extremal value of sigma, detected in discrete time as the previous
-/// sample when successive increments change sign (notes section 1.3). With alpha* = 1 this is the
+/// sample when successive increments change sign (docs/reproduction.md#ssosm). With alpha* = 1 this is the
 /// paper's (23) and the gain condition reads V_M > 2F (E17). The control integral
 /// u_tilde = integral nu dt is integrated exactly under a zero-order hold on nu.
 namespace quadsmc::controller {

@@ -1,7 +1,7 @@
 #pragma once
 /// Quadrotor plant of the paper in the reduced form (3), roll held at zero.
 ///
-/// Level K (default, notes E3/E20): u1 is applied directly as the forward acceleration along the
+/// Level K (default, docs/reproduction.md errata E3/E20): u1 is applied directly as the forward acceleration along the
 /// heading and the yaw rate is commanded (psi_dot = psi_dot* + u0, an ideal inner yaw loop):
 ///   vx' = u1 c_psi + tau_d1 c_psi s_theta / m + fx / m
 ///   vy' = u1 s_psi + tau_d1 s_psi s_theta / m + fy / m
