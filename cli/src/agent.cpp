@@ -21,6 +21,7 @@
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/topic.hpp"
 #include "quadsmc/dds/waitset.hpp"
+#include "quadsmc/liveness.hpp"
 #include "quadsmc/node/node.hpp"
 
 namespace quadsmc::app {
@@ -227,7 +228,7 @@ int RunAgent(const AgentArgs& a) {
     }
     procs.erase(std::remove_if(procs.begin(), procs.end(), [](const Proc& p) { return !p.alive; }),
                 procs.end());
-    if (Since(last_beat) >= 0.25) {
+    if (Since(last_beat) >= liveness::kHeartbeatS) {
       last_beat = Clock::now();
       report(0, 0, -1, static_cast<int>(::getpid()), 0, "");
     }

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "health_model.hpp"
+#include "quadsmc/config.hpp"
 
 namespace quadsmc::app::health {
 namespace {
@@ -397,7 +398,7 @@ Report Assess(const Snapshot& s, bool deep) {
     } else if (r.state == kDone) {
       Add(&r, Level::kOk, "done");
     } else if (r.state == kStarting) {
-      if (r.age_s > 2.0) {
+      if (r.age_s > liveness::kStartGraceS) {
         Add(&r, Level::kWarn, "still starting after " + age + ": " + (r.detail.empty() ? "waiting" : r.detail));
       } else {
         Add(&r, Level::kOk, "starting: " + r.detail);
@@ -519,7 +520,7 @@ Report Assess(const Snapshot& s, bool deep) {
     for (const auto& [pid, info] : s.tagged) {
       if (known.count(pid) != 0 || !info.exists || info.cmdline.empty()) continue;
       const bool stopped = info.state == 'T' || info.state == 't';
-      if (!stopped && info.state != 'Z' && info.age_s >= 0 && info.age_s < 2.0) continue;  // starting
+      if (!stopped && info.state != 'Z' && info.age_s >= 0 && info.age_s < liveness::kStartGraceS) continue;  // starting
       ProcessReport r;
       const int role = RoleOfExecutable(info.cmdline[0]);
       r.key = ProcessKey{vehicle, role, pid};
@@ -818,7 +819,8 @@ Report Assess(const Snapshot& s, bool deep) {
   }
   if (rep.vehicles.empty() && remote > 0) {
     find(Level::kError, "roles", "participants found but no quadsmc Status",
-         "quadsmc processes publish quadsmc_Status every 0.25 s; these participants are other tools or programs",
+         "quadsmc processes publish quadsmc_Status every " + quadsmc::Num(kHeartbeatS) +
+             " s; these participants are other tools or programs",
          "check the tag / domain of the launch");
   }
 

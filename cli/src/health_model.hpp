@@ -16,16 +16,17 @@
 #include "quadsmc/dds/builtin.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
+#include "quadsmc/liveness.hpp"
 
 namespace quadsmc::app::health {
 
 // ------------------------------------------------------------------------------ constants
 
-/// Every role but the plant publishes Status every 0.25 s while it runs (common/node); the plant
-/// every 128 steps and at least every 0.25 s while it steps.
-inline constexpr double kHeartbeatS = 0.25;
+/// Every role publishes Status at least every heartbeat while it runs (the plant also every 128
+/// steps).
+inline constexpr double kHeartbeatS = liveness::kHeartbeatS;
 /// No Status for this long from a running process: STALE (3 heartbeats).
-inline constexpr double kStaleS = 0.75;
+inline constexpr double kStaleS = 3 * kHeartbeatS;
 /// A running plant without progress for this long: the lockstep is stalled.
 inline constexpr double kStallS = 0.5;
 /// A role whose Status shows it this far (wall seconds of plant progress) behind the plant: WARN.

@@ -28,6 +28,7 @@
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/security.hpp"
+#include "quadsmc/liveness.hpp"
 #include "quadsmc/node/node.hpp"
 
 namespace quadsmc::app {
@@ -194,7 +195,7 @@ double Since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-constexpr double kHostLostS = 2.0;  // agent heartbeats are 4 Hz
+constexpr double kHostLostS = liveness::kLostAfterS;  // agents beat every kHeartbeatS
 
 class Remote {
  public:
@@ -454,7 +455,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
         }
         break;
       }
-      if (keepalive.seconds() > 0.25) {
+      if (keepalive.seconds() > liveness::kHeartbeatS) {
         keepalive.Reset();
         remote.Send(0, "*");
       }
@@ -486,7 +487,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
   std::vector<quadsmc_msg_SwapResult> swap_buf;
   while (true) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (keepalive.seconds() > 0.25) {
+    if (keepalive.seconds() > liveness::kHeartbeatS) {
       keepalive.Reset();
       remote.Send(0, "*");
     }

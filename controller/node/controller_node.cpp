@@ -9,6 +9,7 @@
 #include <map>
 
 #include "quadsmc/controller/variants.hpp"
+#include "quadsmc/liveness.hpp"
 #include "quadsmc/node/node.hpp"
 
 int main(int argc, char** argv) {
@@ -33,13 +34,13 @@ int main(int argc, char** argv) {
     bus.Watch(refs);
     bus.Watch(commands);
     bus.Watch(telemetry);
-    bus.PublishStatus(node::kStarting, -1, "waiting for discovery");
+    bus.PublishStatus({node::kStarting, -1, "waiting for discovery"});
     node::WaitUntil([&] {
       // Writers count role readers only (not a monitoring tool's, dds/builtin.hpp).
       return dds::MatchedRoleReaders(commands) >= 1 && dds::MatchedRoleReaders(telemetry) >= 1 &&
              states.MatchedCount() >= 1 && refs.MatchedCount() >= 1;
     }, sc.dds.discovery_timeout_s, "the plant, guidance and monitor endpoints");
-    bus.PublishStatus(node::kReady, -1);
+    bus.PublishStatus({node::kReady, -1});
 
     dds::WaitSet ws;
     ws.AttachReadCondition(states);
@@ -113,20 +114,23 @@ int main(int argc, char** argv) {
         pending.pop_front();
         waiting.Reset();
       }
-      const bool stalled = !pending.empty() && waiting.seconds() > 0.05;
-      if (heartbeat.seconds() > 0.25 || (stalled && heartbeat.seconds() > 0.05)) {
+      const bool stalled = !pending.empty() && waiting.seconds() > liveness::kStalledHeartbeatS;
+      if (heartbeat.seconds() > liveness::kHeartbeatS ||
+          (stalled && heartbeat.seconds() > liveness::kStalledHeartbeatS)) {
         heartbeat.Reset();
         if (stalled) {
-          bus.PublishStatus(node::kRunning, done, "waiting for Reference", pending.front().tick,
-                            node::kGuidance);
+          node::StatusReport r(node::kRunning, done, "waiting for Reference");
+          r.waiting_tick = pending.front().tick;
+          r.waiting_role = node::kGuidance;
+          bus.PublishStatus(r);
         } else {
-          bus.PublishStatus(node::kRunning, done);
+          bus.PublishStatus({node::kRunning, done});
         }
         const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
         if (plant != nullptr && plant->state >= node::kDone) break;
       }
     }
-    bus.PublishStatus(node::kDone, done);
+    bus.PublishStatus({node::kDone, done});
     return 0;
   });
 }

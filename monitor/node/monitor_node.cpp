@@ -14,6 +14,7 @@
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/monitor/assembler.hpp"
 #include "quadsmc/monitor/monitor.hpp"
+#include "quadsmc/liveness.hpp"
 #include "quadsmc/node/node.hpp"
 
 namespace {
@@ -68,11 +69,11 @@ int main(int argc, char** argv) {
     bus.Watch(states);
     bus.Watch(tel);
     bus.Watch(dist);
-    bus.PublishStatus(node::kStarting, -1, "waiting for discovery");
+    bus.PublishStatus({node::kStarting, -1, "waiting for discovery"});
     node::WaitUntil([&] {
       return states.MatchedCount() >= 1 && tel.MatchedCount() >= 1 && dist.MatchedCount() >= 1;
     }, sc.dds.discovery_timeout_s, "the plant, controller and disturbance writers");
-    bus.PublishStatus(node::kReady, -1);
+    bus.PublishStatus({node::kReady, -1});
 
     monitor::TelemetryWriter writer(args.out + "/telemetry.csv");
     writer.set_flush_every_row(true);  // a kill -9 of the monitor loses no logged row
@@ -95,12 +96,11 @@ int main(int argc, char** argv) {
       return k ? controller::VariantName(*k) : "variant " + std::to_string(id);
     };
     // Why the applied variant's Telemetry of step rows.next() can no longer come ("" if it still
-    // may): its writer is past the step, or no live controller of that variant is left (Status
-    // heartbeats are 4 Hz: 2 s of silence, beyond the 1.5 s participant lease of a multi-host
-    // run, means it was lost with its host or link, or exited; a live one on a loaded machine
-    // must not be taken for lost), or it is alive and past the step by its Status while the row
-    // has been stuck for longer than the watchdog (its sample was lost for good).
-    constexpr double kStatusSilentS = 2.0;
+    // may): its writer is past the step, or no live controller of that variant is left (silent
+    // for liveness::kLostAfterS: lost with its host or link, or exited; a live one on a loaded
+    // machine must not be taken for lost), or it is alive and past the step by its Status while
+    // the row has been stuck for longer than the watchdog (its sample was lost for good).
+    constexpr double kStatusSilentS = liveness::kLostAfterS;
     auto cannot_come = [&](std::int32_t variant) -> std::string {
       if (rows.TelemetryPassed(variant)) return "its controller already sent later steps";
       bool alive = false;
@@ -189,16 +189,16 @@ int main(int argc, char** argv) {
         logged = rows.next();
         stuck.Reset();
       }
-      if (heartbeat.seconds() > 0.25) {
+      if (heartbeat.seconds() > liveness::kHeartbeatS) {
         heartbeat.Reset();
-        bus.PublishStatus(node::kRunning, rows.next() - 1);
+        bus.PublishStatus({node::kRunning, rows.next() - 1});
         const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
         // Give up on a row only when its data can no longer come: the producer is past it or
         // gone (in real-time mode a controller may lag the plant legitimately).
         bool producer_gone_or_past = true;
         for (const auto& [key, st] : bus.Peers()) {
           if (key.first == node::kController && st.state < node::kDone && st.tick <= rows.next() &&
-              bus.AgeOf(key) < 1.0) {
+              bus.AgeOf(key) < liveness::kSilentAfterS) {
             producer_gone_or_past = false;
           }
         }
@@ -232,7 +232,7 @@ int main(int argc, char** argv) {
       node::WaitUntil([&] {
         const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
         return p != nullptr && p->tick >= last;
-      }, 2.0, "the plant's final status");
+      }, liveness::kLostAfterS, "the plant's final status");
       const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
       stats.misses = p->misses;
       stats.achieved_rate_hz = p->wall_rate_hz;
@@ -250,7 +250,9 @@ int main(int argc, char** argv) {
                   RangesText(rows.ranges_without_telemetry()).c_str());
       std::fflush(stdout);
     }
-    bus.PublishStatus(node::kDone, last, "", -1, -1, res.verdict.pass ? 1 : 0);
+    node::StatusReport done(node::kDone, last);
+    done.verdict = res.verdict.pass ? 1 : 0;
+    bus.PublishStatus(done);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let the status go out
     return res.verdict.pass ? 0 : 1;
   });

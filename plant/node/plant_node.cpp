@@ -11,6 +11,7 @@
 #include "quadsmc/app/lineup.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/validate.hpp"
+#include "quadsmc/liveness.hpp"
 #include "quadsmc/node/node.hpp"
 #include "quadsmc/plant/arbiter.hpp"
 #include "quadsmc/plant/plant.hpp"
@@ -18,14 +19,19 @@
 namespace {
 using namespace quadsmc;
 
-// Controllers publish a heartbeat every 0.25 s. Lockstep replaces the active one only when its
-// heartbeat is older than this (killed, stopped, hung): 1 s (four missed heartbeats, half the
-// default 2 s watchdog) so that a loaded machine does not fail over a merely slow controller.
+// Lockstep replaces the active controller only when its heartbeat is older than this (killed,
+// stopped, hung): liveness::kSilentAfterS, at most half the watchdog, so that a loaded machine
+// does not fail over a merely slow controller.
 double LockstepHeartbeatStale(const app::Scenario& sc) {
-  return std::max(0.6, std::min(1.0, 0.5 * sc.dds.watchdog_s));
+  return std::max(0.6, std::min(liveness::kSilentAfterS, 0.5 * sc.dds.watchdog_s));
 }
 
 struct Inputs {
+  Inputs(dds::Reader<quadsmc_msg_Command>* commands_in,
+         dds::Reader<quadsmc_msg_Disturbance>* disturbances_in, std::int32_t vehicle_in,
+         std::vector<std::int32_t> variants_in, Tick window_in)
+      : commands(commands_in), disturbances(disturbances_in), vehicle(vehicle_in),
+        variants(std::move(variants_in)), window(window_in) {}
   dds::Reader<quadsmc_msg_Command>* commands;
   dds::Reader<quadsmc_msg_Disturbance>* disturbances;
   std::int32_t vehicle;
@@ -146,7 +152,7 @@ int main(int argc, char** argv) {
     bus.Watch(requests);
     bus.Watch(out);
     bus.Watch(results);
-    bus.PublishStatus(node::kStarting, -1, "waiting for every role");
+    bus.PublishStatus({node::kStarting, -1, "waiting for every role"});
     auto all_ready = [&] {
       std::uint32_t controllers = 0;
       bool others = true;
@@ -164,13 +170,13 @@ int main(int argc, char** argv) {
     try {
       node::WaitUntil(all_ready, sc.dds.discovery_timeout_s, "every role to be ready");
     } catch (const std::exception& e) {
-      bus.PublishStatus(node::kFailed, -1, e.what());
+      bus.PublishStatus({node::kFailed, -1, e.what()});
       throw std::runtime_error(std::string(e.what()) + "; seen:" + node::DescribePeers(&bus));
     }
 
     // Ready tells the feeders to start: every reader has matched them (see RunFeeder).
-    bus.PublishStatus(node::kReady, -1, "waiting for the first inputs");
-    Inputs in{&commands, &disturbances, bus.vehicle, lineup.variants, sc.dds.window};
+    bus.PublishStatus({node::kReady, -1, "waiting for the first inputs"});
+    Inputs in(&commands, &disturbances, bus.vehicle, lineup.variants, sc.dds.window);
     std::int32_t invalid_in_a_row = 0;
     dds::WaitSet ws;
     ws.AttachReadCondition(commands);
@@ -203,11 +209,11 @@ int main(int argc, char** argv) {
         return in.dist.count(0) != 0;
       }, sc.dds.discovery_timeout_s, "Disturbance(0) from the disturbance injector");
     } catch (const std::exception& e) {
-      bus.PublishStatus(node::kFailed, -1, e.what());
+      bus.PublishStatus({node::kFailed, -1, e.what()});
       throw std::runtime_error(std::string(e.what()) + "; seen:" + node::DescribePeers(&bus));
     }
     run_clock.Reset();  // real time starts with the first step
-    bus.PublishStatus(node::kRunning, 0);
+    bus.PublishStatus({node::kRunning, 0});
     for (Tick k = 0; k <= last; ++k) {
       if (realtime) {  // publish step k at its wall time
         const double due = static_cast<double>(k) * wall_per_step;
@@ -275,19 +281,24 @@ int main(int argc, char** argv) {
                                          " (t = " + quadsmc::Num(sc.TimeOf(k)) +
                                          " s): held up by " + who + " for " +
                                          quadsmc::Num(sc.dds.watchdog_s) + " s";
-            bus.PublishStatus(node::kFailed, k, msg_text);
+            bus.PublishStatus({node::kFailed, k, msg_text});
             throw std::runtime_error(msg_text + "; seen:" + node::DescribePeers(&bus));
           }
           // Blocked: keep the heartbeat going and say what for, so the health tools tell a plant
           // that waits from one that hangs.
-          if (waited.seconds() > 0.1 && heartbeat.seconds() > 0.25) {
+          if (waited.seconds() > 0.1 && heartbeat.seconds() > liveness::kHeartbeatS) {
             heartbeat.Reset();
             const bool need_dist = !have_dist;
-            bus.PublishStatus(node::kRunning, k,
-                              std::string("waiting for ") + (need_dist ? "Disturbance(" : "Command(") +
-                                  std::to_string(k) + ")",
-                              k, need_dist ? node::kDisturbance : node::kController, -1, misses,
-                              static_cast<double>(k) / run_clock.seconds(), waited.seconds());
+            node::StatusReport r(node::kRunning, k,
+                                 std::string("waiting for ") +
+                                     (need_dist ? "Disturbance(" : "Command(") +
+                                     std::to_string(k) + ")");
+            r.waiting_tick = k;
+            r.waiting_role = need_dist ? node::kDisturbance : node::kController;
+            r.waiting_s = waited.seconds();
+            r.misses = misses;
+            r.rate_hz = static_cast<double>(k) / run_clock.seconds();
+            bus.PublishStatus(r);
           }
           ws.Wait(std::chrono::milliseconds(10), &fired);
         }
@@ -305,7 +316,7 @@ int main(int argc, char** argv) {
               "controller " + std::string(kind ? controller::VariantName(*kind) : "?") + " sent " +
               std::to_string(invalid_in_a_row) + " invalid commands in a row (held the last valid "
               "one " + std::to_string(sc.dds.invalid_hold_steps) + " steps); last: " + why;
-          bus.PublishStatus(node::kFailed, k, msg_text);
+          bus.PublishStatus({node::kFailed, k, msg_text});
           throw std::runtime_error(msg_text);
         }
         applied_variant = -1;
@@ -324,22 +335,30 @@ int main(int argc, char** argv) {
       in.invalid.erase(in.invalid.begin(), in.invalid.upper_bound(k));
       in.dist.erase(in.dist.begin(), in.dist.upper_bound(k));
       model.Step({applied, held_dist}, sc.dt(), &ps);
-      if ((k + 1) % node::kProgressEvery == 0 || heartbeat.seconds() > 0.25) {
+      if ((k + 1) % node::kProgressEvery == 0 || heartbeat.seconds() > liveness::kHeartbeatS) {
         heartbeat.Reset();
         bus.set_rejected(in.rejected);
-        bus.PublishStatus(node::kRunning, k + 1, "", -1, -1, -1, misses,
-                          static_cast<double>(k + 1) / run_clock.seconds());
+        node::StatusReport r(node::kRunning, k + 1);
+        r.misses = misses;
+        r.rate_hz = static_cast<double>(k + 1) / run_clock.seconds();
+        bus.PublishStatus(r);
       }
     }
     const double rate = static_cast<double>(last + 1) / run_clock.seconds();
-    bus.PublishStatus(node::kRunning, last, "waiting for the monitor", -1, node::kMonitor, -1,
-                      misses, rate);
+    node::StatusReport finishing(node::kRunning, last, "waiting for the monitor");
+    finishing.waiting_role = node::kMonitor;
+    finishing.misses = misses;
+    finishing.rate_hz = rate;
+    bus.PublishStatus(finishing);
     // The run ends when the monitor has logged the last step (it then writes its outputs).
     node::WaitUntil([&] {
       const quadsmc_msg_Status* m = bus.PeerOf(node::kMonitor);
       return m != nullptr && m->state >= node::kDone;
     }, sc.dds.discovery_timeout_s + 60.0, "the monitor to finish");
-    bus.PublishStatus(node::kDone, last, "", -1, -1, -1, misses, rate);
+    node::StatusReport done(node::kDone, last);
+    done.misses = misses;
+    done.rate_hz = rate;
+    bus.PublishStatus(done);
     std::fprintf(stderr, "quadsmc-plant: %lld steps in %.3f s wall (%.0f steps/s), %lld misses\n",
                  static_cast<long long>(last + 1), run_clock.seconds(), rate,
                  static_cast<long long>(misses));

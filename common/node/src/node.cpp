@@ -75,26 +75,24 @@ Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
   buf_.reserve(64);
 }
 
-void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Tick waiting_tick,
-                        std::int32_t waiting_role, std::int32_t verdict, std::int64_t misses,
-                        double rate_hz, double waiting_s) {
+void Bus::PublishStatus(const StatusReport& report) {
   quadsmc_msg_Status s{};
   s.vehicle_id = vehicle;
   s.role = role_;
   s.pid = static_cast<std::int32_t>(::getpid());
-  s.state = state;
-  s.tick = tick;
-  s.waiting_tick = waiting_tick;
-  s.waiting_role = waiting_role;
-  s.waiting_s = waiting_s;
-  s.verdict = verdict;
-  s.misses = misses;
-  s.wall_rate_hz = rate_hz;
+  s.state = report.state;
+  s.tick = report.tick;
+  s.waiting_tick = report.waiting_tick;
+  s.waiting_role = report.waiting_role;
+  s.waiting_s = report.waiting_s;
+  s.verdict = report.verdict;
+  s.misses = report.misses;
+  s.wall_rate_hz = report.rate_hz;
   s.variant = variant_;
   s.rejected = rejected_;
   s.active = active_ ? 1 : 0;
   s.uptime_s = uptime_.seconds();
-  s.t = tick >= 0 ? sc.TimeOf(tick) : 0.0;
+  s.t = report.tick >= 0 ? sc.TimeOf(report.tick) : 0.0;
   // Cumulative DDS communication statuses of the watched endpoints and of the Status endpoints.
   auto read_side = [&s](const dds::ReaderBase& r) {
     s.incompatible_qos += r.RequestedIncompatibleQos().total_count;
@@ -113,7 +111,7 @@ void Bus::PublishStatus(RunState state, Tick tick, const std::string& detail, Ti
   static const std::string host = HostName();
   dds::SetText(s.host, host);
   dds::SetText(s.version, QUADSMC_VERSION);
-  dds::SetText(s.detail, detail);
+  dds::SetText(s.detail, report.detail);
   status_writer_.Write(s);
 }
 

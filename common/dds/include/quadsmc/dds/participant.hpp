@@ -14,13 +14,14 @@
 
 #include "quadsmc/dds/entity.hpp"
 #include "quadsmc/dds/qos.hpp"
+#include "quadsmc/liveness.hpp"
 
 namespace quadsmc::dds {
 
 /// Knobs of LoopbackConfigXml beyond the discovery tag.
 struct LoopbackOptions {
   /// Discovery/LeaseDuration: how long peers wait before declaring this process dead.
-  std::chrono::milliseconds lease{2000};
+  std::chrono::milliseconds lease{liveness::kLoopbackLease};
   /// Discovery/MaxAutoParticipantIndex: unicast discovery probes indices 0..this per host.
   int max_auto_participant_index{30};
   /// Discovery/ExternalDomainId when >= 0: two domains with different ids in one process then
@@ -53,7 +54,7 @@ struct UnicastOptions {
   /// Discovery/MaxAutoParticipantIndex: at least the participants of the busiest host - 1.
   int max_auto_participant_index{20};
   /// Discovery/LeaseDuration: a silent (killed, cut off) process is dropped after this.
-  std::chrono::milliseconds lease{1500};
+  std::chrono::milliseconds lease{liveness::kMultiHostLease};
   /// Internal/NackDelay 2 ms and a 10 ms HeartbeatInterval (min 1 ms): lost packets are
   /// repaired in milliseconds instead of the defaults' 100 ms (the lockstep streams are
   /// reliable KEEP_ALL, so every loss stalls a step until its repair).

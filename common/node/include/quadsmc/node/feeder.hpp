@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "quadsmc/node/node.hpp"
+#include "quadsmc/liveness.hpp"
 
 namespace quadsmc::node {
 
@@ -16,10 +17,10 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
   // Progress comes from the plant's Status (published every kProgressEvery steps), not from
   // PlantState: a subscription here would add two readers to the plant's per-step fan-out.
   bus->Watch(*out);
-  bus->PublishStatus(kStarting, -1, "waiting for readers");
+  bus->PublishStatus({kStarting, -1, "waiting for readers"});
   WaitUntil([&] { return dds::MatchedRoleReaders(*out) >= readers; }, sc.dds.discovery_timeout_s,
             std::string("the readers of ") + RoleName(role) + " data");
-  bus->PublishStatus(kReady, -1, "waiting for the plant");
+  bus->PublishStatus({kReady, -1, "waiting for the plant"});
   // The first sample goes out only once the plant says every role is ready: each reader has then
   // matched this writer from its own side too. (A volatile reader that matches a writer after
   // the writer matched it drops what was written in between: the monitor would never log step 0.)
@@ -38,15 +39,15 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
       plant_tick = std::max(plant_tick, p->tick);
       if (p->state >= kDone) break;
     }
-    if (heartbeat.seconds() > 0.25) {
+    if (heartbeat.seconds() > liveness::kHeartbeatS) {
       heartbeat.Reset();
-      bus->PublishStatus(next > last ? kDone : kRunning, next - 1);
+      bus->PublishStatus({next > last ? kDone : kRunning, next - 1});
     }
     // Sleep rather than wake per plant step: 2 cores are shared with the plant and the
     // controller, whose round trip is the critical path. The window covers many sleeps.
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  bus->PublishStatus(kDone, next - 1);
+  bus->PublishStatus({kDone, next - 1});
   return 0;
 }
 

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "quadsmc/app/scenario.hpp"
@@ -54,6 +55,23 @@ class Stopwatch {
   std::chrono::steady_clock::time_point t0_;
 };
 
+/// One Status sample's content beyond what the Bus knows itself (role, pid, variant, uptime, DDS
+/// statuses, config hash, host, version). State, step and reason go in the constructor; the rest
+/// are named fields, set where they matter.
+struct StatusReport {
+  StatusReport(RunState state_in, Tick tick_in, std::string detail_in = {})
+      : state(state_in), tick(tick_in), detail(std::move(detail_in)) {}
+  RunState state;
+  Tick tick;                       // last step done (-1: none yet)
+  std::string detail;              // why it waits, why it failed; "" when nothing to say
+  Tick waiting_tick{-1};           // the step it waits for (-1: not waiting)
+  std::int32_t waiting_role{-1};   // the role it waits for (-1: none)
+  double waiting_s{0};             // how long it has waited [s]
+  std::int32_t verdict{-1};        // monitor: 1 pass, 0 fail, -1 not judged
+  std::int64_t misses{0};          // plant: steps without a fresh input
+  double rate_hz{0};               // plant: achieved steps per wall second
+};
+
 /// The DDS side of a node: participant on an isolated loopback domain (when a tag is given),
 /// one Topic per wire type, the Status writer/reader.
 class Bus {
@@ -65,9 +83,7 @@ class Bus {
   static dds::Qos StatusQos();
 
   /// Publishes this process's status (state, step, what it waits for, a reason).
-  void PublishStatus(RunState state, Tick tick, const std::string& detail = "",
-                     Tick waiting_tick = -1, std::int32_t waiting_role = -1, std::int32_t verdict = -1,
-                     std::int64_t misses = 0, double rate_hz = 0, double waiting_s = 0);
+  void PublishStatus(const StatusReport& report);
   /// Takes new Status samples into the cache; returns the cache keyed by (role, pid).
   const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
   /// Controllers: whether this process's commands are the applied ones (shown in Status).
