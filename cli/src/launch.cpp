@@ -104,18 +104,7 @@ void WriteCutShortSummary(const std::string& out, const Scenario& sc, const std:
   std::ifstream csv(out + "/telemetry.csv");
   long long rows = -1;  // the header line does not count
   for (std::string line; std::getline(csv, line);) ++rows;
-  std::ofstream j(out + "/summary.json");
-  std::string why;
-  for (char ch : reason) {
-    if (ch == '"' || ch == '\\') why += '\\';
-    if (ch >= 0x20) why += ch;
-  }
-  j << "{\n  \"scenario\": \"" << sc.scenario.name << "\",\n  \"config_hash\": \""
-    << sc.config_hash << "\",\n  \"run\": \"distributed\",\n  \"cut_short\": true,\n"
-    << "  \"reason\": \"" << why << "\",\n  \"rows_logged\": " << (rows < 0 ? 0 : rows)
-    << ",\n  \"last_logged_step\": " << (rows <= 0 ? -1 : rows - 1)
-    << ",\n  \"verdict\": {\"pass\": false, \"failures\": [\"run cut short: " << why
-    << "\"]}\n}\n";
+  app::WriteCutShortSummary(out + "/summary.json", sc, reason, rows);
 }
 
 std::string FreshTag() {

@@ -35,6 +35,35 @@ void MakeDirs(const std::string& dir) {
   }
 }
 
+namespace {
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  out << text;
+  if (!out) throw std::runtime_error("write failed: " + path);
+}
+
+/// A JSON value on one line with a space after every ':' and ','.
+std::string OneLine(const nlohmann::ordered_json& v) {
+  constexpr auto kReplace = nlohmann::ordered_json::error_handler_t::replace;
+  std::string s;
+  if (v.is_object()) {
+    for (auto it = v.begin(); it != v.end(); ++it) {
+      s += (s.empty() ? "{" : ", ") + nlohmann::ordered_json(it.key()).dump(-1, ' ', false, kReplace) +
+           ": " + OneLine(it.value());
+    }
+    return s.empty() ? "{}" : s + "}";
+  }
+  if (v.is_array()) {
+    for (const nlohmann::ordered_json& e : v) s += (s.empty() ? "[" : ", ") + OneLine(e);
+    return s.empty() ? "[]" : s + "]";
+  }
+  return v.dump(-1, ' ', false, kReplace);
+}
+
+}  // namespace
+
 void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& r,
                   const RunStats& stats) {
   const monitor::Metrics& m = r.monitor.m;
@@ -52,6 +81,14 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
     j["run_stats"] = {{"misses", stats.misses},
                       {"achieved_rate_hz", stats.achieved_rate_hz},
                       {"configured_rate_hz", sc.scenario.speed_factor / sc.dt()}};
+    if (stats.rows_without_telemetry >= 0) {
+      j["run_stats"]["rows_without_telemetry"] = stats.rows_without_telemetry;
+    }
+    if (stats.rows_without_telemetry > 0) {
+      nlohmann::ordered_json steps = nlohmann::ordered_json::array();
+      for (const auto& [first, last] : stats.steps_without_telemetry) steps.push_back({first, last});
+      j["run_stats"]["steps_without_telemetry"] = steps;
+    }
   }
   j["verdict"] = {{"pass", r.verdict.pass}, {"failures", r.verdict.failures}};
   j["metrics"] = {
@@ -113,10 +150,31 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
                      {"resettle_time_s", w.resettle_time_s}});
   }
   j["swaps"] = swaps;
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
-  out << j.dump(2) << '\n';
-  if (!out) throw std::runtime_error("write failed: " + path);
+  WriteText(path, j.dump(2) + '\n');
+}
+
+void WriteCutShortSummary(const std::string& path, const Scenario& sc, const std::string& reason,
+                          long long rows_logged) {
+  std::string why;  // one line
+  for (char ch : reason) {
+    if (static_cast<unsigned char>(ch) >= 0x20) why += ch;
+  }
+  nlohmann::ordered_json j;
+  j["scenario"] = sc.scenario.name;
+  j["config_hash"] = sc.config_hash;
+  j["run"] = "distributed";
+  j["cut_short"] = true;
+  j["reason"] = why;
+  j["rows_logged"] = rows_logged < 0 ? 0 : rows_logged;
+  j["last_logged_step"] = rows_logged <= 0 ? -1 : rows_logged - 1;
+  j["verdict"] = {{"pass", false}, {"failures", {"run cut short: " + why}}};
+  // Top-level members one per line, nested values on the member's line.
+  std::string text = "{\n";
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (it != j.begin()) text += ",\n";
+    text += "  " + nlohmann::ordered_json(it.key()).dump() + ": " + OneLine(it.value());
+  }
+  WriteText(path, text + "\n}\n");
 }
 
 void PrintReport(const Scenario& sc, const RunResult& r, const RunStats& stats,

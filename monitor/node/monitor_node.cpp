@@ -4,11 +4,9 @@
 // longer come (its controller was lost; docs/multihost.md) is logged without it and counted.
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <thread>
 
-#include <nlohmann/json.hpp>
 
 #include "quadsmc/app/runner.hpp"
 #include "quadsmc/controller/variants.hpp"
@@ -27,27 +25,6 @@ std::string RangesText(const std::vector<quadsmc::monitor::StepRange>& ranges) {
     if (r.last != r.first) s += "-" + std::to_string(r.last);
   }
   return s;
-}
-
-/// summary.json of a distributed run: run_stats.rows_without_telemetry (and the steps).
-void AddRowsWithoutTelemetry(const std::string& path, const quadsmc::monitor::RowAssembler& rows) {
-  nlohmann::ordered_json j;
-  {
-    std::ifstream in(path);
-    j = nlohmann::ordered_json::parse(in, nullptr, false);
-  }
-  if (j.is_discarded()) throw std::runtime_error("cannot re-read " + path);
-  j["run_stats"]["rows_without_telemetry"] = rows.rows_without_telemetry();
-  if (rows.rows_without_telemetry() > 0) {
-    nlohmann::ordered_json steps = nlohmann::ordered_json::array();
-    for (const quadsmc::monitor::StepRange& r : rows.ranges_without_telemetry()) {
-      steps.push_back({r.first, r.last});
-    }
-    j["run_stats"]["steps_without_telemetry"] = steps;
-  }
-  std::ofstream out(path);
-  out << j.dump(2) << '\n';
-  if (!out) throw std::runtime_error("cannot write " + path);
 }
 
 }  // namespace
@@ -239,8 +216,11 @@ int main(int argc, char** argv) {
     } catch (const std::exception&) {
       stats.misses = -1;
     }
+    stats.rows_without_telemetry = rows.rows_without_telemetry();
+    for (const monitor::StepRange& r : rows.ranges_without_telemetry()) {
+      stats.steps_without_telemetry.emplace_back(r.first, r.last);
+    }
     app::WriteSummary(args.out + "/summary.json", sc, res, stats);
-    AddRowsWithoutTelemetry(args.out + "/summary.json", rows);
     const std::vector<std::string> figs = app::RenderFigures(args.out);
     app::PrintReport(sc, res, stats, args.out, figs);
     if (rows.rows_without_telemetry() > 0) {

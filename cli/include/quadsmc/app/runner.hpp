@@ -10,6 +10,8 @@
 /// reproduces this trace bit for bit.
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "quadsmc/app/scenario.hpp"
 #include "quadsmc/monitor/monitor.hpp"
@@ -35,11 +37,21 @@ struct RunStats {
   bool realtime{false};
   std::int64_t misses{-1};         // real-time: late inputs held from the last value (-1: n/a)
   double achieved_rate_hz{0};      // plant steps per wall second (0: n/a)
+  /// Distributed runs: rows the monitor logged without the applied variant's Telemetry, and
+  /// their steps as [first, last] ranges (-1: not recorded, as in-process).
+  std::int64_t rows_without_telemetry{-1};
+  std::vector<std::pair<Tick, Tick>> steps_without_telemetry;
 };
 
-/// Writes DIR/summary.json (metrics, verdict, config hash, version, run stats).
+/// Writes DIR/summary.json (metrics, verdict, config hash, version, run stats). Every
+/// summary.json of the project is written by this function or by WriteCutShortSummary.
 void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& r,
                   const RunStats& stats);
+
+/// Writes DIR/summary.json of a distributed run whose monitor never reached the last step:
+/// cut short for `reason` after `rows_logged` complete rows of telemetry.csv; the verdict fails.
+void WriteCutShortSummary(const std::string& path, const Scenario& sc, const std::string& reason,
+                          long long rows_logged);
 
 /// Prints the verdict, its failures and the output paths on stdout (sim, monitor, demo).
 void PrintReport(const Scenario& sc, const RunResult& r, const RunStats& stats,
