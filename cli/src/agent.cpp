@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "quadsmc/app/multihost.hpp"
+#include "quadsmc/app/subprocess.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/topic.hpp"
@@ -64,8 +65,7 @@ struct Proc {
   std::int64_t run_id;
   int proc;
   std::string name;
-  pid_t pid;
-  bool alive{true};
+  Subprocess child;
   Clock::time_point kill_at{Clock::time_point::max()};  // SIGKILL after a SIGTERM's grace
 };
 
@@ -128,7 +128,7 @@ int RunAgent(const AgentArgs& a) {
     r.pid = pid;
     r.wait_status = status;
     int running = 0;
-    for (const Proc& p : procs) running += p.alive ? 1 : 0;
+    for (const Proc& p : procs) running += p.child.alive() ? 1 : 0;
     r.running = running;
     dds::SetText(r.host, a.host);
     dds::SetText(r.config_hash, sc.config_hash);
@@ -142,8 +142,8 @@ int RunAgent(const AgentArgs& a) {
   auto stop_run = [&](std::int64_t run, const char* why) {
     int n = 0;
     for (Proc& p : procs) {
-      if (p.alive && p.run_id == run && p.kill_at == Clock::time_point::max()) {
-        ::kill(p.pid, SIGTERM);
+      if (p.child.alive() && p.run_id == run && p.kill_at == Clock::time_point::max()) {
+        p.child.Signal(SIGTERM);
         p.kill_at = Clock::now() + std::chrono::milliseconds(1500);
         ++n;
       }
@@ -184,8 +184,9 @@ int RunAgent(const AgentArgs& a) {
       return;
     }
     try {
-      const pid_t pid = SpawnChild(bin + "/" + exe, argv);
-      procs.push_back({r.run_id, r.proc, name, pid});
+      const Subprocess child = Subprocess::Start(bin + "/" + exe, argv);
+      const pid_t pid = child.pid();
+      procs.push_back({r.run_id, r.proc, name, child});
       std::fprintf(stderr, "agent: started %s pid %d (run %llx)\n", name.c_str(),
                    static_cast<int>(pid), static_cast<unsigned long long>(r.run_id));
       report(r.run_id, 1, r.proc, static_cast<int>(pid), 0, name);
@@ -214,19 +215,19 @@ int RunAgent(const AgentArgs& a) {
       }
     }
     for (Proc& p : procs) {
-      if (!p.alive) continue;
-      int status = 0;
-      if (::waitpid(p.pid, &status, WNOHANG) == p.pid) {
-        p.alive = false;
-        std::fprintf(stderr, "agent: %s (pid %d) %s\n", p.name.c_str(), static_cast<int>(p.pid),
-                     DescribeWaitStatus(status).c_str());
-        report(p.run_id, 2, p.proc, static_cast<int>(p.pid), status, DescribeWaitStatus(status));
+      if (!p.child.alive()) continue;
+      if (!p.child.Poll()) {
+        const int pid = static_cast<int>(p.child.pid());
+        std::fprintf(stderr, "agent: %s (pid %d) %s\n", p.name.c_str(), pid,
+                     p.child.Describe().c_str());
+        report(p.run_id, 2, p.proc, pid, p.child.status(), p.child.Describe());
       } else if (Clock::now() >= p.kill_at) {
-        ::kill(p.pid, SIGKILL);
+        p.child.Signal(SIGKILL);
         p.kill_at = Clock::now() + std::chrono::hours(1);
       }
     }
-    procs.erase(std::remove_if(procs.begin(), procs.end(), [](const Proc& p) { return !p.alive; }),
+    procs.erase(std::remove_if(procs.begin(), procs.end(),
+                               [](const Proc& p) { return !p.child.alive(); }),
                 procs.end());
     if (Since(last_beat) >= liveness::kHeartbeatS) {
       last_beat = Clock::now();
@@ -235,19 +236,9 @@ int RunAgent(const AgentArgs& a) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   std::fprintf(stderr, "agent: shutting down\n");
-  for (Proc& p : procs) ::kill(p.pid, SIGTERM);
-  const auto deadline = Clock::now() + std::chrono::milliseconds(1500);
-  for (Proc& p : procs) {
-    int status = 0;
-    bool reaped = false;
-    while (!(reaped = ::waitpid(p.pid, &status, WNOHANG) == p.pid) && Clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    if (!reaped) {
-      ::kill(p.pid, SIGKILL);
-      ::waitpid(p.pid, &status, 0);
-    }
-  }
+  std::vector<Subprocess*> children;
+  for (Proc& p : procs) children.push_back(&p.child);
+  StopAll(children, 1.5);
   return 0;
 }
 

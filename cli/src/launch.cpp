@@ -1,7 +1,6 @@
 #include "quadsmc/app/launch.hpp"
 
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +15,7 @@
 #include "quadsmc/app/lineup.hpp"
 #include "quadsmc/app/multihost.hpp"
 #include "quadsmc/app/runner.hpp"
+#include "quadsmc/app/subprocess.hpp"
 #include "quadsmc/node/node.hpp"
 
 namespace quadsmc::app {
@@ -24,79 +24,36 @@ namespace {
 struct Child {
   node::Role role;
   std::string name;
-  pid_t pid{-1};
-  bool alive{false};
+  Subprocess process;
   bool reported{false};  // a tolerated death (a controller with standbys left)
-  int status{0};
 };
 
-std::string Describe(int status) {
-  if (WIFEXITED(status)) return "exited with code " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) {
-    return std::string("was killed by signal ") + std::to_string(WTERMSIG(status)) + " (" +
-           strsignal(WTERMSIG(status)) + ")";
-  }
-  return "stopped";
+std::vector<Subprocess*> ProcessesOf(std::vector<Child>* kids) {
+  std::vector<Subprocess*> out;
+  for (Child& c : *kids) out.push_back(&c.process);
+  return out;
 }
 
-std::string SelfDir() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) throw std::runtime_error("cannot resolve /proc/self/exe");
-  std::string p(buf, static_cast<std::size_t>(n));
-  return p.substr(0, p.rfind('/'));
+bool AnyAlive(std::vector<Child>* kids) {
+  bool alive = false;
+  for (Child& c : *kids) alive = c.process.Poll() || alive;
+  return alive;
 }
 
-pid_t Spawn(const std::string& exe, const std::vector<std::string>& argv) {
-  const pid_t parent = ::getpid();
-  const pid_t pid = ::fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) {
-    // A child never outlives the launcher, even if the launcher is killed with SIGKILL.
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);
-    std::vector<char*> args;
-    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    ::execv(exe.c_str(), args.data());
-    std::fprintf(stderr, "launch: cannot exec %s: %s\n", exe.c_str(), std::strerror(errno));
-    ::_exit(127);
-  }
-  return pid;
-}
+}  // namespace
 
-void Reap(std::vector<Child>* kids) {
-  for (Child& c : *kids) {
-    if (!c.alive) continue;
-    const pid_t r = ::waitpid(c.pid, &c.status, WNOHANG);
-    if (r == c.pid) c.alive = false;
+void PrintProgress(const quadsmc_msg_Status* plant, Tick last, double wall_s) {
+  if (plant != nullptr && plant->state >= node::kRunning) {
+    std::fprintf(stderr, "launch: step %lld/%lld (%.0f%%), %.0f steps/s\n",
+                 static_cast<long long>(plant->tick), static_cast<long long>(last),
+                 100.0 * static_cast<double>(plant->tick) / static_cast<double>(last),
+                 plant->wall_rate_hz);
+  } else {
+    std::fprintf(stderr, "launch: waiting for discovery (%.0f s)\n", wall_s);
   }
 }
 
-bool AnyAlive(const std::vector<Child>& kids) {
-  for (const Child& c : kids) {
-    if (c.alive) return true;
-  }
-  return false;
-}
-
-/// SIGTERM, then SIGKILL for whatever is still running after `grace_s`; reaps everything.
-void StopAll(std::vector<Child>* kids, double grace_s) {
-  for (const Child& c : *kids) {
-    if (c.alive) ::kill(c.pid, SIGTERM);
-  }
-  const node::Stopwatch sw;
-  while (AnyAlive(*kids) && sw.seconds() < grace_s) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    Reap(kids);
-  }
-  for (const Child& c : *kids) {
-    if (c.alive) ::kill(c.pid, SIGKILL);
-  }
-  for (Child& c : *kids) {
-    if (c.alive && ::waitpid(c.pid, &c.status, 0) == c.pid) c.alive = false;
-  }
-}
+namespace {
 
 /// When the monitor dies, its summary is never written: record that the run was cut short and
 /// how far telemetry.csv got (it holds complete rows only: the monitor writes row by row).
@@ -122,7 +79,7 @@ int Launch(const LaunchArgs& a) {
   MakeDirs(a.out);
   std::remove((a.out + "/summary.json").c_str());  // a stale one must not pass for this run's
   const std::string tag = a.tag.empty() ? FreshTag() : a.tag;
-  const std::string bin = SelfDir();
+  const std::string bin = ExecutableDir();
   dds::InstallSignalHandlers();
 
   node::NodeArgs watch_args;
@@ -138,10 +95,8 @@ int Launch(const LaunchArgs& a) {
   roles.push_back({node::kDisturbance, ""});
   roles.push_back({node::kPlant, ""});
   for (const auto& [r, variant] : roles) {
-    Child c;
-    c.role = r;
     const std::string exe = std::string("quadsmc-") + node::RoleName(r);
-    c.name = variant.empty() ? exe : exe + "[" + variant + "]";
+    const std::string name = variant.empty() ? exe : exe + "[" + variant + "]";
     std::vector<std::string> argv = {exe, a.config, "--tag", tag};
     if (!variant.empty()) {
       argv.push_back("--variant");
@@ -155,11 +110,9 @@ int Launch(const LaunchArgs& a) {
       argv.push_back("--out");
       argv.push_back(a.out);
     }
-    c.pid = Spawn(bin + "/" + exe, argv);
-    c.alive = true;
-    std::fprintf(stderr, "launch: started %s pid %d (tag %s)\n", c.name.c_str(),
-                 static_cast<int>(c.pid), tag.c_str());
-    kids.push_back(c);
+    kids.push_back({r, name, Subprocess::Start(bin + "/" + exe, argv, "launch: ")});
+    std::fprintf(stderr, "launch: started %s pid %d (tag %s)\n", name.c_str(),
+                 static_cast<int>(kids.back().process.pid()), tag.c_str());
   }
 
   const Tick last = sc.last_tick();
@@ -169,36 +122,39 @@ int Launch(const LaunchArgs& a) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     if (dds::ShutdownRequested()) {
       std::fprintf(stderr, "launch: interrupted; stopping every role\n");
-      StopAll(&kids, 1.5);
+      StopAll(ProcessesOf(&kids), 1.5);
       return 130;
     }
-    Reap(&kids);
+    for (Child& c : kids) c.process.Poll();
     for (Child& c : kids) {
-      if (c.alive) continue;
+      if (c.process.alive()) continue;
+      const int status = c.process.status();
+      const int pid = static_cast<int>(c.process.pid());
       if (c.role == node::kMonitor) {
-        if (WIFEXITED(c.status) && WEXITSTATUS(c.status) <= 1) {
+        if (WIFEXITED(status) && WEXITSTATUS(status) <= 1) {
           // Done: the others finish on their own once the plant sees the monitor's status.
           const node::Stopwatch sw;
-          while (AnyAlive(kids) && sw.seconds() < 3.0) {
+          while (AnyAlive(&kids) && sw.seconds() < 3.0) {
             std::this_thread::sleep_for(std::chrono::milliseconds(10));
-            Reap(&kids);
           }
-          StopAll(&kids, 1.0);
+          StopAll(ProcessesOf(&kids), 1.0);
           if (a.progress) {
             std::fprintf(stderr, "launch: finished in %.2f s wall\n", wall.seconds());
           }
-          return WEXITSTATUS(c.status);
+          return WEXITSTATUS(status);
         }
       }
       // A clean exit (code 0) of another role follows the monitor's or the plant's "done".
-      if (WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) continue;
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;
       // A controller may die while another one runs: the plant fails over to a standby.
       if (c.role == node::kController && !c.reported) {
         int left = 0;
-        for (const Child& o : kids) left += (o.role == node::kController && o.alive) ? 1 : 0;
+        for (const Child& o : kids) {
+          left += (o.role == node::kController && o.process.alive()) ? 1 : 0;
+        }
         if (left > 0) {
           std::fprintf(stderr, "launch: %s (pid %d) %s; %d controller(s) left, the plant fails over\n",
-                       c.name.c_str(), static_cast<int>(c.pid), Describe(c.status).c_str(), left);
+                       c.name.c_str(), pid, c.process.Describe().c_str(), left);
           c.reported = true;
           continue;
         }
@@ -211,27 +167,18 @@ int Launch(const LaunchArgs& a) {
       if (plant != nullptr && plant->state == node::kFailed) {
         reason = "; plant: " + dds::GetText(plant->detail);
       }
-      std::fprintf(stderr, "launch: error: %s (pid %d) %s%s%s\n", c.name.c_str(),
-                   static_cast<int>(c.pid), Describe(c.status).c_str(), where.c_str(),
-                   reason.c_str());
-      StopAll(&kids, 1.5);
+      std::fprintf(stderr, "launch: error: %s (pid %d) %s%s%s\n", c.name.c_str(), pid,
+                   c.process.Describe().c_str(), where.c_str(), reason.c_str());
+      StopAll(ProcessesOf(&kids), 1.5);
       // The monitor writes summary.json only when it reaches the last step.
       if (!std::ifstream(a.out + "/summary.json").good() || c.role == node::kMonitor) {
-        WriteCutShortSummary(a.out, sc, c.name + " " + Describe(c.status) + where + reason);
+        WriteCutShortSummary(a.out, sc, c.name + " " + c.process.Describe() + where + reason);
       }
       return 3;
     }
     if (a.progress && progress.seconds() >= 1.0) {
       progress.Reset();
-      const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
-      if (p != nullptr && p->state >= node::kRunning) {
-        std::fprintf(stderr, "launch: step %lld/%lld (%.0f%%), %.0f steps/s\n",
-                     static_cast<long long>(p->tick), static_cast<long long>(last),
-                     100.0 * static_cast<double>(p->tick) / static_cast<double>(last),
-                     p->wall_rate_hz);
-      } else {
-        std::fprintf(stderr, "launch: waiting for discovery (%.0f s)\n", wall.seconds());
-      }
+      PrintProgress(bus.PeerOf(node::kPlant), last, wall.seconds());
     }
   }
 }

@@ -25,6 +25,7 @@
 
 #include "quadsmc/app/lineup.hpp"
 #include "quadsmc/app/runner.hpp"
+#include "quadsmc/app/subprocess.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/security.hpp"
@@ -133,40 +134,6 @@ std::string LocalHostName(const Scenario& sc) {
     if (local.count(h.address) != 0) return h.name;
   }
   return "";
-}
-
-pid_t SpawnChild(const std::string& exe, const std::vector<std::string>& argv) {
-  const pid_t parent = ::getpid();
-  const pid_t pid = ::fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) {
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);
-    std::vector<char*> args;
-    for (const std::string& s : argv) args.push_back(const_cast<char*>(s.c_str()));
-    args.push_back(nullptr);
-    ::execv(exe.c_str(), args.data());
-    std::fprintf(stderr, "cannot exec %s: %s\n", exe.c_str(), std::strerror(errno));
-    ::_exit(127);
-  }
-  return pid;
-}
-
-std::string DescribeWaitStatus(int status) {
-  if (WIFEXITED(status)) return "exited with code " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) {
-    return std::string("was killed by signal ") + std::to_string(WTERMSIG(status)) + " (" +
-           strsignal(WTERMSIG(status)) + ")";
-  }
-  return "stopped";
-}
-
-std::string ExecutableDir() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) throw std::runtime_error("cannot resolve /proc/self/exe");
-  std::string p(buf, static_cast<std::size_t>(n));
-  return p.substr(0, p.rfind('/'));
 }
 
 namespace {
@@ -593,15 +560,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     }
     if (a.progress && progress.seconds() >= 1.0) {
       progress.Reset();
-      const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
-      if (p != nullptr && p->state >= node::kRunning) {
-        std::fprintf(stderr, "launch: step %lld/%lld (%.0f%%), %.0f steps/s\n",
-                     static_cast<long long>(p->tick), static_cast<long long>(last),
-                     100.0 * static_cast<double>(p->tick) / static_cast<double>(last),
-                     p->wall_rate_hz);
-      } else {
-        std::fprintf(stderr, "launch: waiting for discovery (%.0f s)\n", run_wall.seconds());
-      }
+      PrintProgress(bus.PeerOf(node::kPlant), last, run_wall.seconds());
     }
   }
 }

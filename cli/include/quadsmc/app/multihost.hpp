@@ -1,13 +1,12 @@
 #pragma once
 /// Multi-host runs (docs/multihost.md): the Cyclone configuration generated for each host of the
 /// `hosts:` list, and `quadsmc launch` across hosts through one `quadsmc agent` per host.
-#include <sys/types.h>
-
 #include <string>
 #include <vector>
 
 #include "quadsmc/app/launch.hpp"
 #include "quadsmc/app/scenario.hpp"
+#include "quadsmc/dds/codec.hpp"
 
 namespace quadsmc::app {
 
@@ -39,11 +38,8 @@ int PrintDdsConfig(const LaunchArgs& args);
 /// Launch (a role that dies, or a host that is lost, is named with its host).
 int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& args);
 
-/// fork + execv with PR_SET_PDEATHSIG(SIGKILL): the child never outlives its parent.
-pid_t SpawnChild(const std::string& exe, const std::vector<std::string>& argv);
-/// "exited with code N" / "was killed by signal N (Name)".
-[[nodiscard]] std::string DescribeWaitStatus(int status);
-/// The directory of /proc/self/exe.
-[[nodiscard]] std::string ExecutableDir();
+/// The launchers' progress line on stderr: the plant's step and rate, or how long discovery has
+/// taken while the plant is not running yet (`plant` may be null).
+void PrintProgress(const quadsmc_msg_Status* plant, Tick last, double wall_s);
 
 }  // namespace quadsmc::app
