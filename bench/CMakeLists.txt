@@ -1,5 +1,5 @@
 add_executable(bench_closed_loop closed_loop_bench.cpp)
-target_link_libraries(bench_closed_loop PRIVATE quadsmc::app benchmark::benchmark quadsmc_warnings)
+target_link_libraries(bench_closed_loop PRIVATE quadsmc::sim benchmark::benchmark quadsmc_warnings)
 target_compile_definitions(bench_closed_loop PRIVATE QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(QUADSMC_WITH_DDS)
   add_subdirectory(dds)

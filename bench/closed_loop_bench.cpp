@@ -1,8 +1,8 @@
 // Speed of the in-process closed loop (issue 2 target: <= 1 us per simulated step, one core).
 #include <benchmark/benchmark.h>
 
-#include "quadsmc/app/runner.hpp"
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/sim/runner.hpp"
+#include "quadsmc/config/scenario.hpp"
 
 namespace {
 const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";

@@ -20,7 +20,7 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(WARNING "QUADSMC_FUZZ with clang: also set QUADSMC_SANITIZE=ON (ASan + UBSan)")
   endif()
   # Coverage feedback from the project code the targets reach (loader, validation, codecs).
-  foreach(lib quadsmc_app quadsmc_dds quadsmc_idl quadsmc_plant quadsmc_guidance
+  foreach(lib quadsmc_config quadsmc_sim quadsmc_dds quadsmc_idl quadsmc_plant quadsmc_guidance
               quadsmc_disturbance quadsmc_controller quadsmc_monitor)
     if(TARGET ${lib})
       target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
@@ -30,7 +30,7 @@ endif()
 
 enable_testing()  # for a fuzz-only build (QUADSMC_BUILD_TESTS=OFF): ctest --test-dir B/fuzz
 set(QUADSMC_FUZZ_TARGETS scenario codec cdr)
-set(fuzz_libs_scenario quadsmc::app)
+set(fuzz_libs_scenario quadsmc::config)
 set(fuzz_libs_codec quadsmc::dds)
 set(fuzz_libs_cdr quadsmc::dds)
 

@@ -29,7 +29,7 @@
 #include <string>
 #include <vector>
 
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 #include "quadsmc/config.hpp"
 
 namespace {

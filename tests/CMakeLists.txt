@@ -1,7 +1,7 @@
 # unit/ (label unit), integration/ (label integration, in-process), dds/ (label dds, processes).
 function(quadsmc_test name label)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE quadsmc::app GTest::gtest_main GTest::gmock quadsmc_warnings)
+  target_link_libraries(${name} PRIVATE quadsmc::sim GTest::gtest_main GTest::gmock quadsmc_warnings)
   target_compile_definitions(${name} PRIVATE
     QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 30)

@@ -12,7 +12,7 @@
 #include <stdexcept>
 
 #include "health_model.hpp"
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 #include "quadsmc/config.hpp"
 #include "quadsmc/dds/security.hpp"
 

@@ -12,9 +12,9 @@
 #include <random>
 #include <thread>
 
-#include "quadsmc/app/lineup.hpp"
+#include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/app/multihost.hpp"
-#include "quadsmc/app/runner.hpp"
+#include "quadsmc/sim/runner.hpp"
 #include "quadsmc/app/subprocess.hpp"
 #include "quadsmc/node/node.hpp"
 

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <iostream>
 
-#include "quadsmc/app/runner.hpp"
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/sim/runner.hpp"
+#include "quadsmc/config/scenario.hpp"
 #ifdef QUADSMC_HAVE_DDS
 #include "quadsmc/app/health.hpp"
 #include "quadsmc/app/agent.hpp"

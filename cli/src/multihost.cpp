@@ -23,8 +23,8 @@
 #include <set>
 #include <thread>
 
-#include "quadsmc/app/lineup.hpp"
-#include "quadsmc/app/runner.hpp"
+#include "quadsmc/sim/lineup.hpp"
+#include "quadsmc/sim/runner.hpp"
 #include "quadsmc/app/subprocess.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/codec.hpp"

@@ -2,7 +2,7 @@
 add_library(quadsmc_node STATIC src/node.cpp)
 add_library(quadsmc::node ALIAS quadsmc_node)
 target_include_directories(quadsmc_node PUBLIC include)
-target_link_libraries(quadsmc_node PUBLIC quadsmc::app quadsmc::dds PRIVATE quadsmc_warnings CLI11::CLI11)
+target_link_libraries(quadsmc_node PUBLIC quadsmc::sim quadsmc::dds PRIVATE quadsmc_warnings CLI11::CLI11)
 target_compile_definitions(quadsmc_node PRIVATE QUADSMC_VERSION="${PROJECT_VERSION}")
 
 # One executable per role; the sources live with their component (<component>/node/).

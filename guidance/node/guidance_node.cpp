@@ -2,7 +2,7 @@
 // The reference is a pure function of the tick, so it never sits on the lockstep critical path.
 #include <thread>
 
-#include "quadsmc/app/lineup.hpp"
+#include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/node/feeder.hpp"
 

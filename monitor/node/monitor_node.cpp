@@ -8,7 +8,7 @@
 #include <thread>
 
 
-#include "quadsmc/app/runner.hpp"
+#include "quadsmc/sim/runner.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/monitor/assembler.hpp"
 #include "quadsmc/monitor/monitor.hpp"

@@ -8,7 +8,7 @@
 #include <map>
 #include <thread>
 
-#include "quadsmc/app/lineup.hpp"
+#include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/validate.hpp"
 #include "quadsmc/liveness.hpp"

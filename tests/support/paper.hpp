@@ -3,8 +3,8 @@
 #include <string>
 #include <vector>
 
-#include "quadsmc/app/runner.hpp"
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/sim/runner.hpp"
+#include "quadsmc/config/scenario.hpp"
 
 namespace quadsmc::testing {
 

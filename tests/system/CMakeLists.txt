@@ -14,7 +14,7 @@ add_executable(health_tests health_test.cpp
   ${PROJECT_SOURCE_DIR}/cli/src/health_assess.cpp
   ${PROJECT_SOURCE_DIR}/cli/src/health_fields.cpp)
 target_include_directories(health_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli/src)
-target_link_libraries(health_tests PRIVATE quadsmc::app quadsmc::dds nlohmann_json::nlohmann_json
+target_link_libraries(health_tests PRIVATE quadsmc::config quadsmc::dds nlohmann_json::nlohmann_json
                       GTest::gtest_main quadsmc_warnings)
 target_compile_definitions(health_tests PRIVATE
   QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")

@@ -1,5 +1,5 @@
 // Strict config loading: every problem named with file:line:col and key path, all at once.
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 
 #include <gtest/gtest.h>
 

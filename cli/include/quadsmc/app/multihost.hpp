@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "quadsmc/app/launch.hpp"
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 #include "quadsmc/dds/codec.hpp"
 
 namespace quadsmc::app {

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 #include "quadsmc/dds/builtin.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"

@@ -1,4 +1,4 @@
-#include "quadsmc/app/runner.hpp"
+#include "quadsmc/sim/runner.hpp"
 
 #include <chrono>
 #include <optional>

@@ -1,4 +1,4 @@
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 
 #include <yaml-cpp/yaml.h>
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 #include "quadsmc/plant/arbiter.hpp"
 
 namespace quadsmc::app {

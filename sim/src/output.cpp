@@ -11,7 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "quadsmc/app/runner.hpp"
+#include "quadsmc/sim/runner.hpp"
 #include "quadsmc/controller/variants.hpp"
 
 #ifndef QUADSMC_VERSION

@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "quadsmc/app/scenario.hpp"
+#include "quadsmc/config/scenario.hpp"
 #include "quadsmc/monitor/monitor.hpp"
 
 namespace quadsmc::app {

@@ -1,4 +1,4 @@
-#include "quadsmc/app/lineup.hpp"
+#include "quadsmc/sim/lineup.hpp"
 
 namespace quadsmc::app {
 
