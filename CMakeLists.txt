@@ -41,7 +41,7 @@ add_subdirectory(cli)
 if(QUADSMC_WITH_DDS)
   find_package(CycloneDDS REQUIRED)
   add_subdirectory(idl)          # wire types + the RAII wrapper (common/dds)
-  add_subdirectory(common/node)  # node scaffolding + the quadsmc-<role> executables
+  add_subdirectory(runtime)      # what the quadsmc-<role> executables and the DDS tools share
 endif()
 
 if(QUADSMC_BUILD_TESTS)

@@ -6,7 +6,7 @@ if(QUADSMC_WITH_DDS)
   target_sources(quadsmc_cli PRIVATE src/launch.cpp src/swap.cpp src/multihost.cpp src/agent.cpp
                  src/subprocess.cpp)
   target_compile_definitions(quadsmc_cli PRIVATE QUADSMC_HAVE_DDS=1)
-  target_link_libraries(quadsmc_cli PRIVATE quadsmc::node)
+  target_link_libraries(quadsmc_cli PRIVATE quadsmc::runtime)
   # quadsmc list/status/top/echo/hz/doctor (cli/src/health*.cpp)
   target_sources(quadsmc_cli PRIVATE src/health.cpp src/health_observer.cpp src/health_assess.cpp
                  src/health_fields.cpp src/health_echo_hz.cpp src/health_top.cpp)

@@ -23,7 +23,7 @@
 #include "quadsmc/dds/topic.hpp"
 #include "quadsmc/dds/waitset.hpp"
 #include "quadsmc/liveness.hpp"
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 
 namespace quadsmc::app {
 namespace {

@@ -16,7 +16,7 @@
 #include "quadsmc/app/multihost.hpp"
 #include "quadsmc/sim/runner.hpp"
 #include "quadsmc/app/subprocess.hpp"
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 
 namespace quadsmc::app {
 namespace {

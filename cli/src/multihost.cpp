@@ -30,7 +30,7 @@
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/security.hpp"
 #include "quadsmc/liveness.hpp"
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 
 namespace quadsmc::app {
 

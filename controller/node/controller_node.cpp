@@ -10,7 +10,7 @@
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/liveness.hpp"
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 
 int main(int argc, char** argv) {
   using namespace quadsmc;

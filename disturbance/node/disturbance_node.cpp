@@ -1,7 +1,7 @@
 // quadsmc-disturbance: publishes Disturbance(k) (values at t_k, t_k + h/2, t_k + h) up to
 // dds.window steps ahead of the plant; seeded and deterministic like the in-process run.
 #include "quadsmc/disturbance/disturbance.hpp"
-#include "quadsmc/node/feeder.hpp"
+#include "quadsmc/runtime/feeder.hpp"
 
 int main(int argc, char** argv) {
   using namespace quadsmc;

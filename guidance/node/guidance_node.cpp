@@ -4,7 +4,7 @@
 
 #include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/guidance/guidance.hpp"
-#include "quadsmc/node/feeder.hpp"
+#include "quadsmc/runtime/feeder.hpp"
 
 int main(int argc, char** argv) {
   using namespace quadsmc;

@@ -13,7 +13,7 @@
 #include "quadsmc/monitor/assembler.hpp"
 #include "quadsmc/monitor/monitor.hpp"
 #include "quadsmc/liveness.hpp"
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 
 namespace {
 

@@ -12,7 +12,7 @@
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/validate.hpp"
 #include "quadsmc/liveness.hpp"
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 #include "quadsmc/plant/arbiter.hpp"
 #include "quadsmc/plant/plant.hpp"
 

@@ -5,7 +5,7 @@
 #include <functional>
 #include <thread>
 
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 #include "quadsmc/liveness.hpp"
 
 namespace quadsmc::node {

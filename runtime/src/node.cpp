@@ -1,4 +1,4 @@
-#include "quadsmc/node/node.hpp"
+#include "quadsmc/runtime/node.hpp"
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/security.hpp"
