@@ -42,6 +42,7 @@ if(QUADSMC_WITH_DDS)
   find_package(CycloneDDS REQUIRED)
   add_subdirectory(idl)          # wire types + the RAII wrapper (common/dds)
   add_subdirectory(runtime)      # what the quadsmc-<role> executables and the DDS tools share
+  add_subdirectory(tools)        # security, health, launch/agent/swap
 endif()
 
 if(QUADSMC_BUILD_TESTS)

@@ -1,22 +1,9 @@
+# The one user command: main() and the registration of its verbs. Linked by nothing.
 add_executable(quadsmc_cli src/main.cpp)
 set_target_properties(quadsmc_cli PROPERTIES OUTPUT_NAME quadsmc RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-target_include_directories(quadsmc_cli PRIVATE include)
 target_link_libraries(quadsmc_cli PRIVATE quadsmc::sim quadsmc_warnings CLI11::CLI11)
 if(QUADSMC_WITH_DDS)
-  target_sources(quadsmc_cli PRIVATE src/launch.cpp src/swap.cpp src/multihost.cpp src/agent.cpp
-                 src/subprocess.cpp)
+  target_sources(quadsmc_cli PRIVATE src/health_verbs.cpp src/security_command.cpp)
   target_compile_definitions(quadsmc_cli PRIVATE QUADSMC_HAVE_DDS=1)
-  target_link_libraries(quadsmc_cli PRIVATE quadsmc::runtime)
-  # quadsmc list/status/top/echo/hz/doctor (cli/src/health*.cpp)
-  target_sources(quadsmc_cli PRIVATE src/health.cpp src/health_observer.cpp src/health_assess.cpp
-                 src/health_fields.cpp src/health_echo_hz.cpp src/health_top.cpp)
-  target_link_libraries(quadsmc_cli PRIVATE nlohmann_json::nlohmann_json)
-endif()
-if(QUADSMC_WITH_DDS)
-  # quadsmc security init (cli/src/security.cpp); a library so tests/security can call it too.
-  add_library(quadsmc_security STATIC src/security.cpp)
-  add_library(quadsmc::security ALIAS quadsmc_security)
-  target_include_directories(quadsmc_security PUBLIC include)
-  target_link_libraries(quadsmc_security PUBLIC quadsmc::dds CLI11::CLI11 PRIVATE quadsmc_warnings)
-  target_link_libraries(quadsmc_cli PRIVATE quadsmc::security)
+  target_link_libraries(quadsmc_cli PRIVATE quadsmc::launch quadsmc::health quadsmc::security)
 endif()

@@ -1,13 +1,15 @@
 # unit/ (label unit), integration/ (label integration, in-process), dds/ (label dds, processes).
+# quadsmc_test(NAME LABEL LIBS lib... SOURCES file...): each suite links only what it tests.
 function(quadsmc_test name label)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE quadsmc::sim GTest::gtest_main GTest::gmock quadsmc_warnings)
+  cmake_parse_arguments(T "" "" "LIBS;SOURCES" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main GTest::gmock quadsmc_warnings)
   target_compile_definitions(${name} PRIVATE
     QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 30)
 endfunction()
 
-quadsmc_test(unit_tests unit
+quadsmc_test(unit_tests unit LIBS quadsmc::config SOURCES
   unit/controller/ssosm_test.cpp
   unit/controller/amsmc_test.cpp
   unit/controller/variants_test.cpp
@@ -17,7 +19,7 @@ quadsmc_test(unit_tests unit
   unit/monitor/monitor_test.cpp
   unit/config/scenario_test.cpp)
 
-quadsmc_test(integration_tests integration
+quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
   integration/paper_scenario_test.cpp
   integration/variants_test.cpp
   integration/robustness_test.cpp

@@ -11,12 +11,12 @@
 #include "quadsmc/sim/runner.hpp"
 #include "quadsmc/config/scenario.hpp"
 #ifdef QUADSMC_HAVE_DDS
-#include "quadsmc/app/health.hpp"
-#include "quadsmc/app/agent.hpp"
-#include "quadsmc/app/launch.hpp"
-#include "quadsmc/app/multihost.hpp"
-#include "quadsmc/app/security.hpp"
-#include "quadsmc/app/swap.hpp"
+#include "health_verbs.hpp"
+#include "quadsmc/launch/agent.hpp"
+#include "quadsmc/launch/launch.hpp"
+#include "quadsmc/launch/multihost.hpp"
+#include "security_command.hpp"
+#include "quadsmc/launch/swap.hpp"
 #endif
 
 namespace {
@@ -120,7 +120,7 @@ int main(int argc, char** argv) {
   swap_cmd->add_option("--domain", swap.domain, "DDS domain id");
   swap_cmd->add_option("--vehicle", swap.vehicle, "vehicle id");
   swap_cmd->footer("Exit codes: 0 done, 1 refused (reason printed), 2 bad arguments, 3 no answer.");
-  quadsmc::app::SecurityCommand security;  // security init DIR (cli/src/security.cpp)
+  quadsmc::app::SecurityCommand security;  // security init DIR (security_command.cpp)
   quadsmc::app::AddSecurityCommand(&app, &security);
   // Listed here for --help only: main() hands these verbs to HealthMain before parsing.
   const char* health_group = "Health monitoring (any host of the domain; `quadsmc VERB --help`)";

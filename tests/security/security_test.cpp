@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "../dds/test_support.hpp"
-#include "quadsmc/app/security.hpp"
+#include "quadsmc/security/security.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/security.hpp"
 #include "quadsmc/dds/wrapper.hpp"

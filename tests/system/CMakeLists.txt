@@ -8,14 +8,10 @@ gtest_discover_tests(system_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEO
                      DISCOVERY_TIMEOUT 30)
 
 # Health tools (label system): quadsmc list/status/top/echo/hz/doctor against real processes,
-# plus their pure parts (QoS rules, field tables, assessment), compiled from cli/src here.
-add_executable(health_tests health_test.cpp
-  ${PROJECT_SOURCE_DIR}/cli/src/health_observer.cpp
-  ${PROJECT_SOURCE_DIR}/cli/src/health_assess.cpp
-  ${PROJECT_SOURCE_DIR}/cli/src/health_fields.cpp)
-target_include_directories(health_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli/src)
-target_link_libraries(health_tests PRIVATE quadsmc::config quadsmc::dds nlohmann_json::nlohmann_json
-                      GTest::gtest_main quadsmc_warnings)
+# plus their pure parts (QoS rules, field tables, assessment) from the health library.
+add_executable(health_tests health_test.cpp)
+target_link_libraries(health_tests PRIVATE quadsmc::health quadsmc::config
+                      nlohmann_json::nlohmann_json GTest::gtest_main quadsmc_warnings)
 target_compile_definitions(health_tests PRIVATE
   QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 gtest_discover_tests(health_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 120

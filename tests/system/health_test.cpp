@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "health_model.hpp"
+#include "quadsmc/health/health_model.hpp"
 #include "quadsmc/dds/builtin.hpp"
 
 namespace {

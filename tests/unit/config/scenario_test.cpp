@@ -7,7 +7,7 @@
 #include <regex>
 #include <sstream>
 
-#include "../../support/paper.hpp"
+#include "../../support/paper_config.hpp"
 
 namespace quadsmc::app {
 namespace {

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "../../support/paper.hpp"
+#include "../../support/paper_config.hpp"
 #include "quadsmc/controller/chained.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/plant/plant.hpp"

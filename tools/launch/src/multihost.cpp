@@ -1,6 +1,6 @@
 // quadsmc launch across hosts (docs/multihost.md): generated Cyclone configuration per host and
 // the launcher side of the agent protocol (AgentRequest / AgentReport, idl/quadsmc/msg.idl).
-#include "quadsmc/app/multihost.hpp"
+#include "quadsmc/launch/multihost.hpp"
 
 #include <arpa/inet.h>
 #include <ifaddrs.h>
@@ -25,7 +25,7 @@
 
 #include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/sim/runner.hpp"
-#include "quadsmc/app/subprocess.hpp"
+#include "quadsmc/launch/subprocess.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/security.hpp"

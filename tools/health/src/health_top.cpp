@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "health_model.hpp"
+#include "quadsmc/health/health_model.hpp"
 
 namespace quadsmc::app::health {
 namespace {

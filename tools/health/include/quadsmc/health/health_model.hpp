@@ -1,5 +1,5 @@
 #pragma once
-// Internal to the health verbs (cli/src/health*.cpp): the DDS observer (built-in topics, the
+// The health library (tools/health): the DDS observer (built-in topics, the
 // Status heartbeats, light data taps), the snapshot it produces, the assessment of a snapshot
 // into levels and reasons, and the field tables used by echo.
 #include <chrono>
@@ -13,6 +13,7 @@
 #include <tuple>
 #include <vector>
 
+#include "quadsmc/health/health.hpp"
 #include "quadsmc/dds/builtin.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
@@ -359,6 +360,8 @@ std::string Num17(double v);
 
 // ------------------------------------------------------------------------------ verbs
 
+/// Wall seconds since the first call (a verb calls it first thing: "answered in").
+double SinceStart();
 int ListMain(const CommonArgs& a);
 int StatusMain(const CommonArgs& a, double window_s);
 int DoctorMain(const CommonArgs& a, double window_s);

@@ -1,4 +1,4 @@
-#include "quadsmc/app/swap.hpp"
+#include "quadsmc/launch/swap.hpp"
 
 #include <unistd.h>
 

@@ -13,7 +13,7 @@
 #include <set>
 #include <sstream>
 
-#include "health_model.hpp"
+#include "quadsmc/health/health_model.hpp"
 #include "quadsmc/config.hpp"
 
 namespace quadsmc::app::health {

@@ -1,4 +1,4 @@
-#include "quadsmc/app/launch.hpp"
+#include "quadsmc/launch/launch.hpp"
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -13,9 +13,9 @@
 #include <thread>
 
 #include "quadsmc/sim/lineup.hpp"
-#include "quadsmc/app/multihost.hpp"
+#include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/sim/runner.hpp"
-#include "quadsmc/app/subprocess.hpp"
+#include "quadsmc/launch/subprocess.hpp"
 #include "quadsmc/runtime/node.hpp"
 
 namespace quadsmc::app {

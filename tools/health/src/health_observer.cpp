@@ -11,7 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "health_model.hpp"
+#include "quadsmc/health/health_model.hpp"
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/config.hpp"
 #include "quadsmc/dds/security.hpp"

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "quadsmc/app/launch.hpp"
+#include "quadsmc/launch/launch.hpp"
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/dds/codec.hpp"
 

@@ -1,6 +1,6 @@
 // quadsmc agent: starts and stops this host's quadsmc processes for multi-host launchers
 // (docs/multihost.md; protocol: AgentRequest / AgentReport in idl/quadsmc/msg.idl).
-#include "quadsmc/app/agent.hpp"
+#include "quadsmc/launch/agent.hpp"
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -16,8 +16,8 @@
 #include <thread>
 #include <vector>
 
-#include "quadsmc/app/multihost.hpp"
-#include "quadsmc/app/subprocess.hpp"
+#include "quadsmc/launch/multihost.hpp"
+#include "quadsmc/launch/subprocess.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/topic.hpp"

@@ -1,4 +1,4 @@
-#include "quadsmc/app/subprocess.hpp"
+#include "quadsmc/launch/subprocess.hpp"
 
 #include <signal.h>
 #include <sys/prctl.h>

@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <cstring>
 
-#include "health_model.hpp"
+#include "quadsmc/health/health_model.hpp"
 
 namespace quadsmc::app::health {
 

@@ -15,10 +15,4 @@ inline constexpr int kNothing = 5;   // no quadsmc process (list/status/doctor) 
                                      // (echo/hz) within --timeout
 }  // namespace health_exit
 
-/// True when `verb` is one of list, status, top, echo, hz, doctor.
-bool IsHealthVerb(const char* verb);
-
-/// Runs a health verb; argv[0] is the verb ("status", ...), the rest its arguments.
-int HealthMain(int argc, char** argv);
-
 }  // namespace quadsmc::app

@@ -14,7 +14,6 @@
 ///     `openssl smime -verify` / `openssl verify` before DIR appears.
 /// DIR is built in a staging directory next to it and renamed into place at the end, so a failed
 /// init leaves nothing behind.
-#include <CLI/CLI.hpp>
 #include <ostream>
 #include <stdexcept>
 #include <string>
@@ -61,17 +60,5 @@ class SecurityError : public std::runtime_error {
 /// Creates DIR as described above; progress lines ("security: ...") go to *progress when not
 /// null. Throws SecurityError.
 void InitSecurity(const SecurityInitOptions& options, std::ostream* progress);
-
-/// The `security` verb for main.cpp: `security init DIR [--force] [--years N] [--openssl P]`.
-struct SecurityCommand {
-  CLI::App* command{nullptr};
-  CLI::App* init{nullptr};
-  SecurityInitOptions options;
-};
-/// Registers `security` (and `security init`) on `app`; `cmd` must outlive parsing.
-void AddSecurityCommand(CLI::App* app, SecurityCommand* cmd);
-/// Runs the parsed verb; returns the exit code (0 ok, 2 bad input, 3 runtime failure) and prints
-/// errors as "quadsmc security init: error: ..." on stderr.
-int RunSecurity(const SecurityCommand& cmd);
 
 }  // namespace quadsmc::app

@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "health_model.hpp"
+#include "quadsmc/health/health_model.hpp"
 
 namespace quadsmc::app::health {
 

@@ -1,0 +1,12 @@
+# Process supervision: `quadsmc launch` (one process per role, on this host or across hosts
+# through agents), `quadsmc agent`, `quadsmc swap`, and the one subprocess type they use.
+add_library(quadsmc_launch STATIC
+  src/launch.cpp
+  src/multihost.cpp
+  src/agent.cpp
+  src/subprocess.cpp
+  src/swap.cpp)
+add_library(quadsmc::launch ALIAS quadsmc_launch)
+target_include_directories(quadsmc_launch PUBLIC include)
+target_link_libraries(quadsmc_launch PUBLIC quadsmc::config quadsmc::dds
+                      PRIVATE quadsmc::runtime quadsmc::sim quadsmc_warnings)
