@@ -36,3 +36,8 @@ endif()
 add_test(NAME Lint.NoWallClockUpperBoundsInTests
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/wallclock_bounds.sh ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(Lint.NoWallClockUpperBoundsInTests PROPERTIES LABELS unit TIMEOUT 60)
+
+# The layer diagram of docs/architecture.md: no include from a lower layer to a higher one.
+add_test(NAME Lint.LayersIncludeOnlyDownwards
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/lint/layers.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(Lint.LayersIncludeOnlyDownwards PROPERTIES LABELS unit TIMEOUT 60)
