@@ -19,6 +19,9 @@ quadsmc_test(unit_tests unit LIBS quadsmc::config SOURCES
   unit/monitor/monitor_test.cpp
   unit/config/scenario_test.cpp)
 
+# Its own executable: it replaces the global operator new to count allocations.
+quadsmc_test(allocation_tests unit LIBS quadsmc::config SOURCES unit/alloc/step_allocation_test.cpp)
+
 quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
   integration/paper_scenario_test.cpp
   integration/variants_test.cpp
