@@ -96,8 +96,7 @@ int main(int argc, char** argv) {
           applied.tau3 = m.applied_tau3;
           applied.tau4 = m.applied_tau4;
           aligned_state = free_state;
-          law.AlignTo(in, applied, sc.dt(), &aligned_state);
-          out = law.Step(in, sc.dt(), &aligned_state);
+          out = law.StepTakingOver(in, applied, sc.dt(), &aligned_state);
           (void)law.Step(in, sc.dt(), &free_state);
           published_aligned = true;
         } else {

@@ -309,6 +309,12 @@ int VariantBank::IndexOf(VariantKind kind) const {
   return -1;
 }
 
+AmsmcOutput VariantController::StepTakingOver(const AmsmcInput& at_k, const Command& applied_prev,
+                                              double dt, VariantState* state) const {
+  AlignTo(at_k, applied_prev, dt, state);
+  return Step(at_k, dt, state);
+}
+
 BankState VariantBank::MakeInitialState(const AmsmcInput& first) const {
   BankState st;
   st.members.reserve(members_.size());
@@ -328,8 +334,11 @@ AmsmcOutput VariantBank::Step(const AmsmcInput& in, double dt,
   for (std::size_t i = 0; i < members_.size(); ++i) {
     VariantState* ms = &st->members[i];
     if (static_cast<int>(i) == next) {
-      if (swap && bumpless_ && st->has_applied) members_[i].AlignTo(in, st->applied, dt, ms);
-      result = members_[i].Step(in, dt, ms);
+      if (swap && bumpless_ && st->has_applied) {
+        result = members_[i].StepTakingOver(in, st->applied, dt, ms);
+      } else {
+        result = members_[i].Step(in, dt, ms);
+      }
     } else {
       (void)members_[i].Step(in, dt, ms);  // hot standby: tracks the plant, output discarded
     }

@@ -196,6 +196,12 @@ class VariantController {
   /// to applied_prev's (up to rounding), and the transfer offsets then decay.
   void AlignTo(const AmsmcInput& at_k, const Command& applied_prev, double dt,
                VariantState* state) const;
+  /// The take-over step: AlignTo(at_k, applied_prev) then Step(at_k), on `state`. The one way a
+  /// variant enters at a swap or failover, used by VariantBank (in-process) and by the
+  /// controller node (on a copy of its own trajectory, every step it is a standby), so that both
+  /// paths compute the same command.
+  [[nodiscard]] AmsmcOutput StepTakingOver(const AmsmcInput& at_k, const Command& applied_prev,
+                                           double dt, VariantState* state) const;
 
  private:
   AmsmcOutput StepBaseline(const AmsmcInput& in, double dt, VariantState* state) const;
