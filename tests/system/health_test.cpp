@@ -713,7 +713,7 @@ TEST(HealthFields, TablesCoverEveryByteOfTheWireStructs) {
     for (std::size_t i = 0; i < size; ++i) {
       EXPECT_LE(covered[i], 1) << TopicName(id) << " byte " << i;
       run = covered[i] == 0 ? run + 1 : 0;
-      EXPECT_LT(run, 8u) << TopicName(id) << ": a member is missing from cli/src/health_fields.cpp near byte " << i;
+      EXPECT_LT(run, 8u) << TopicName(id) << ": a member is missing from tools/health/src/health_fields.cpp near byte " << i;
     }
   }
   quadsmc_msg_PlantState s{};
