@@ -35,11 +35,14 @@ add_subdirectory(guidance)
 add_subdirectory(disturbance)
 add_subdirectory(controller)
 add_subdirectory(monitor)
+add_subdirectory(config)
+add_subdirectory(sim)
 add_subdirectory(cli)
 if(QUADSMC_WITH_DDS)
   find_package(CycloneDDS REQUIRED)
   add_subdirectory(idl)          # wire types + the RAII wrapper (common/dds)
-  add_subdirectory(common/node)  # node scaffolding + the quadsmc-<role> executables
+  add_subdirectory(runtime)      # what the quadsmc-<role> executables and the DDS tools share
+  add_subdirectory(tools)        # security, health, launch/agent/swap
 endif()
 
 if(QUADSMC_BUILD_TESTS)

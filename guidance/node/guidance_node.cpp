@@ -5,9 +5,9 @@
 // runner computes it from the state of the same step, so the lockstep trace stays identical.
 #include <thread>
 
-#include "quadsmc/app/lineup.hpp"
+#include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/guidance/guidance.hpp"
-#include "quadsmc/node/feeder.hpp"
+#include "quadsmc/runtime/feeder.hpp"
 
 namespace {
 using namespace quadsmc;

@@ -1,0 +1,155 @@
+#pragma once
+/// What every quadsmc-<role> executable shares: argument parsing, the scenario, the DDS bus
+/// (participant, topics, QoS), the Status heartbeat and the peers' statuses. Nodes are adapters:
+/// parse args -> LoadScenario -> library object -> waitset loop -> decode -> Step -> encode -> write.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "quadsmc/config/scenario.hpp"
+#include "quadsmc/dds/builtin.hpp"
+#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/dds/wrapper.hpp"
+
+namespace quadsmc::node {
+
+enum Role : std::int32_t {
+  kPlant = 0,
+  kGuidance = 1,
+  kDisturbance = 2,
+  kController = 3,
+  kMonitor = 4,
+  kTool = 5,
+};
+const char* RoleName(std::int32_t role);
+
+/// The plant publishes its Status at least every this many steps (feeders' flow control).
+inline constexpr Tick kProgressEvery = 128;
+
+enum RunState : std::int32_t { kStarting = 0, kReady = 1, kRunning = 2, kDone = 3, kFailed = 4 };
+const char* StateName(std::int32_t state);
+
+struct NodeArgs {
+  std::string config;
+  std::vector<std::string> sets;
+  std::string tag;   // discovery tag; empty: use CYCLONEDDS_URI / Cyclone defaults
+  std::string out;   // monitor: output directory
+  std::int32_t variant{0};
+};
+
+/// Wall-clock helper for timeouts in node loops (never used inside component libraries).
+class Stopwatch {
+ public:
+  Stopwatch() : t0_(std::chrono::steady_clock::now()) {}
+  [[nodiscard]] double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+  void Reset() { t0_ = std::chrono::steady_clock::now(); }
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+};
+
+/// One Status sample's content beyond what the Bus knows itself (role, pid, variant, uptime, DDS
+/// statuses, config hash, host, version). State, step and reason go in the constructor; the rest
+/// are named fields, set where they matter.
+struct StatusReport {
+  StatusReport(RunState state_in, Tick tick_in, std::string detail_in = {})
+      : state(state_in), tick(tick_in), detail(std::move(detail_in)) {}
+  RunState state;
+  Tick tick;                       // last step done (-1: none yet)
+  std::string detail;              // why it waits, why it failed; "" when nothing to say
+  Tick waiting_tick{-1};           // the step it waits for (-1: not waiting)
+  std::int32_t waiting_role{-1};   // the role it waits for (-1: none)
+  double waiting_s{0};             // how long it has waited [s]
+  std::int32_t verdict{-1};        // monitor: 1 pass, 0 fail, -1 not judged
+  std::int64_t misses{0};          // plant: steps without a fresh input
+  double rate_hz{0};               // plant: achieved steps per wall second
+};
+
+/// The DDS side of a node: participant on an isolated loopback domain (when a tag is given),
+/// one Topic per wire type, the Status writer/reader.
+class Bus {
+ public:
+  Bus(const app::Scenario& sc, const NodeArgs& args, Role role);
+  /// Reliable, KEEP_ALL: the lockstep streams lose nothing (flow control instead).
+  static dds::Qos DataQos();
+  /// Reliable, transient-local, latest per process: the heartbeat.
+  static dds::Qos StatusQos();
+
+  /// Publishes this process's status (state, step, what it waits for, a reason).
+  void PublishStatus(const StatusReport& report);
+  /// Takes new Status samples into the cache; returns the cache keyed by (role, pid).
+  const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
+  /// Controllers: whether this process's commands are the applied ones (shown in Status).
+  void set_active(bool active) { active_ = active; }
+  /// Invalid samples this process rejected so far (shown in Status).
+  void set_rejected(std::int64_t n) { rejected_ = n; }
+  /// Endpoints whose DDS statuses (incompatible QoS, lost samples, missed deadlines) are summed
+  /// into every Status this process publishes. They must outlive the Bus's last PublishStatus.
+  void Watch(const dds::ReaderBase& reader) { watched_readers_.push_back(&reader); }
+  void Watch(const dds::WriterBase& writer) { watched_writers_.push_back(&writer); }
+  /// Wall seconds since the last Status sample of (role, pid) arrived (infinity if never).
+  double AgeOf(const std::pair<std::int32_t, std::int32_t>& key) const;
+  /// The latest status of a role (any pid) for this vehicle, or null.
+  const quadsmc_msg_Status* PeerOf(Role role);
+
+  const app::Scenario& sc;
+  const std::int32_t vehicle;
+  dds::Participant participant;
+  // Topics are created on first use: with DDS Security a role may only create the topics its
+  // permissions grant (least privilege), so nobody creates all of them.
+  const dds::Topic<quadsmc_msg_PlantState>& plant_state_topic() { return Get(&plant_state_); }
+  const dds::Topic<quadsmc_msg_Reference>& reference_topic() { return Get(&reference_); }
+  const dds::Topic<quadsmc_msg_Disturbance>& disturbance_topic() { return Get(&disturbance_); }
+  const dds::Topic<quadsmc_msg_Command>& command_topic() { return Get(&command_); }
+  const dds::Topic<quadsmc_msg_Telemetry>& telemetry_topic() { return Get(&telemetry_); }
+  const dds::Topic<quadsmc_msg_SwapRequest>& swap_request_topic() { return Get(&swap_request_); }
+  const dds::Topic<quadsmc_msg_SwapResult>& swap_result_topic() { return Get(&swap_result_); }
+
+ private:
+  template <class T>
+  const dds::Topic<T>& Get(std::unique_ptr<dds::Topic<T>>* t) {
+    if (!*t) *t = std::make_unique<dds::Topic<T>>(participant);
+    return **t;
+  }
+  std::unique_ptr<dds::Topic<quadsmc_msg_PlantState>> plant_state_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Reference>> reference_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Disturbance>> disturbance_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Command>> command_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_Telemetry>> telemetry_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_SwapRequest>> swap_request_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_SwapResult>> swap_result_;
+  dds::Topic<quadsmc_msg_Status> status_topic_;
+  Role role_;
+  std::int32_t variant_;
+  bool active_{false};
+  std::int64_t rejected_{0};
+  Stopwatch uptime_;
+  dds::Writer<quadsmc_msg_Status> status_writer_;
+  dds::Reader<quadsmc_msg_Status> status_reader_;
+  std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status> peers_;
+  std::map<std::pair<std::int32_t, std::int32_t>, std::chrono::steady_clock::time_point> seen_;
+  std::vector<quadsmc_msg_Status> buf_;
+  std::vector<const dds::ReaderBase*> watched_readers_;
+  std::vector<const dds::WriterBase*> watched_writers_;
+};
+
+/// Waits until `ready()` holds, polling the shutdown flag; throws std::runtime_error(what) when
+/// `timeout_s` passes first.
+void WaitUntil(const std::function<bool()>& ready, double timeout_s, const std::string& what);
+
+/// Runs a node's main: parses "CONFIG [--set k=v]... [--tag T] [--out DIR]", loads the scenario,
+/// logs one start line, calls body and maps exceptions to exit codes (2 bad input, 3 runtime).
+int Main(int argc, char** argv, Role role, const char* description,
+         const std::function<int(const app::Scenario&, const NodeArgs&)>& body);
+
+/// The current Status snapshot as "role state tick" lines, for error messages.
+std::string DescribePeers(Bus* bus);
+
+}  // namespace quadsmc::node

@@ -1,0 +1,245 @@
+// quadsmc agent: starts and stops this host's quadsmc processes for multi-host launchers
+// (docs/multihost.md; protocol: AgentRequest / AgentReport in idl/quadsmc/msg.idl).
+#include "quadsmc/launch/agent.hpp"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "quadsmc/launch/multihost.hpp"
+#include "quadsmc/launch/subprocess.hpp"
+#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/dds/topic.hpp"
+#include "quadsmc/dds/waitset.hpp"
+#include "quadsmc/liveness.hpp"
+#include "quadsmc/runtime/node.hpp"
+
+namespace quadsmc::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// A file in /tmp holding `text`, removed again on destruction (the generated Cyclone configs).
+class TempFile {
+ public:
+  TempFile(const std::string& text, const std::string& suffix) {
+    std::string templ = "/tmp/quadsmc-agent-XXXXXX" + suffix + ".xml";
+    std::vector<char> path(templ.begin(), templ.end());
+    path.push_back('\0');
+    const int fd = ::mkstemps(path.data(), static_cast<int>(suffix.size() + 4));
+    if (fd < 0) throw std::runtime_error("agent: cannot create a temporary file in /tmp");
+    path_ = path.data();
+    const std::string line = text + "\n";
+    const bool ok = ::write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
+    ::close(fd);
+    if (!ok) {
+      ::unlink(path_.c_str());
+      throw std::runtime_error("agent: cannot write " + path_);
+    }
+  }
+  ~TempFile() {
+    if (!path_.empty()) ::unlink(path_.c_str());
+  }
+  TempFile(TempFile&& o) noexcept : path_(std::move(o.path_)) { o.path_.clear(); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  TempFile& operator=(TempFile&&) = delete;
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+struct Proc {
+  std::int64_t run_id;
+  int proc;
+  std::string name;
+  Subprocess child;
+  Clock::time_point kill_at{Clock::time_point::max()};  // SIGKILL after a SIGTERM's grace
+};
+
+constexpr double kLauncherSilentS = 3.0;  // a run's launcher keep-alives are 4 Hz
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+}  // namespace
+
+int RunAgent(const AgentArgs& a) {
+  const Scenario sc = LoadScenario(a.config);
+  if (sc.hosts.empty()) {
+    std::fprintf(stderr, "agent: error: %s has hosts: [] (a single-machine config): use quadsmc launch\n",
+                 a.config.c_str());
+    return 2;
+  }
+  const std::string tag = a.tag.empty() ? kMultiHostTag : a.tag;
+  // ConfigError for an unknown host; with security.dir the agent authenticates as `tool`.
+  const std::string xml = HostDdsConfigXml(sc, a.host, tag, "tool");
+  // The generated config, for the processes this agent starts (--dds-config FILE): one file
+  // for every role, or, with security.dir, one per role carrying that role's identity.
+  std::vector<TempFile> files;
+  std::map<std::int32_t, std::string> dds_file;  // role -> file
+  for (const std::int32_t role : {node::kPlant, node::kGuidance, node::kDisturbance,
+                                  node::kController, node::kMonitor}) {
+    if (!sc.security.dir.empty()) {
+      files.emplace_back(HostDdsConfigXml(sc, a.host, tag, node::RoleName(role)),
+                         std::string("-") + node::RoleName(role));
+    } else if (files.empty()) {
+      files.emplace_back(HostDdsConfigXml(sc, a.host, tag), "");
+    }
+    dds_file[role] = files.back().path();
+  }
+
+  const std::string bin = ExecutableDir();
+  dds::InstallSignalHandlers();
+  dds::Participant participant(static_cast<std::uint32_t>(sc.dds.domain), xml);
+  dds::Topic<quadsmc_msg_AgentRequest> req_topic(participant);
+  dds::Topic<quadsmc_msg_AgentReport> rep_topic(participant);
+  dds::Reader<quadsmc_msg_AgentRequest> requests(participant, req_topic, node::Bus::DataQos());
+  dds::Writer<quadsmc_msg_AgentReport> reports(participant, rep_topic, node::Bus::DataQos());
+  std::fprintf(stderr,
+               "agent: host %s (%s) pid %d tag %s config %s hash %s; DDS config %s%s; "
+               "participant indices 0..%d%s\n",
+               a.host.c_str(), sc.HostNamed(a.host)->address.c_str(), static_cast<int>(::getpid()),
+               tag.c_str(), a.config.c_str(), sc.config_hash.c_str(), files.front().path().c_str(),
+               files.size() > 1 ? " (and one per role)" : "", MaxParticipantIndexOf(sc),
+               sc.security.dir.empty() ? "" : ("; DDS Security: " + sc.security.dir).c_str());
+
+  std::vector<Proc> procs;
+  std::map<std::int64_t, Clock::time_point> runs;  // run -> last request seen
+  auto report = [&](std::int64_t run, int kind, int proc, int pid, int status,
+                    const std::string& detail) {
+    quadsmc_msg_AgentReport r{};
+    r.run_id = run;
+    r.kind = kind;
+    r.proc = proc;
+    r.pid = pid;
+    r.wait_status = status;
+    int running = 0;
+    for (const Proc& p : procs) running += p.child.alive() ? 1 : 0;
+    r.running = running;
+    dds::SetText(r.host, a.host);
+    dds::SetText(r.config_hash, sc.config_hash);
+    dds::SetText(r.detail, detail);
+    try {
+      reports.Write(r);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "agent: report not sent: %s\n", e.what());
+    }
+  };
+  auto stop_run = [&](std::int64_t run, const char* why) {
+    int n = 0;
+    for (Proc& p : procs) {
+      if (p.child.alive() && p.run_id == run && p.kill_at == Clock::time_point::max()) {
+        p.child.Signal(SIGTERM);
+        p.kill_at = Clock::now() + std::chrono::milliseconds(1500);
+        ++n;
+      }
+    }
+    if (n > 0) std::fprintf(stderr, "agent: stopping %d process(es) of run %llx: %s\n", n,
+                            static_cast<unsigned long long>(run), why);
+  };
+  auto start = [&](const quadsmc_msg_AgentRequest& r) {
+    const std::string exe = std::string("quadsmc-") + node::RoleName(r.role);
+    if (dds_file.count(r.role) == 0) {
+      report(r.run_id, 3, r.proc, -1, 0, "unknown role " + std::to_string(r.role));
+      return;
+    }
+    std::vector<std::string> argv = {exe, a.config, "--dds-config", dds_file.at(r.role)};
+    std::string name = exe;
+    if (r.role == node::kController) {
+      const auto kind = controller::VariantFromId(r.variant);
+      if (!kind) {
+        report(r.run_id, 3, r.proc, -1, 0, "unknown variant id " + std::to_string(r.variant));
+        return;
+      }
+      argv.push_back("--variant");
+      argv.push_back(controller::VariantName(*kind));
+      name += std::string("[") + controller::VariantName(*kind) + "]";
+    }
+    std::istringstream sets(dds::GetText(r.sets));
+    for (std::string s; std::getline(sets, s);) {
+      if (s.empty()) continue;
+      argv.push_back("--set");
+      argv.push_back(s);
+    }
+    if (r.role == node::kMonitor) {
+      argv.push_back("--out");
+      argv.push_back(dds::GetText(r.out_dir));
+    }
+    if (r.role < node::kPlant || r.role > node::kMonitor) {
+      report(r.run_id, 3, r.proc, -1, 0, "unknown role " + std::to_string(r.role));
+      return;
+    }
+    try {
+      const Subprocess child = Subprocess::Start(bin + "/" + exe, argv);
+      const pid_t pid = child.pid();
+      procs.push_back({r.run_id, r.proc, name, child});
+      std::fprintf(stderr, "agent: started %s pid %d (run %llx)\n", name.c_str(),
+                   static_cast<int>(pid), static_cast<unsigned long long>(r.run_id));
+      report(r.run_id, 1, r.proc, static_cast<int>(pid), 0, name);
+    } catch (const std::exception& e) {
+      report(r.run_id, 3, r.proc, -1, 0, e.what());
+    }
+  };
+
+  std::vector<quadsmc_msg_AgentRequest> buf;
+  auto last_beat = Clock::now() - std::chrono::seconds(1);
+  while (!dds::ShutdownRequested()) {
+    requests.Take(&buf, 16);
+    for (const quadsmc_msg_AgentRequest& r : buf) {
+      const std::string to = dds::GetText(r.host);
+      if (to != a.host && to != "*") continue;
+      runs[r.run_id] = Clock::now();
+      if (r.kind == 1) start(r);
+      if (r.kind == 2) stop_run(r.run_id, "the launcher asked");
+    }
+    for (auto it = runs.begin(); it != runs.end();) {
+      if (Since(it->second) > kLauncherSilentS) {
+        stop_run(it->first, "its launcher is silent (keep-alive lost)");
+        it = runs.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    for (Proc& p : procs) {
+      if (!p.child.alive()) continue;
+      if (!p.child.Poll()) {
+        const int pid = static_cast<int>(p.child.pid());
+        std::fprintf(stderr, "agent: %s (pid %d) %s\n", p.name.c_str(), pid,
+                     p.child.Describe().c_str());
+        report(p.run_id, 2, p.proc, pid, p.child.status(), p.child.Describe());
+      } else if (Clock::now() >= p.kill_at) {
+        p.child.Signal(SIGKILL);
+        p.kill_at = Clock::now() + std::chrono::hours(1);
+      }
+    }
+    procs.erase(std::remove_if(procs.begin(), procs.end(),
+                               [](const Proc& p) { return !p.child.alive(); }),
+                procs.end());
+    if (Since(last_beat) >= liveness::kHeartbeatS) {
+      last_beat = Clock::now();
+      report(0, 0, -1, static_cast<int>(::getpid()), 0, "");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::fprintf(stderr, "agent: shutting down\n");
+  std::vector<Subprocess*> children;
+  for (Proc& p : procs) children.push_back(&p.child);
+  StopAll(children, 1.5);
+  return 0;
+}
+
+}  // namespace quadsmc::app
