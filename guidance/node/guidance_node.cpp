@@ -8,6 +8,7 @@
 #include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/runtime/feeder.hpp"
+#include "quadsmc/liveness.hpp"
 
 namespace {
 using namespace quadsmc;
@@ -19,11 +20,11 @@ int RunPerStep(node::Bus* bus, const guidance::Guidance& law,
                                              node::Bus::DataQos());
   bus->Watch(states);
   bus->Watch(*out);
-  bus->PublishStatus(node::kStarting, -1, "waiting for discovery");
+  bus->PublishStatus({node::kStarting, -1, "waiting for discovery"});
   node::WaitUntil([&] {
     return dds::MatchedRoleReaders(*out) >= readers && states.MatchedCount() >= 1;
   }, sc.dds.discovery_timeout_s, "the readers of guidance data and the plant's PlantState");
-  bus->PublishStatus(node::kReady, -1);
+  bus->PublishStatus({node::kReady, -1});
   dds::WaitSet ws;
   ws.AttachReadCondition(states);
   ws.AttachShutdown();
@@ -45,14 +46,14 @@ int RunPerStep(node::Bus* bus, const guidance::Guidance& law,
         done = p.tick;
       }
     }
-    if (heartbeat.seconds() > 0.25) {
+    if (heartbeat.seconds() > liveness::kHeartbeatS) {
       heartbeat.Reset();
-      bus->PublishStatus(node::kRunning, done);
+      bus->PublishStatus({node::kRunning, done});
       const quadsmc_msg_Status* plant = bus->PeerOf(node::kPlant);
       if (plant != nullptr && plant->state >= node::kDone) break;
     }
   }
-  bus->PublishStatus(node::kDone, done);
+  bus->PublishStatus({node::kDone, done});
   return 0;
 }
 }  // namespace

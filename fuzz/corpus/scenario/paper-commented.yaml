@@ -19,6 +19,7 @@ plant:
   iz: 2.8e-3                 # [P Table I] kg m^2
   arm_length: 8.84e-2        # [P Table I] m
   gravity: 9.81              # [R defaults] m/s^2, kept in (3) [R E2]
+  drag: 0.0                  # linear horizontal drag D [1/s]: none in the paper (docs/guidance.md)
 
 initial:
   position: [2.5, 0.0, 6.0]  # [P V-A] p(0), m
@@ -37,11 +38,40 @@ guidance:
     vy: 0.0                  # [P V-A] y_dot* = 0
     psi: 0.0                 # [P V-A] psi* = 0 (so d2 = 1 [P V-A, N E6])
     theta: 0.0               # [P V-A] theta* = 0
-  sine_heading:              # not used by the paper scenario
+  # The other laws' blocks are not used by the paper scenario (docs/guidance.md).
+  sine_heading:              # course psi0 + A sin(2 pi f t) at speed V; heading made flyable
     speed: 1.0
     psi0: 0.0
     amplitude: 0.3
     frequency_hz: 0.05
+  orbit:                     # loiter circle
+    center_x: 0.0
+    center_y: 0.0
+    radius: 10.0
+    speed: 2.0
+    direction: 1
+    phase: 0.0
+  lemniscate:                # figure 8: (A sin phi, (B/2) sin 2 phi), phi = phase + 2 pi t / T
+    center_x: 0.0
+    center_y: 0.0
+    half_width: 8.0
+    height: 8.0
+    period_s: 30.0
+    phase: 0.0
+  pursuit:                   # chase a target: line p_T = (x, y) + (vx, vy) t, or a circle about (x, y) if target_radius > 0
+    target_x: 20.0
+    target_y: 10.0
+    target_vx: 1.0
+    target_vy: 0.0
+    target_radius: 0.0
+    target_speed: 1.0
+    gain: 1.0                # K [1/s]
+    max_closing_speed: 2.0   # c [m/s]: v_c = v_T + sat_c(K (p_T - p))
+  limits:                    # what CheckFlyable lets through (the config check samples the run)
+    max_yaw_rate: 3.0        # |psi*'| [rad/s]
+    max_yaw_accel: 20.0      # |psi*''| [rad/s^2]
+    max_accel: 20.0          # |v*' + D v*| [m/s^2]
+  position_gain: 0.0         # K [1/s]: position feedback of orbit / lemniscate (0: none; the node then publishes ahead)
 
 disturbance:                 # a sin(2 pi f t + phase); constants as f = 0, phase = pi/2
   tau_d1:                    # [R defaults] 0.5 N (about 10 % of m g) at 0.1 Hz along the thrust axis
@@ -61,7 +91,7 @@ controller:
   k2: 200.0                  # [P V-B]
   gamma: 10.0                # [P V-B] SSOSM gain V_M
   alpha_star: 1.0            # [R ssosm, E18] 1 reproduces (23)
-  d2_min: 0.2                # [R defaults, E6] G1: smallest admissible |cos psi*|
+  d2_min: 0.2                # [R defaults, E6] G1: smallest admissible |d2| (d2 = 1 in heading-frame coordinates)
   fourier:
     harmonics: 5             # [R adaptation, defaults] N = 5: 11 basis functions
     period_s: 30.0           # [R adaptation, defaults] T_s = the simulation window
@@ -82,6 +112,10 @@ controller:
     u1_tilde_limit: 0.0
     u1_limit: 0.0
     detector_deadband: 0.0
+  turning:                   # the turning law for curved references (docs/guidance.md); off: the paper's scaled law
+    enabled: false
+    k: 2.0                   # x1 decay rate [1/s]
+    rate_eps: 0.05           # regularisation of 1/psi_dot [rad/s]
   pitch:                     # [P V-B] R_theta(s) = 0.09 Iy (1 + 10 s)/(1 + 0.1 s) [R E21]
     gain_over_iy: 0.09
     zero_s: 10.0
@@ -104,6 +138,19 @@ monitor:                     # verdict criteria (issue 2: the paper's claims as 
   rms_s2_bound: 1.0e-3
   u1_transient_s: 0.5        # after the reaching transient u1 must be continuous
   max_du1: 0.1               # m/s^2 per step (nu h = 0.01 plus the k2 s2 ripple)
+  path:                      # path metrics (laws with a reference position only; off here)
+    enabled: false
+    after_s: 5.0
+    cross_track_rms_bound: 0.1
+    cross_track_max_bound: 0.3
+    settle_band: 0.1
+    max_settling_time_s: 5.0
+    heading_error_rms_bound: 0.05
+    effort_u1_bound: 1000.0
+  capture:                   # pursuit: range to the target <= radius by max_time_s (off here)
+    enabled: false
+    radius: 0.5
+    max_time_s: 20.0
 
 variants:                    # controller variants, swappable live (none of this is in the paper)
   initial: amsmc-ssosm       # [P IV] the paper's law is the one active at t0 (and, with no swap, the only one applied)
@@ -139,4 +186,21 @@ dds:                         # distributed runs only (quadsmc launch / the quads
   window: 1024               # guidance and disturbance run this many steps ahead of the plant
   watchdog_s: 2.0            # lockstep: no progress for this long -> error naming the role
   discovery_timeout_s: 15.0
-  failover_timeout_s: 0.1    # active controller silent this long -> the next standby takes over
+  failover_timeout_s: 0.05   # real time: active controller late this long -> next standby takes over
+  invalid_hold_steps: 10     # plant: an invalid command is replaced by the last valid one this
+                             # many steps in a row, then the run stops naming the sender
+  discovery: unicast         # multi-host (hosts:) only: unicast = every host's address as a peer
+                             # (works on any network); multicast = participant discovery by
+                             # multicast where the network carries it (docs/multihost.md)
+
+security:                    # DDS Security (authentication, access control, encryption)
+  dir: ""                    # "" = off; a directory from `quadsmc security init DIR` = on
+
+hosts: []                    # [] = every process on this machine (quadsmc launch, loopback); else
+                             # [{name: a, address: 10.0.0.1, interface: eth0}, ...] (docs/multihost.md)
+placement:                   # which host runs which process (hosts[].name); all "" / [] with hosts: []
+  plant: ""
+  guidance: ""
+  disturbance: ""
+  monitor: ""
+  controllers: []            # [{variant: amsmc-ssosm, host: b}, {variant: hover, host: c}]: every hot variant once

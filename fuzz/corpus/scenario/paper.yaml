@@ -14,6 +14,7 @@ plant:
   iz: 2.8e-3
   arm_length: 8.84e-2
   gravity: 9.81
+  drag: 0.0
 initial:
   position: [2.5, 0.0, 6.0]
   theta: 0.2617993877991494
@@ -35,6 +36,34 @@ guidance:
     psi0: 0.0
     amplitude: 0.3
     frequency_hz: 0.05
+  orbit:
+    center_x: 0.0
+    center_y: 0.0
+    radius: 10.0
+    speed: 2.0
+    direction: 1
+    phase: 0.0
+  lemniscate:
+    center_x: 0.0
+    center_y: 0.0
+    half_width: 8.0
+    height: 8.0
+    period_s: 30.0
+    phase: 0.0
+  pursuit:
+    target_x: 20.0
+    target_y: 10.0
+    target_vx: 1.0
+    target_vy: 0.0
+    target_radius: 0.0
+    target_speed: 1.0
+    gain: 1.0
+    max_closing_speed: 2.0
+  limits:
+    max_yaw_rate: 3.0
+    max_yaw_accel: 20.0
+    max_accel: 20.0
+  position_gain: 0.0
 disturbance:
   tau_d1:
     - {amplitude: 0.5, frequency_hz: 0.1, phase: 0.0}
@@ -73,6 +102,10 @@ controller:
     u1_tilde_limit: 0.0
     u1_limit: 0.0
     detector_deadband: 0.0
+  turning:
+    enabled: false
+    k: 2.0
+    rate_eps: 0.05
   pitch:
     gain_over_iy: 0.09
     zero_s: 10.0
@@ -94,6 +127,19 @@ monitor:
   rms_s2_bound: 1.0e-3
   u1_transient_s: 0.5
   max_du1: 0.1
+  path:
+    enabled: false
+    after_s: 5.0
+    cross_track_rms_bound: 0.1
+    cross_track_max_bound: 0.3
+    settle_band: 0.1
+    max_settling_time_s: 5.0
+    heading_error_rms_bound: 0.05
+    effort_u1_bound: 1000.0
+  capture:
+    enabled: false
+    radius: 0.5
+    max_time_s: 20.0
 variants:
   initial: amsmc-ssosm
   standbys: [hover]
@@ -127,4 +173,15 @@ dds:
   window: 1024
   watchdog_s: 2.0
   discovery_timeout_s: 15.0
-  failover_timeout_s: 0.1
+  failover_timeout_s: 0.05
+  invalid_hold_steps: 10
+  discovery: unicast
+security:
+  dir: ""
+hosts: []
+placement:
+  plant: ""
+  guidance: ""
+  disturbance: ""
+  monitor: ""
+  controllers: []
