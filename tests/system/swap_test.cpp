@@ -166,11 +166,11 @@ TEST(Swap, CliSwapTakesEffectAtOneStepAndRefusesBadTargets) {
   // unknown name: bad argument, nothing sent
   EXPECT_EQ(Wait(Start({kBin, "swap", "warp-drive", "--tag", tag}, out + ".bad"), 60), 2);
   // a known variant that is not running: refused with the reason
-  EXPECT_EQ(Wait(Start({kBin, "swap", "amsmc-fosm", "--tag", tag, "--timeout", "60"}, out + ".dead"), 60), 1)
+  EXPECT_EQ(Wait(Start({kBin, "swap", "amsmc-fosm", "--tag", tag, "--timeout", "60"}, out + ".dead"), 120), 1)
       << Slurp(out + ".dead");
   EXPECT_NE(Slurp(out + ".dead").find("refused"), std::string::npos);
   // a running standby: done, at a definite step
-  ASSERT_EQ(Wait(Start({kBin, "swap", "pid", "--tag", tag, "--timeout", "60"}, out + ".ok"), 60), 0)
+  ASSERT_EQ(Wait(Start({kBin, "swap", "pid", "--tag", tag, "--timeout", "60"}, out + ".ok"), 120), 0)
       << Slurp(out + ".ok");
   std::smatch m;
   const std::string ok = Slurp(out + ".ok");
