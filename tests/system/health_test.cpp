@@ -114,7 +114,7 @@ struct Result {
 };
 
 /// Runs a command to completion (bounded), capturing stdout and stderr.
-Result Exec(const std::vector<std::string>& args, double timeout_s = 20) {
+Result Exec(const std::vector<std::string>& args, double timeout_s = 90) {
   static int n = 0;
   const std::string base = Tmp("run" + std::to_string(n++));
   Result r;
@@ -178,6 +178,11 @@ class Roles {
   std::map<std::string, Proc> procs_;
 };
 
+/// The tools' discovery timeout in these tests: a hang guard only. A tool returns as soon as
+/// discovery is complete, so the value costs nothing when all is well; the tools' own defaults
+/// (1-5 s) are for people at a quiet terminal, not for a loaded 2-core machine under ASan.
+const char* const kHangS = "30";
+
 const std::set<std::string> kRoles = {"plant", "guidance", "disturbance", "controller", "monitor"};
 
 /// Runs `status --json` until every role is up (each of the five present, none ERROR or STALE,
@@ -189,7 +194,7 @@ Result StatusUntilUp(const std::string& tag, double timeout_s, const std::vector
   Result r;
   std::string history;
   do {
-    r = Exec(With({kBin, "status", "--tag", tag, "--json"}, extra));
+    r = Exec(With({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"}, extra));
     bool stepping = false;
     bool down = false;
     std::set<std::string> roles;
@@ -283,12 +288,12 @@ TEST(Health, AllRolesUpDuringALaunchAndStatusAnswersEveryTime) {
   // Every fresh status (discovery included) finds the whole run again; how fast it answers is
   // measured by bench/health_latency.sh, not bounded here.
   for (int i = 0; i < 3; ++i) {
-    const Result again = Exec({kBin, "status", "--tag", tag});
+    const Result again = Exec({kBin, "status", "--tag", tag, "--timeout", kHangS});
     EXPECT_TRUE(again.code == 0 || again.code == 1) << again.out;
     EXPECT_NE(again.out.find("controller"), std::string::npos) << again.out;
   }
   // list names every role with host, pid, version and uptime.
-  const Result l = Exec({kBin, "list", "--tag", tag, "--json"});
+  const Result l = Exec({kBin, "list", "--tag", tag, "--timeout", kHangS, "--json"});
   ASSERT_EQ(l.code, 0) << l.err;
   const json lj = json::parse(l.out);
   EXPECT_GE(lj["processes"].size(), 5u);  // plus the hot standby controllers of the lineup
@@ -304,7 +309,7 @@ TEST(Health, AllRolesUpDuringALaunchAndStatusAnswersEveryTime) {
   // hz on the lockstep stream (several kHz) listens in slices, and says so; the statistics are
   // taken within slices: no gap is invented between two of them.
   // A window (5000 samples) longer than one slice (0.15 s, ~1200 samples at 8 kHz).
-  const Result hz = Exec({kBin, "hz", "PlantState", "--tag", tag, "--duration", "2.5", "--window", "5000", "--json"});
+  const Result hz = Exec({kBin, "hz", "PlantState", "--tag", tag, "--timeout", kHangS, "--duration", "2.5", "--window", "5000", "--json"});
   ASSERT_EQ(hz.code, 0) << hz.err;
   std::string last;
   std::stringstream lines(hz.out);
@@ -372,7 +377,7 @@ TEST(Health, KilledControllerTurnsStaleForAWatcher) {
   const std::string tag = roles.tag();
   const pid_t controller = roles["controller"].pid;
   // An attached watcher judging by DDS only (heartbeats), as a tool on another machine would.
-  Proc top = Start({kBin, "top", "--tag", tag, "--json", "--no-proc", "--period", "0.2"}, Tmp("kill_top.log"));
+  Proc top = Start({kBin, "top", "--tag", tag, "--timeout", kHangS, "--json", "--no-proc", "--period", "0.2"}, Tmp("kill_top.log"));
   ASSERT_TRUE(WaitFor([&] { return Frames(top).size() >= 3; }, 60)) << Slurp(top.log);
   ASSERT_EQ(LevelOf(Frames(top).back(), controller), "OK") << Frames(top).back().dump();
   const double killed = WallNow();
@@ -388,13 +393,13 @@ TEST(Health, KilledControllerTurnsStaleForAWatcher) {
   }
   Kill(&top);
   // A fresh status: a dead process answers no discovery, so the role is missing: exit 4.
-  const Result r = Exec({kBin, "status", "--tag", tag, "--json"});
+  const Result r = Exec({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"});
   EXPECT_EQ(r.code, 4) << r.out;
   EXPECT_NE(r.out.find("no controller process"), std::string::npos) << r.out;
   // The plant keeps running in real time, holding the last command: it reports the misses.
   std::string plant;
   EXPECT_TRUE(WaitFor([&] {
-    const Result later = Exec({kBin, "status", "--tag", tag, "--json"});
+    const Result later = Exec({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"});
     const json lj = json::parse(later.out);
     const json* p = FindProcess(lj, "plant");
     plant = p != nullptr ? p->dump() : later.out;
@@ -410,7 +415,7 @@ TEST(Health, StoppedControllerTurnsStaleAndRecovers) {
   Roles& roles = *started;
   const std::string tag = roles.tag();
   const pid_t controller = roles["controller"].pid;
-  Proc top = Start({kBin, "top", "--tag", tag, "--json", "--no-proc", "--period", "0.2"}, Tmp("stop_top.log"));
+  Proc top = Start({kBin, "top", "--tag", tag, "--timeout", kHangS, "--json", "--no-proc", "--period", "0.2"}, Tmp("stop_top.log"));
   ASSERT_TRUE(WaitFor([&] { return Frames(top).size() >= 3; }, 60)) << Slurp(top.log);
   const double stopped = WallNow();
   ::kill(controller, SIGSTOP);
@@ -424,7 +429,7 @@ TEST(Health, StoppedControllerTurnsStaleAndRecovers) {
     EXPECT_EQ(LevelOf(seen, controller), "STALE") << seen.dump();
   }
   // A fresh status on this host finds the stopped pid through /proc and says so.
-  const Result local = Exec({kBin, "status", "--tag", tag, "--json"});
+  const Result local = Exec({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"});
   EXPECT_EQ(local.code, 4) << local.out;
   const json lj = json::parse(local.out);
   EXPECT_EQ(LevelOf(lj, controller), "STALE") << local.out;
@@ -434,7 +439,7 @@ TEST(Health, StoppedControllerTurnsStaleAndRecovers) {
   ::kill(controller, SIGCONT);
   std::string level;
   EXPECT_TRUE(WaitFor([&] {
-    const Result back = Exec({kBin, "status", "--tag", tag, "--json"});
+    const Result back = Exec({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"});
     level = LevelOf(json::parse(back.out), controller);
     return level == "OK" || level == "WARN";
   }, 60)) << level;
@@ -453,7 +458,7 @@ TEST(Health, DoctorNamesTheRoleThatHoldsALockstepStep) {
   const pid_t controller = PidOf(launch.log, "controller");
   ASSERT_GT(controller, 0) << Slurp(launch.log);
   ::kill(controller, SIGSTOP);
-  const Result r = Exec({kBin, "doctor", "--tag", tag, "--json"});
+  const Result r = Exec({kBin, "doctor", "--tag", tag, "--timeout", kHangS, "--json"});
   EXPECT_EQ(r.code, 4) << r.out;
   auto named = [](const json& j, const std::string& who) {
     for (const json& f : j["findings"]) {
@@ -467,11 +472,11 @@ TEST(Health, DoctorNamesTheRoleThatHoldsALockstepStep) {
   };
   EXPECT_TRUE(named(json::parse(r.out), "controller pid " + std::to_string(controller))) << r.out;
   // From another machine (DDS only) the stopped process is invisible, but the role is named.
-  const Result remote = Exec({kBin, "doctor", "--tag", tag, "--json", "--no-proc"});
+  const Result remote = Exec({kBin, "doctor", "--tag", tag, "--timeout", kHangS, "--json", "--no-proc"});
   EXPECT_EQ(remote.code, 4) << remote.out;
   EXPECT_TRUE(named(json::parse(remote.out), "the controller")) << remote.out;
   // status agrees per process.
-  const Result s = Exec({kBin, "status", "--tag", tag, "--json"});
+  const Result s = Exec({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"});
   EXPECT_EQ(s.code, 4);
   const json sj = json::parse(s.out);
   EXPECT_EQ(LevelOf(sj, controller), "STALE") << s.out;
@@ -499,7 +504,7 @@ TEST(Health, DoctorNamesAMismatchedQos) {
   Result r;
   bool durability = false, deadline = false;
   EXPECT_TRUE(WaitFor([&] {
-    r = Exec({kBin, "doctor", "--tag", tag, "--json"});
+    r = Exec({kBin, "doctor", "--tag", tag, "--timeout", kHangS, "--json"});
     durability = deadline = false;
     try {
       const json j = json::parse(r.out);
@@ -525,7 +530,7 @@ TEST(Health, DoctorNamesAMismatchedQos) {
   // The processes count the events on their own endpoints and report them in their Status:
   // the plant's PlantState writer (durability), the controller's Command writer (deadline).
   EXPECT_TRUE(WaitFor([&] {
-    const Result st = Exec({kBin, "status", "--tag", tag, "--json"});
+    const Result st = Exec({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"});
     int reporting = 0;
     try {
       const json sj = json::parse(st.out);
@@ -536,12 +541,12 @@ TEST(Health, DoctorNamesAMismatchedQos) {
     } catch (const std::exception&) {
     }
     return reporting == 2;
-  }, 60)) << Exec({kBin, "status", "--tag", tag, "--json"}).out;
+  }, 60)) << Exec({kBin, "status", "--tag", tag, "--timeout", kHangS, "--json"}).out;
   Kill(&tl);
   Kill(&dl);
   // The mismatched echo explains itself and exits 5 when nothing matched.
   const Result e = Exec({kBin, "echo", "PlantState", "--tag", tag, "--qos", "transient-local,reliable",
-                        "--timeout", "0.5"});
+                        "--timeout", "5"});
   EXPECT_EQ(e.code, 5);
   EXPECT_NE(e.err.find("DURABILITY"), std::string::npos) << e.err;
 }
@@ -554,7 +559,7 @@ TEST(Health, HzReportsTheRealTimeStreamFromItsStamps) {
   ASSERT_NE(started, nullptr) << why;
   Roles& roles = *started;
   const std::string tag = roles.tag();
-  const Result r = Exec({kBin, "hz", "PlantState", "--tag", tag, "--window", "1000", "--duration", "2.5", "--json"});
+  const Result r = Exec({kBin, "hz", "PlantState", "--tag", tag, "--timeout", kHangS, "--window", "1000", "--duration", "2.5", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   std::stringstream lines(r.out);
   std::string line, last;
@@ -570,7 +575,7 @@ TEST(Health, HzReportsTheRealTimeStreamFromItsStamps) {
   EXPECT_NEAR(j["stamps"]["sim_period_s"].get<double>(), 1e-3, 1e-9);  // from the ticks: exact
   EXPECT_EQ(j["stamps"]["gaps"].get<int>(), 0);
   // echo agrees on the fields.
-  const Result e = Exec({kBin, "echo", "quadsmc_PlantState", "--tag", tag, "--once", "--csv", "--field", "tick,t"});
+  const Result e = Exec({kBin, "echo", "quadsmc_PlantState", "--tag", tag, "--timeout", kHangS, "--once", "--csv", "--field", "tick,t"});
   ASSERT_EQ(e.code, 0) << e.err;
   EXPECT_EQ(e.out.rfind("tick,t\n", 0), 0u) << e.out;
 }
