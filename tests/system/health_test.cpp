@@ -597,9 +597,12 @@ TEST(Health, TopShowsTheTableInATerminalAndQuitsOnQ) {
     return Slurp(file);
   };
   std::string pane;
+  // A capture may catch top half-way through drawing a frame (the topic table is there, the
+  // process table below it not yet): wait for a whole frame, its last table included.
   EXPECT_TRUE(WaitFor([&] {
     pane = capture();
-    return pane.find("quadsmc_PlantState") != std::string::npos && pane.find("controller") != std::string::npos;
+    return pane.find("quadsmc_PlantState") != std::string::npos && pane.find("controller") != std::string::npos &&
+           pane.find("LEVEL") != std::string::npos;
   }, 60)) << pane;
   EXPECT_NE(pane.find("TOPIC"), std::string::npos) << pane;
   EXPECT_NE(pane.find("LEVEL"), std::string::npos) << pane;
