@@ -14,13 +14,14 @@ quadsmc_test(unit_tests unit LIBS quadsmc::config SOURCES
   unit/controller/amsmc_test.cpp
   unit/controller/variants_test.cpp
   unit/plant/plant_test.cpp
+  unit/plant/step_protocol_test.cpp
   unit/guidance/guidance_test.cpp
   unit/disturbance/disturbance_test.cpp
   unit/monitor/monitor_test.cpp
   unit/config/scenario_test.cpp)
 
 # Its own executable: it replaces the global operator new to count allocations.
-quadsmc_test(allocation_tests unit LIBS quadsmc::config SOURCES unit/alloc/step_allocation_test.cpp)
+quadsmc_test(allocation_tests unit LIBS quadsmc::sim SOURCES unit/alloc/step_allocation_test.cpp)
 
 quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
   integration/paper_scenario_test.cpp

@@ -1,16 +1,16 @@
 // quadsmc-controller --variant NAME: one controller variant, run hot on every step.
 // PlantState(k) + Reference(k) -> Command(k), Telemetry(k), stamped with the variant id.
 // While another variant's command is applied (PlantState.applied_variant), this process is a
-// standby: it advances its own state freely (like a member of the in-process VariantBank) and
-// publishes the command it would give if it took over now, computed on a copy aligned to the
-// applied command (bumpless transfer). If the plant applies it, it continues from that copy —
-// exactly what the in-process run does at a swap, so planned swaps stay byte-identical.
-#include <deque>
-#include <map>
+// standby: VariantController::StepHot advances its own state freely and offers the command it
+// would give if it took over now (bumpless transfer); if the plant applies it, it continues
+// from that copy. VariantBank steps its members with the same call, so planned swaps stay
+// byte-identical to the in-process run.
+#include <vector>
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/liveness.hpp"
 #include "quadsmc/runtime/node.hpp"
+#include "quadsmc/runtime/tick_window.hpp"
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
@@ -20,7 +20,6 @@ int main(int argc, char** argv) {
     node::Bus bus(sc, args, node::kController);
     const auto kind = controller::VariantFromId(args.variant);
     const controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
-    const bool bumpless = sc.variants.params.bumpless.enabled;
     const std::int32_t me = args.variant;
     dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic(),
                                                node::Bus::DataQos());
@@ -49,12 +48,13 @@ int main(int argc, char** argv) {
     std::vector<dds::Handle> fired;
     std::vector<quadsmc_msg_PlantState> state_buf;
     std::vector<quadsmc_msg_Reference> ref_buf;
-    std::deque<quadsmc_msg_PlantState> pending;
-    std::map<Tick, Reference> references;
-    controller::VariantState free_state;    // this variant's own trajectory
-    controller::VariantState aligned_state; // after the aligned step k (adopted if applied)
-    bool initialised = false;
-    bool published_aligned = false;         // the last command published came from the copy
+    // PlantStates waiting for their Reference, in arrival order (a FIFO that keeps its capacity:
+    // no allocation per step), and References that came ahead of their PlantState.
+    std::vector<quadsmc_msg_PlantState> pending;
+    std::size_t head = 0;
+    pending.reserve(64);
+    node::TickWindow<Reference> references(sc.dds.window + 64);
+    controller::HotState hot;
     Tick done = -1;
     node::Stopwatch heartbeat;
     node::Stopwatch waiting;
@@ -65,61 +65,47 @@ int main(int argc, char** argv) {
         for (const quadsmc_msg_Reference& m : ref_buf) {
           Reference r;
           if (!dds::Decode(m, &r, &why)) throw std::runtime_error("invalid Reference: " + why);
-          if (r.tick > done) references.emplace(r.tick, r);
+          if (r.tick > done && references.Find(r.tick) == nullptr) references.Put(r.tick, r);
         }
+      }
+      if (head > 0) {  // drop what was taken (shifts, keeps the capacity)
+        pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(head));
+        head = 0;
       }
       while (states.Take(&state_buf, 256) > 0) {
         for (const quadsmc_msg_PlantState& m : state_buf) pending.push_back(m);
       }
-      while (!pending.empty()) {
-        const quadsmc_msg_PlantState& m = pending.front();
-        const auto ref = references.find(m.tick);
-        if (ref == references.end()) break;  // guidance is behind: wait for Reference(k)
+      while (head < pending.size()) {
+        const quadsmc_msg_PlantState& m = pending[head];
+        const Reference* ref = references.Find(m.tick);
+        if (ref == nullptr) break;  // guidance is behind: wait for Reference(k)
         PlantState p;
         if (!dds::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
         const double t = sc.TimeOf(p.tick);
-        const controller::AmsmcInput in{p, ref->second, t};
-        if (!initialised) {
-          free_state = law.MakeInitialState(in);
-          initialised = true;
-        }
-        // The plant applied our aligned command at k-1: that copy is now our trajectory.
-        if (published_aligned && m.applied_variant == me) free_state = aligned_state;
-        controller::AmsmcOutput out;
-        const bool standby = m.applied_variant >= 0 && m.applied_variant != me;
-        if (standby && bumpless) {
-          Command applied;
-          applied.tick = p.tick - 1;
-          applied.yaw_rate = m.applied_yaw_rate;
-          applied.forward_accel = m.applied_forward_accel;
-          applied.tau1 = m.applied_tau1;
-          applied.tau3 = m.applied_tau3;
-          applied.tau4 = m.applied_tau4;
-          aligned_state = free_state;
-          out = law.StepTakingOver(in, applied, sc.dt(), &aligned_state);
-          (void)law.Step(in, sc.dt(), &free_state);
-          published_aligned = true;
-        } else {
-          out = law.Step(in, sc.dt(), &free_state);
-          published_aligned = false;
-        }
+        // A standby offers the command it would give if it took over now (bumpless transfer);
+        // VariantBank steps its members the same way.
+        const controller::AmsmcOutput out =
+            law.StepHot({p, *ref, t}, dds::AppliedOf(m), true, sc.dt(), &hot);
         // Telemetry first: a command that reaches the plant then always has its telemetry at
         // the monitor, even if this process dies right after (failover keeps the log whole).
         telemetry.Write(dds::Encode(out.surfaces, out.command, bus.vehicle, me, t));
         commands.Write(dds::Encode(out.command, bus.vehicle, me, t));
         bus.set_active(m.active_variant == me);
         done = p.tick;
-        references.erase(references.begin(), std::next(ref));
-        pending.pop_front();
+        references.DropBefore(done + 1);
+        if (++head == pending.size()) {  // all taken: start over, keeping the capacity
+          pending.clear();
+          head = 0;
+        }
         waiting.Reset();
       }
-      const bool stalled = !pending.empty() && waiting.seconds() > liveness::kStalledHeartbeatS;
+      const bool stalled = head < pending.size() && waiting.seconds() > liveness::kStalledHeartbeatS;
       if (heartbeat.seconds() > liveness::kHeartbeatS ||
           (stalled && heartbeat.seconds() > liveness::kStalledHeartbeatS)) {
         heartbeat.Reset();
         if (stalled) {
           node::StatusReport r(node::kRunning, done, "waiting for Reference");
-          r.waiting_tick = pending.front().tick;
+          r.waiting_tick = pending[head].tick;
           r.waiting_role = node::kGuidance;
           bus.PublishStatus(r);
         } else {

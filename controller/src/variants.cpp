@@ -281,7 +281,7 @@ void VariantController::AlignTo(const AmsmcInput& at_k, const Command& applied_p
 
 VariantBank::VariantBank(const std::vector<VariantKind>& hot, const AmsmcParams& amsmc,
                          const VariantsParams& variants, const VehicleConstants& vehicle)
-    : hot_(hot), bumpless_(variants.bumpless.enabled) {
+    : hot_(hot) {
   std::vector<FieldError> e;
   if (hot_.empty()) e.push_back({"hot", "at least one variant is needed"});
   for (std::size_t i = 0; i < hot_.size(); ++i) {
@@ -314,10 +314,34 @@ AmsmcOutput VariantController::StepTakingOver(const AmsmcInput& at_k, const Comm
   return Step(at_k, dt, state);
 }
 
+AmsmcOutput VariantController::StepHot(const AmsmcInput& in, const AppliedCommand& prev, bool offer,
+                                       double dt, HotState* st) const {
+  const std::int32_t me = VariantId(kind_);
+  if (!st->initialised) {
+    st->own = MakeInitialState(in);
+    st->initialised = true;
+  }
+  // The plant applied the aligned command offered at k-1: that copy is now the trajectory.
+  if (st->offered_aligned && prev.variant == me) st->own = st->aligned;
+  const bool standby = prev.variant >= 0 && prev.variant != me;
+  if (standby && offer && variants_.bumpless.enabled) {
+    st->aligned = st->own;
+    const AmsmcOutput out = StepTakingOver(in, prev.command, dt, &st->aligned);
+    (void)Step(in, dt, &st->own);
+    st->offered_aligned = true;
+    return out;
+  }
+  st->offered_aligned = false;
+  return Step(in, dt, &st->own);
+}
+
 BankState VariantBank::MakeInitialState(const AmsmcInput& first) const {
   BankState st;
-  st.members.reserve(members_.size());
-  for (const VariantController& m : members_) st.members.push_back(m.MakeInitialState(first));
+  st.members.resize(members_.size());
+  for (std::size_t i = 0; i < members_.size(); ++i) {
+    st.members[i].own = members_[i].MakeInitialState(first);
+    st.members[i].initialised = true;
+  }
   return st;
 }
 
@@ -328,19 +352,16 @@ AmsmcOutput VariantBank::Step(const AmsmcInput& in, double dt,
     const int i = IndexOf(*take_over);
     if (i >= 0) next = i;
   }
-  const bool swap = next != st->active;
+  AppliedCommand prev;
+  if (st->has_applied) prev = {VariantId(hot_[st->active]), st->applied};
   AmsmcOutput result;
   for (std::size_t i = 0; i < members_.size(); ++i) {
-    VariantState* ms = &st->members[i];
-    if (static_cast<int>(i) == next) {
-      if (swap && bumpless_ && st->has_applied) {
-        result = members_[i].StepTakingOver(in, st->applied, dt, ms);
-      } else {
-        result = members_[i].Step(in, dt, ms);
-      }
-    } else {
-      (void)members_[i].Step(in, dt, ms);  // hot standby: tracks the plant, output discarded
-    }
+    // Only the variant taking over offers its take-over output; the other standbys track the
+    // plant with their output discarded.
+    const bool mine = static_cast<int>(i) == next;
+    const AmsmcOutput out = members_[i].StepHot(in, prev, mine && next != st->active, dt,
+                                                &st->members[i]);
+    if (mine) result = out;
   }
   st->active = next;
   st->applied = result.command;

@@ -123,13 +123,9 @@ int main(int argc, char** argv) {
           monitor::StateSample p;
           if (!dds::Decode(m, &p.state, &why)) throw std::runtime_error("invalid PlantState: " + why);
           p.active_variant = m.active_variant;
-          p.applied_variant = m.applied_variant;
-          p.applied.tick = p.state.tick - 1;
-          p.applied.yaw_rate = m.applied_yaw_rate;
-          p.applied.forward_accel = m.applied_forward_accel;
-          p.applied.tau1 = m.applied_tau1;
-          p.applied.tau3 = m.applied_tau3;
-          p.applied.tau4 = m.applied_tau4;
+          const AppliedCommand applied = dds::AppliedOf(m);
+          p.applied_variant = applied.variant;
+          p.applied = applied.command;
           rows.AddState(p);
         }
       }

@@ -4,6 +4,18 @@
 
 namespace quadsmc::plant {
 
+bool AnswerSet::Insert(std::int32_t variant) {
+  if (Contains(variant)) return true;
+  if (n_ == ids_.size()) return false;
+  ids_[n_++] = variant;
+  return true;
+}
+
+bool AnswerSet::Contains(std::int32_t variant) const {
+  return std::find(ids_.begin(), ids_.begin() + static_cast<std::ptrdiff_t>(n_), variant) !=
+         ids_.begin() + static_cast<std::ptrdiff_t>(n_);
+}
+
 Arbiter::Arbiter(ArbiterConfig config)
     : config_(std::move(config)), active_(config_.priority.empty() ? 0 : config_.priority[0]) {
   for (const auto& [step, variant] : config_.schedule) pending_[step] = {variant, -1};
@@ -53,16 +65,13 @@ Tick Arbiter::Request(std::int64_t request_id, std::int32_t variant, Tick at_ste
   return effective;
 }
 
-std::optional<std::int32_t> Arbiter::Choose(Tick k, const std::map<std::int32_t, bool>& have,
-                                            double waited_s,
+std::optional<std::int32_t> Arbiter::Choose(Tick k, const AnswerSet& have, double waited_s,
                                             std::optional<SwapEvent>* failover) {
-  const auto mine = have.find(active_);
-  if (mine != have.end() && mine->second) return active_;
+  if (have.Contains(active_)) return active_;
   if (waited_s < config_.failover_timeout_s) return std::nullopt;
   for (std::int32_t v : config_.priority) {
     if (v == active_) continue;
-    const auto it = have.find(v);
-    if (it != have.end() && it->second) {
+    if (have.Contains(v)) {
       SwapEvent e;
       e.from = active_;
       e.to = v;

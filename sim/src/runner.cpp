@@ -1,61 +1,120 @@
 #include "quadsmc/sim/runner.hpp"
 
 #include <chrono>
-#include <optional>
 #include <vector>
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/disturbance/disturbance.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/plant/plant.hpp"
+#include "quadsmc/sim/stepper.hpp"
 
 namespace quadsmc::app {
+namespace {
 
-RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
-                       const ProgressFn& progress) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  const guidance::Guidance guid(sc.guidance, sc.plant.drag);
-  // The active controller variant plus its hot standbys (variants.initial, variants.standbys and
-  // the scheduled ones); with no swap the paper's AmsmcController is the one applied, unchanged.
-  const controller::VariantBank bank(sc.HotVariants(), sc.controller, sc.variants.params,
-                                     sc.vehicle());
-  const std::vector<SwapAt> swaps = sc.SwapSchedule();
-  const disturbance::Disturbance dist(sc.disturbance);
-  const plant::Plant plant(sc.plant);
-  const monitor::Monitor mon(sc.monitor);
+/// The other roles of a run, stepped in this process when PlantState(k) is published, in the
+/// order of a lockstep tick: guidance -> every hot controller -> disturbance -> monitor (logs
+/// step k). Their answers are in the inbox at the next Poll, so the stepper never waits.
+class InProcessTransport final : public sim::PlantTransport {
+ public:
+  InProcessTransport(const Scenario& sc, monitor::TelemetryWriter* writer,
+                     const ProgressFn& progress, RunResult* result)
+      : sc_(sc),
+        guid_(sc.guidance, sc.plant.drag),
+        bank_(sc.HotVariants(), sc.controller, sc.variants.params, sc.vehicle()),
+        dist_(sc.disturbance),
+        mon_(sc.monitor),
+        writer_(writer),
+        progress_(progress),
+        result_(result),
+        ds_(dist_.MakeInitialState()),
+        hot_(bank_.hot().size()),
+        ids_(bank_.hot().size()),
+        outputs_(bank_.hot().size()) {
+    for (std::size_t i = 0; i < ids_.size(); ++i) ids_[i] = controller::VariantId(bank_.hot()[i]);
+  }
 
-  const double h = sc.dt();
-  const Tick last = sc.last_tick();
-  PlantState ps = sc.InitialPlantState();
-  guidance::GuidanceState gs;
-  disturbance::DisturbanceState ds = dist.MakeInitialState();
-  RunResult res;
+  double Now() override { return 0; }  // no clock: every input is there when it is looked for
+  void SleepUntil(double /*t_s*/) override {}
 
-  controller::BankState cs;
-  std::size_t next_swap = 0;
-  for (Tick k = 0; k <= last; ++k) {
-    const double t = sc.TimeOf(k);
-    const Reference ref = guid.Step({k, t}, h, &gs, &ps);  // ps is used by position feedback
+  void Publish(Tick k, const PlantState& ps, std::int32_t active,
+               const AppliedCommand& applied_prev) override {
+    const double h = sc_.dt();
+    const double t = sc_.TimeOf(k);
+    const Reference ref = guid_.Step({k, t}, h, &gs_, &ps);  // ps: position feedback
     const controller::AmsmcInput cin{ps, ref, t};
-    if (k == 0) cs = bank.MakeInitialState(cin);
-    std::optional<controller::VariantKind> take_over;
-    if (next_swap < swaps.size() && swaps[next_swap].step == k) take_over = swaps[next_swap++].to;
-    const controller::AmsmcOutput cout = bank.Step(cin, h, take_over, &cs);
-    const DisturbanceSample dsm = dist.Step({k, t}, h, &ds);
-    monitor::TelemetryRow row{t,           ps,        cout.surfaces,
-                              cout.command, dsm.start, controller::VariantId(bank.Active(cs)),
-                              false,       {}};
-    const guidance::PathPoint pp = guid.Path(t);  // path laws: the vehicle against p*(t)
+    // Every hot variant steps as its controller process does; only the one taking over at this
+    // step needs its take-over output (every other is either applied or discarded).
+    std::size_t applied_index = 0;
+    for (std::size_t i = 0; i < ids_.size(); ++i) {
+      const bool taking_over = ids_[i] == active && ids_[i] != applied_prev.variant;
+      outputs_[i] = bank_.member(i).StepHot(cin, applied_prev, taking_over, h, &hot_[i]);
+      if (ids_[i] == active) applied_index = i;
+    }
+    disturbance_ = dist_.Step({k, t}, h, &ds_);
+    pending_ = k;
+    // Row k: the active variant's command is the one step k applies (it always answers here).
+    const controller::AmsmcOutput& out = outputs_[applied_index];
+    monitor::TelemetryRow row{t, ps, out.surfaces, out.command, disturbance_.start, active, false, {}};
+    const guidance::PathPoint pp = guid_.Path(t);  // path laws: the vehicle against p*(t)
     if (pp.valid) {
       const guidance::PathError pe = guidance::ErrorFrom(pp, ps.x, ps.y);
       row.path = {true, pp.x, pp.y, pe.cross, pe.along};
     }
-    mon.Step(row, &res.monitor);
-    if (writer != nullptr) writer->Write(row);
-    if (k < last) plant.Step({cout.command, dsm}, h, &ps);
-    if (progress && (k & 1023) == 0) progress(k, last);
+    mon_.Step(row, &result_->monitor);
+    if (writer_ != nullptr) writer_->Write(row);
+    if (progress_ && (k & 1023) == 0) progress_(k, sc_.last_tick());
   }
-  res.verdict = mon.Judge(res.monitor);
+
+  void TakeSwapRequests(std::vector<sim::SwapRequestIn>* /*out*/) override {}
+  void Announce(const plant::SwapEvent& /*e*/, bool /*ok*/, const std::string& /*what*/) override {}
+
+  void Poll(sim::Inbox* inbox) override {
+    if (pending_ < 0) return;
+    for (std::size_t i = 0; i < ids_.size(); ++i) inbox->AddCommand(ids_[i], outputs_[i].command);
+    inbox->AddDisturbance(disturbance_);
+    pending_ = -1;
+  }
+  void Wait(Tick k, double /*max_s*/) override {
+    throw std::logic_error("in-process run: step " + std::to_string(k) + " lacks an input");
+  }
+  double HeartbeatAge(std::int32_t /*variant*/) override { return 0; }
+  void Waiting(Tick, bool, double, std::int64_t) override {}
+  void Stepped(Tick, std::int64_t) override {}
+  std::string Culprit(Tick /*k*/, const sim::Inbox& /*inbox*/) override { return "nobody"; }
+  std::string Failing(Tick /*k*/, const std::string& /*reason*/, bool /*stalled*/) override {
+    return {};
+  }
+
+ private:
+  const Scenario& sc_;
+  const guidance::Guidance guid_;
+  const controller::VariantBank bank_;  // the hot variants, validated as a set
+  const disturbance::Disturbance dist_;
+  const monitor::Monitor mon_;
+  monitor::TelemetryWriter* writer_;
+  const ProgressFn& progress_;
+  RunResult* result_;
+  guidance::GuidanceState gs_;
+  disturbance::DisturbanceState ds_;
+  std::vector<controller::HotState> hot_;
+  std::vector<std::int32_t> ids_;
+  std::vector<controller::AmsmcOutput> outputs_;
+  DisturbanceSample disturbance_;
+  Tick pending_{-1};
+};
+
+}  // namespace
+
+RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
+                       const ProgressFn& progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  RunResult res;
+  const plant::Plant plant(sc.plant);
+  InProcessTransport transport(sc, writer, progress, &res);
+  sim::PlantStepper stepper(plant, sim::StepperConfigOf(sc, false));
+  stepper.Run(sc.InitialPlantState(), &transport);
+  res.verdict = monitor::Monitor(sc.monitor).Judge(res.monitor);
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;
 }

@@ -107,6 +107,27 @@ quadsmc_msg_PlantState Encode(const PlantState& in, std::int32_t vehicle_id, dou
   return m;
 }
 
+AppliedCommand AppliedOf(const quadsmc_msg_PlantState& in) {
+  AppliedCommand a;
+  a.variant = in.applied_variant;
+  a.command.tick = in.tick - 1;
+  a.command.yaw_rate = in.applied_yaw_rate;
+  a.command.forward_accel = in.applied_forward_accel;
+  a.command.tau1 = in.applied_tau1;
+  a.command.tau3 = in.applied_tau3;
+  a.command.tau4 = in.applied_tau4;
+  return a;
+}
+
+void SetApplied(const AppliedCommand& applied, quadsmc_msg_PlantState* out) {
+  out->applied_variant = applied.variant;
+  out->applied_yaw_rate = applied.command.yaw_rate;
+  out->applied_forward_accel = applied.command.forward_accel;
+  out->applied_tau1 = applied.command.tau1;
+  out->applied_tau3 = applied.command.tau3;
+  out->applied_tau4 = applied.command.tau4;
+}
+
 bool Decode(const quadsmc_msg_PlantState& in, PlantState* out, std::string* reason) {
   FiniteCheck check("PlantState", reason);
   check("t", in.t)("x", in.x)("y", in.y)("z", in.z)("vx", in.vx)("vy", in.vy)("vz", in.vz)(

@@ -35,6 +35,13 @@ struct Command {
   double tau4{0};         // yaw moment [N m] (Level D only)
 };
 
+/// The command the plant applied at a step and whose it was (variant -1: none yet, or a held
+/// command). PlantState(k) carries the one applied at step k-1 (its applied_* fields).
+struct AppliedCommand {
+  std::int32_t variant{-1};
+  Command command;
+};
+
 /// Reference produced by the velocity guidance law at a step.
 struct Reference {
   Tick tick{0};

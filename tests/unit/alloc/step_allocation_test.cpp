@@ -17,32 +17,12 @@
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/monitor/monitor.hpp"
 #include "quadsmc/plant/plant.hpp"
+#include "quadsmc/sim/runner.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
+#include "../../support/counting_new.hpp"
 
-void* Allocate(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return Allocate(n); }
-void* operator new[](std::size_t n) { return Allocate(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(n);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using quadsmc::testing::g_allocations;
+using quadsmc::testing::g_counting;
 
 namespace quadsmc {
 namespace {
@@ -83,6 +63,28 @@ TEST(StepAllocation, SteadyStateLockstepStepAllocatesNothing) {
   // THEN none allocated
   EXPECT_EQ(g_allocations.load(), 0) << "heap allocations in 5000 steady-state steps";
   EXPECT_TRUE(std::isfinite(ps.x));
+}
+
+TEST(StepAllocation, InProcessRunThroughThePlantStepperAllocatesNothingPerStep) {
+  // GIVEN the paper scenario run by `quadsmc sim`'s own function (the PlantStepper with the
+  // in-process transport), counting from step 2048 to step 6144 (its progress callback is
+  // called every 1024 steps)
+  const app::Scenario sc = testing::Paper();
+  long counted = 0;
+  const app::RunResult r = app::RunInProcess(sc, nullptr, [&counted](Tick k, Tick /*last*/) {
+    if (k == 2048) {
+      g_allocations = 0;
+      g_counting = true;
+    }
+    if (k == 6144) {
+      g_counting = false;
+      counted = g_allocations.load();
+    }
+  });
+  g_counting = false;
+  // THEN the run is the paper's (it passes) and 4096 steps allocated nothing
+  EXPECT_TRUE(r.verdict.pass);
+  EXPECT_EQ(counted, 0) << "heap allocations in 4096 steady-state in-process steps";
 }
 
 TEST(StepAllocation, TheCounterSeesAnAllocation) {

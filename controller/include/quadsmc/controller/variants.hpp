@@ -183,6 +183,15 @@ struct VariantState {
   double yaw_offset{0}; // bumpless transfer offset on the yaw rate [rad/s]
 };
 
+/// A hot member's state: its own trajectory and, while it is a standby, a copy aligned to the
+/// applied command (the state it continues from if the plant applies the command it offered).
+struct HotState {
+  VariantState own;
+  VariantState aligned;
+  bool offered_aligned{false};  // the last output came from `aligned`
+  bool initialised{false};
+};
+
 class VariantController {
  public:
   /// Throws ConfigError listing every problem of `amsmc` and `variants`.
@@ -202,6 +211,17 @@ class VariantController {
   /// paths compute the same command.
   [[nodiscard]] AmsmcOutput StepTakingOver(const AmsmcInput& at_k, const Command& applied_prev,
                                            double dt, VariantState* state) const;
+  /// Step k of a hot member, active or standby: the one way VariantBank (in process) and the
+  /// controller node (distributed) step a variant, so both compute the same commands.
+  ///  - The first call initialises the state from `in`.
+  ///  - If the aligned output it offered at k-1 was applied (prev.variant is this variant), it
+  ///    continues from that aligned copy.
+  ///  - A standby (another variant's command applied at k-1) asked to `offer` returns the
+  ///    take-over output: StepTakingOver on a copy of its own state (when bumpless transfer is
+  ///    enabled), while its own state advances with Step as if it never took over.
+  ///  - Otherwise: Step on its own state.
+  [[nodiscard]] AmsmcOutput StepHot(const AmsmcInput& in, const AppliedCommand& prev, bool offer,
+                                    double dt, HotState* state) const;
 
  private:
   AmsmcOutput StepBaseline(const AmsmcInput& in, double dt, VariantState* state) const;
@@ -213,7 +233,7 @@ class VariantController {
 
 /// State of a hot set (caller-owned).
 struct BankState {
-  std::vector<VariantState> members;  // one per hot variant, sized by MakeInitialState
+  std::vector<HotState> members;      // one per hot variant, sized by MakeInitialState
   int active{0};                      // index of the active variant in hot()
   Command applied;                    // command applied at the previous step
   bool has_applied{false};
@@ -229,6 +249,8 @@ class VariantBank {
               const VariantsParams& variants, const VehicleConstants& vehicle);
   [[nodiscard]] const std::vector<VariantKind>& hot() const { return hot_; }
   [[nodiscard]] int IndexOf(VariantKind kind) const;  // -1 if not hot
+  /// The controller of hot()[i].
+  [[nodiscard]] const VariantController& member(std::size_t i) const { return members_[i]; }
   [[nodiscard]] BankState MakeInitialState(const AmsmcInput& first) const;
   /// Step k. When `take_over` names a hot variant other than the active one, it becomes active at
   /// this step: it is aligned to the previously applied command (when bumpless transfer is
@@ -240,7 +262,6 @@ class VariantBank {
  private:
   std::vector<VariantKind> hot_;
   std::vector<VariantController> members_;
-  bool bumpless_{true};
 };
 
 }  // namespace quadsmc::controller

@@ -4,6 +4,8 @@
 /// step; when the active controller's command for step k does not arrive within the failover
 /// timeout, the first standby in priority order that delivered one takes over at step k (so no
 /// step is lost). Pure logic on ticks and a caller-measured wait: no clock, no I/O.
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -13,6 +15,22 @@
 #include "quadsmc/types.hpp"
 
 namespace quadsmc::plant {
+
+/// The controller variants that answered a step (with a valid or an invalid command): a small
+/// set with inline storage, so that deciding a step allocates nothing.
+class AnswerSet {
+ public:
+  static constexpr std::size_t kCapacity = 16;  // more hot variants than any lineup has
+  void Clear() { n_ = 0; }
+  /// Adds a variant (once); false if the set is full.
+  bool Insert(std::int32_t variant);
+  [[nodiscard]] bool Contains(std::int32_t variant) const;
+  [[nodiscard]] std::size_t size() const { return n_; }
+
+ private:
+  std::array<std::int32_t, kCapacity> ids_{};
+  std::size_t n_{0};
+};
 
 struct ArbiterConfig {
   std::vector<std::int32_t> priority;               // variant ids; priority[0] is active at t0
@@ -45,8 +63,9 @@ class Arbiter {
 
   /// Which variant's Command(k) to apply, given the variants that delivered one and how long
   /// the active's has been waited for; nullopt: keep waiting. Sets *failover on a takeover.
-  std::optional<std::int32_t> Choose(Tick k, const std::map<std::int32_t, bool>& have,
-                                     double waited_s, std::optional<SwapEvent>* failover);
+  std::optional<std::int32_t> Choose(Tick k, const AnswerSet& have, double waited_s,
+                                     std::optional<SwapEvent>* failover);
+  [[nodiscard]] const ArbiterConfig& config() const { return config_; }
 
  private:
   ArbiterConfig config_;

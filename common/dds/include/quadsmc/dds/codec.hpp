@@ -21,6 +21,11 @@ namespace quadsmc::dds {
 [[nodiscard]] bool Decode(const quadsmc_msg_PlantState& in, PlantState* out,
                           std::string* reason = nullptr);
 
+/// PlantState(k)'s applied_* fields: the command applied at step k-1 (tick k-1) and its variant.
+/// The one translation of those fields, used by the plant, the controllers and the monitor.
+[[nodiscard]] AppliedCommand AppliedOf(const quadsmc_msg_PlantState& in);
+void SetApplied(const AppliedCommand& applied, quadsmc_msg_PlantState* out);
+
 [[nodiscard]] quadsmc_msg_Reference Encode(const Reference& in, std::int32_t vehicle_id, double t);
 [[nodiscard]] bool Decode(const quadsmc_msg_Reference& in, Reference* out,
                           std::string* reason = nullptr);

@@ -1,0 +1,223 @@
+#include "quadsmc/sim/stepper.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
+#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/liveness.hpp"
+#include "quadsmc/sim/lineup.hpp"
+
+namespace quadsmc::sim {
+
+// ------------------------------------------------------------------------------------ Inbox
+
+Inbox::Inbox(std::vector<std::int32_t> variants, Tick horizon)
+    : variants_(std::move(variants)), slots_(static_cast<std::size_t>(std::max<Tick>(horizon, 1))) {
+  for (Slot& s : slots_) s.answers.resize(variants_.size());
+}
+
+void Inbox::Advance(Tick k) { first_ = std::max(first_, k); }
+
+int Inbox::IndexOf(std::int32_t variant) const {
+  for (std::size_t i = 0; i < variants_.size(); ++i) {
+    if (variants_[i] == variant) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+Inbox::Slot* Inbox::SlotFor(Tick tick) {
+  if (tick < first_ || tick >= first_ + horizon()) return nullptr;
+  Slot& s = slots_[static_cast<std::size_t>(tick % horizon())];
+  if (s.tick != tick) {  // a step that is done: reuse its slot
+    s.tick = tick;
+    s.has_disturbance = false;
+    s.answered.Clear();
+    for (Answer& a : s.answers) {
+      a.valid = false;
+      a.invalid = false;
+    }
+  }
+  return &s;
+}
+
+const Inbox::Slot* Inbox::Find(Tick tick) const {
+  if (tick < first_ || tick >= first_ + horizon()) return nullptr;
+  const Slot& s = slots_[static_cast<std::size_t>(tick % horizon())];
+  return s.tick == tick ? &s : nullptr;
+}
+
+bool Inbox::AddCommand(std::int32_t variant, const Command& c) {
+  const int i = IndexOf(variant);
+  Slot* s = i < 0 ? nullptr : SlotFor(c.tick);
+  if (s == nullptr) return false;
+  Answer& a = s->answers[static_cast<std::size_t>(i)];
+  a.valid = true;
+  a.command = c;
+  s->answered.Insert(variant);
+  Tick& last = last_[variant];  // allocates once per variant, at its first command
+  last = std::max(last, c.tick);
+  return true;
+}
+
+bool Inbox::AddInvalid(std::int32_t variant, Tick tick, const std::string& why) {
+  const int i = IndexOf(variant);
+  Slot* s = i < 0 ? nullptr : SlotFor(tick);
+  if (s == nullptr) return false;
+  Answer& a = s->answers[static_cast<std::size_t>(i)];
+  a.invalid = true;
+  a.why = why;
+  s->answered.Insert(variant);
+  return true;
+}
+
+bool Inbox::AddDisturbance(const DisturbanceSample& d) {
+  Slot* s = SlotFor(d.tick);
+  if (s == nullptr) return false;
+  if (!s->has_disturbance) {
+    s->has_disturbance = true;
+    s->disturbance = d;
+  }
+  return true;
+}
+
+bool Inbox::HasDisturbance(Tick k) const { return DisturbanceAt(k) != nullptr; }
+
+const DisturbanceSample* Inbox::DisturbanceAt(Tick k) const {
+  const Slot* s = Find(k);
+  return s != nullptr && s->has_disturbance ? &s->disturbance : nullptr;
+}
+
+const plant::AnswerSet& Inbox::Answered(Tick k) const {
+  const Slot* s = Find(k);
+  return s != nullptr ? s->answered : none_;
+}
+
+const Command* Inbox::CommandOf(Tick k, std::int32_t variant) const {
+  const Slot* s = Find(k);
+  const int i = IndexOf(variant);
+  if (s == nullptr || i < 0) return nullptr;
+  const Answer& a = s->answers[static_cast<std::size_t>(i)];
+  return a.valid ? &a.command : nullptr;
+}
+
+const std::string& Inbox::WhyInvalid(Tick k, std::int32_t variant) const {
+  const Slot* s = Find(k);
+  const int i = IndexOf(variant);
+  if (s == nullptr || i < 0 || !s->answers[static_cast<std::size_t>(i)].invalid) return no_reason_;
+  return s->answers[static_cast<std::size_t>(i)].why;
+}
+
+// ---------------------------------------------------------------------------- the stepper
+
+StepperConfig StepperConfigOf(const app::Scenario& sc, bool realtime) {
+  const app::ControllerLineup lineup = app::LineupOf(sc);
+  StepperConfig c;
+  c.protocol.realtime = realtime;
+  c.protocol.wall_per_step_s = sc.dt() / sc.scenario.speed_factor;
+  // Lockstep replaces the active controller only when its heartbeat is older than this (killed,
+  // stopped, hung): liveness::kSilentAfterS, at most half the watchdog, so that a loaded machine
+  // does not fail over a merely slow controller.
+  c.protocol.heartbeat_stale_s =
+      std::max(0.6, std::min(liveness::kSilentAfterS, 0.5 * sc.dds.watchdog_s));
+  c.protocol.watchdog_s = sc.dds.watchdog_s;
+  c.protocol.invalid_hold_steps = sc.dds.invalid_hold_steps;
+  c.arbiter = app::ArbiterConfigOf(sc);
+  c.variants = lineup.variants;
+  c.names = lineup.names;
+  c.last = sc.last_tick();
+  c.dt = sc.dt();
+  c.horizon = std::max<Tick>(3, static_cast<Tick>(sc.dds.window) + 2);
+  c.time_of = [&sc](Tick k) { return quadsmc::Num(sc.TimeOf(k)); };
+  return c;
+}
+
+PlantStepper::PlantStepper(const plant::Plant& model, StepperConfig config)
+    : model_(model),
+      config_(std::move(config)),
+      protocol_(config_.protocol, config_.arbiter),
+      inbox_(config_.variants, config_.horizon) {
+  requests_.reserve(16);
+}
+
+void PlantStepper::Run(const PlantState& initial, PlantTransport* tr) {
+  const bool realtime = config_.protocol.realtime;
+  state_ = initial;
+  AppliedCommand applied;
+  DisturbanceSample held_disturbance;
+  auto fail = [&](Tick k, const std::string& reason, bool stalled) {
+    throw std::runtime_error(reason + tr->Failing(k, reason, stalled));
+  };
+  for (Tick k = 0; k <= config_.last; ++k) {
+    if (realtime) tr->SleepUntil(static_cast<double>(k) * config_.protocol.wall_per_step_s);
+    if (const auto e = protocol_.BeginStep(k)) tr->Announce(*e, true, "swap");
+    tr->Publish(k, state_, protocol_.active(), applied);
+    if (k == config_.last) break;
+    requests_.clear();
+    tr->TakeSwapRequests(&requests_);
+    for (const SwapRequestIn& r : requests_) {
+      std::string refusal;
+      if (protocol_.Request(r.request_id, r.variant, r.at_step, k, inbox_.last_command_tick(),
+                            &refusal) < 0) {
+        plant::SwapEvent e;
+        e.request_id = r.request_id;
+        e.from = protocol_.active();
+        e.to = r.variant;
+        tr->Announce(e, false, refusal);
+      }
+    }
+    inbox_.Advance(k);
+    const double wait_start = tr->Now();
+    plant::StepDecision d;
+    while (true) {
+      tr->Poll(&inbox_);
+      plant::StepTimes times;
+      times.run_s = tr->Now();
+      times.waited_s = times.run_s - wait_start;
+      if (protocol_.WantsHeartbeatAge(times.waited_s)) {
+        times.active_heartbeat_age_s = tr->HeartbeatAge(protocol_.active());
+      }
+      const bool have_disturbance = inbox_.HasDisturbance(k);
+      d = protocol_.Decide(k, {have_disturbance, &inbox_.Answered(k)}, times);
+      if (d.action == plant::StepAction::kIntegrate) break;
+      if (d.action == plant::StepAction::kStall) {
+        fail(k, "lockstep stalled at step " + std::to_string(k) + " (t = " + config_.time_of(k) +
+                    " s): held up by " + tr->Culprit(k, inbox_) + " for " +
+                    quadsmc::Num(config_.protocol.watchdog_s) + " s",
+             true);
+      }
+      tr->Waiting(k, !have_disturbance, times.waited_s, protocol_.misses());
+      tr->Wait(k, realtime ? 100e-6 : 10e-3);
+    }
+    if (d.failover) tr->Announce(*d.failover, true, "failover");
+    const Command* chosen = d.chosen ? inbox_.CommandOf(k, *d.chosen) : nullptr;
+    const DisturbanceSample* dist = inbox_.DisturbanceAt(k);
+    const plant::Settlement s =
+        protocol_.Settle(d, chosen != nullptr, dist != nullptr, tr->Now());
+    switch (s.command) {
+      case plant::CommandUse::kApply:
+        applied = {*d.chosen, *chosen};
+        break;
+      case plant::CommandUse::kFail: {
+        const auto kind = controller::VariantFromId(*d.chosen);
+        fail(k, "controller " + std::string(kind ? controller::VariantName(*kind) : "?") +
+                    " sent " + std::to_string(protocol_.invalid_in_a_row()) +
+                    " invalid commands in a row (held the last valid one " +
+                    std::to_string(config_.protocol.invalid_hold_steps) + " steps); last: " +
+                    inbox_.WhyInvalid(k, *d.chosen),
+             false);
+        break;
+      }
+      case plant::CommandUse::kHoldInvalid:
+      case plant::CommandUse::kHoldMissing:
+        applied.variant = -1;  // the last applied command is held
+        break;
+    }
+    if (dist != nullptr) held_disturbance = *dist;
+    model_.Step({applied.command, held_disturbance}, config_.dt, &state_);
+    tr->Stepped(k, protocol_.misses());
+    if (on_step_) on_step_(k);
+  }
+}
+
+}  // namespace quadsmc::sim
