@@ -15,6 +15,15 @@ namespace quadsmc::sim {
 Inbox::Inbox(std::vector<std::int32_t> variants, Tick horizon)
     : variants_(std::move(variants)), slots_(static_cast<std::size_t>(std::max<Tick>(horizon, 1))) {
   for (Slot& s : slots_) s.answers.resize(variants_.size());
+  last_.assign(variants_.size(), -1);
+}
+
+std::map<std::int32_t, Tick> Inbox::last_command_tick() const {
+  std::map<std::int32_t, Tick> m;
+  for (std::size_t i = 0; i < variants_.size(); ++i) {
+    if (last_[i] >= 0) m[variants_[i]] = last_[i];
+  }
+  return m;
 }
 
 void Inbox::Advance(Tick k) { first_ = std::max(first_, k); }
@@ -55,7 +64,7 @@ bool Inbox::AddCommand(std::int32_t variant, const Command& c) {
   a.valid = true;
   a.command = c;
   s->answered.Insert(variant);
-  Tick& last = last_[variant];  // allocates once per variant, at its first command
+  Tick& last = last_[static_cast<std::size_t>(i)];
   last = std::max(last, c.tick);
   return true;
 }

@@ -43,8 +43,9 @@ class Inbox {
   [[nodiscard]] const plant::AnswerSet& Answered(Tick k) const;
   [[nodiscard]] const Command* CommandOf(Tick k, std::int32_t variant) const;  // valid only
   [[nodiscard]] const std::string& WhyInvalid(Tick k, std::int32_t variant) const;
-  /// The last step each variant delivered a valid command for (swap requests' liveness check).
-  [[nodiscard]] const std::map<std::int32_t, Tick>& last_command_tick() const { return last_; }
+  /// The last step each variant delivered a valid command for, for the variants that delivered
+  /// one (swap requests' liveness check; built on call, as requests are rare).
+  [[nodiscard]] std::map<std::int32_t, Tick> last_command_tick() const;
 
  private:
   struct Answer {
@@ -67,7 +68,7 @@ class Inbox {
   std::vector<std::int32_t> variants_;
   std::vector<Slot> slots_;
   Tick first_{0};
-  std::map<std::int32_t, Tick> last_;
+  std::vector<Tick> last_;  // per running variant; -1: none yet
   plant::AnswerSet none_;
   std::string no_reason_;
 };
