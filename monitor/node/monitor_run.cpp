@@ -1,0 +1,266 @@
+// The monitor role of a distributed run (the body of quadsmc-monitor): logs every step it
+// receives (PlantState, Telemetry, Disturbance of step k), checks the sliding variables against
+// the criteria, writes telemetry.csv, summary.json and the figures exactly as `quadsmc sim` does.
+// A step whose Telemetry can no longer come (its controller was lost; docs/multihost.md) is
+// logged without it and counted.
+#include "monitor_run.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <thread>
+
+#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/guidance/guidance.hpp"
+#include "quadsmc/liveness.hpp"
+#include "quadsmc/monitor/assembler.hpp"
+#include "quadsmc/monitor/monitor.hpp"
+#include "quadsmc/sim/runner.hpp"
+
+namespace quadsmc::monitor_node {
+namespace {
+
+std::string RangesText(const std::vector<monitor::StepRange>& ranges) {
+  std::string s;
+  for (const monitor::StepRange& r : ranges) {
+    if (!s.empty()) s += ", ";
+    s += std::to_string(r.first);
+    if (r.last != r.first) s += "-" + std::to_string(r.last);
+  }
+  return s;
+}
+
+/// The monitor's readers and their take buffers.
+struct Inputs {
+  explicit Inputs(node::Bus* bus)
+      : states(bus->participant, bus->plant_state_topic(), node::Bus::DataQos()),
+        tel(bus->participant, bus->telemetry_topic(), node::Bus::DataQos()),
+        dist(bus->participant, bus->disturbance_topic(), node::Bus::DataQos()) {
+    bus->Watch(states);
+    bus->Watch(tel);
+    bus->Watch(dist);
+  }
+  dds::Reader<quadsmc_msg_PlantState> states;
+  dds::Reader<quadsmc_msg_Telemetry> tel;
+  dds::Reader<quadsmc_msg_Disturbance> dist;
+  std::vector<quadsmc_msg_PlantState> b1;
+  std::vector<quadsmc_msg_Telemetry> b2;
+  std::vector<quadsmc_msg_Disturbance> b3;
+};
+
+/// Takes every sample that arrived into the row assembler.
+void Drain(Inputs* in, monitor::RowAssembler* rows_out) {
+  std::vector<quadsmc_msg_PlantState>& b1 = in->b1;
+  std::vector<quadsmc_msg_Telemetry>& b2 = in->b2;
+  std::vector<quadsmc_msg_Disturbance>& b3 = in->b3;
+  std::string why;
+  monitor::RowAssembler& rows = *rows_out;
+  while (in->states.Take(&b1, 512) > 0) {
+    for (const auto& m : b1) {
+      monitor::StateSample p;
+      if (!dds::Decode(m, &p.state, &why)) throw std::runtime_error("invalid PlantState: " + why);
+      p.active_variant = m.active_variant;
+      const AppliedCommand applied = dds::AppliedOf(m);
+      p.applied_variant = applied.variant;
+      p.applied = applied.command;
+      rows.AddState(p);
+    }
+  }
+  while (in->tel.Take(&b2, 512) > 0) {
+    for (const auto& m : b2) {
+      SlidingTelemetry s;
+      Command c;
+      if (!dds::Decode(m, &s, &c, &why)) throw std::runtime_error("invalid Telemetry: " + why);
+      rows.AddTelemetry(m.variant, s, c);
+    }
+  }
+  while (in->dist.Take(&b3, 512) > 0) {
+    for (const auto& m : b3) {
+      DisturbanceSample d;
+      if (!dds::Decode(m, &d, &why)) throw std::runtime_error("invalid Disturbance: " + why);
+      rows.AddDisturbance(d.tick, d.start);
+    }
+  }
+}
+
+/// The end of the run: summary.json, the figures and the report, as `quadsmc sim` writes them.
+void WriteOutputs(node::Bus* bus_in, const app::Scenario& sc, const node::NodeArgs& args,
+                  const app::RunResult& res, const monitor::RowAssembler& rows) {
+  node::Bus& bus = *bus_in;
+  const Tick last = sc.last_tick();
+  app::RunStats stats;
+  stats.kind = "distributed";
+  stats.realtime = sc.scenario.mode == app::RunMode::kRealtime;
+  // The plant reports its misses and achieved rate once it has published the last step.
+  try {
+    node::WaitUntil([&] {
+      const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
+      return p != nullptr && p->tick >= last;
+    }, liveness::kLostAfterS, "the plant's final status");
+    const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
+    stats.misses = p->misses;
+    stats.achieved_rate_hz = p->wall_rate_hz;
+  } catch (const std::exception&) {
+    stats.misses = -1;
+  }
+  stats.rows_without_telemetry = rows.rows_without_telemetry();
+  for (const monitor::StepRange& r : rows.ranges_without_telemetry()) {
+    stats.steps_without_telemetry.emplace_back(r.first, r.last);
+  }
+  app::WriteSummary(args.out + "/summary.json", sc, res, stats);
+  const std::vector<std::string> figs = app::RenderFigures(args.out);
+  app::PrintReport(sc, res, stats, args.out, figs);
+  if (rows.rows_without_telemetry() > 0) {
+    std::printf("rows without telemetry: %lld (steps %s): logged from PlantState, Disturbance "
+                "and the applied command; sliding variables unknown (nan), skipped by the verdict\n",
+                static_cast<long long>(rows.rows_without_telemetry()),
+                RangesText(rows.ranges_without_telemetry()).c_str());
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace
+
+int Run(const app::Scenario& sc, const node::NodeArgs& args) {
+  node::Bus bus(sc, args, node::kMonitor);
+  const monitor::Monitor judge(sc.monitor);
+  app::MakeDirs(args.out);
+  Inputs in(&bus);
+  bus.PublishStatus({node::kStarting, -1, "waiting for discovery"});
+  node::WaitUntil([&] {
+    return in.states.MatchedCount() >= 1 && in.tel.MatchedCount() >= 1 && in.dist.MatchedCount() >= 1;
+  }, sc.dds.discovery_timeout_s, "the plant, controller and disturbance writers");
+  bus.PublishStatus({node::kReady, -1});
+
+  monitor::TelemetryWriter writer(args.out + "/telemetry.csv");
+  writer.set_flush_every_row(true);  // a kill -9 of the monitor loses no logged row
+  app::RunResult res;
+  // PlantState(k+1).applied_variant says whose Command(k) was applied: row k logs that
+  // variant's Telemetry(k) (the standbys' are dropped). monitor/assembler.hpp.
+  const Tick last = sc.last_tick();
+  monitor::RowAssembler rows(last, sc.scenario.tick_ns);
+  node::Stopwatch wall;
+  node::Stopwatch heartbeat;
+  node::Stopwatch stuck;           // since the last logged row
+  node::Stopwatch since_complete;  // since the last row logged with its Telemetry
+  Tick logged = 0;
+  auto variant_name = [](std::int32_t id) -> std::string {
+    const auto k = controller::VariantFromId(id);
+    return k ? controller::VariantName(*k) : "variant " + std::to_string(id);
+  };
+  // Why the applied variant's Telemetry of step rows.next() can no longer come ("" if it still
+  // may): its writer is past the step, or no live controller of that variant is left (silent
+  // for liveness::kLostAfterS: lost with its host or link, or exited; a live one on a loaded
+  // machine must not be taken for lost), or it is alive and past the step by its Status while
+  // the row has been stuck for longer than the watchdog (its sample was lost for good).
+  constexpr double kStatusSilentS = liveness::kLostAfterS;
+  auto cannot_come = [&](std::int32_t variant) -> std::string {
+    if (rows.TelemetryPassed(variant)) return "its controller already sent later steps";
+    bool alive = false;
+    bool past = false;
+    double age = std::numeric_limits<double>::infinity();
+    for (const auto& [key, st] : bus.Peers()) {
+      if (key.first != node::kController || st.variant != variant) continue;
+      age = std::min(age, bus.AgeOf(key));
+      if (bus.AgeOf(key) < kStatusSilentS && st.state != node::kFailed) {
+        alive = true;
+        past = past || st.tick > rows.next();
+      }
+    }
+    if (!alive && since_complete.seconds() > kStatusSilentS) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "its controller is gone (Status %.1f s old)", age);
+      return std::isfinite(age) ? buf : "no controller of that variant is running";
+    }
+    if (alive && past && stuck.seconds() > sc.dds.watchdog_s + 1.0) {
+      return "its controller is past the step and the sample never came";
+    }
+    return "";
+  };
+  // Path laws: the vehicle against p*(t), a pure function of t (the same as the in-process run).
+  const guidance::Guidance guid(sc.guidance, sc.plant.drag);
+  auto log_row = [&](monitor::TelemetryRow row) {
+    const guidance::PathPoint pp = guid.Path(row.t);
+    if (pp.valid) {
+      const guidance::PathError pe = guidance::ErrorFrom(pp, row.state.x, row.state.y);
+      row.path = {true, pp.x, pp.y, pe.cross, pe.along};
+    }
+    judge.Step(row, &res.monitor);
+    writer.Write(row);
+  };
+  while (rows.next() <= last) {
+    const Tick next = rows.next();
+    if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(next));
+    // Off the critical path: poll in batches instead of waking on every sample.
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    Drain(&in, &rows);
+    monitor::TelemetryRow row;
+    while (true) {
+      if (rows.PopComplete(&row)) {
+        log_row(row);
+        since_complete.Reset();
+        continue;
+      }
+      std::int32_t variant = -1;
+      if (rows.awaiting(&variant) != monitor::Awaiting::kTelemetry) break;
+      const std::string reason = cannot_come(variant);
+      if (reason.empty()) break;
+      const Tick k = rows.next();
+      if (!rows.PopWithoutTelemetry(&row)) break;
+      const auto& r = rows.ranges_without_telemetry();
+      if (r.back().first == k) {
+        std::fprintf(stderr,
+                     "quadsmc-monitor: step %lld is logged without Telemetry: that of %s can no "
+                     "longer come (%s); sliding variables nan, command as applied by the plant\n",
+                     static_cast<long long>(k), variant_name(variant).c_str(), reason.c_str());
+      }
+      log_row(row);
+    }
+    if (rows.next() != logged) {
+      logged = rows.next();
+      stuck.Reset();
+    }
+    if (heartbeat.seconds() > liveness::kHeartbeatS) {
+      heartbeat.Reset();
+      bus.PublishStatus({node::kRunning, rows.next() - 1});
+      const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+      // Give up on a row only when its data can no longer come: the producer is past it or
+      // gone (in real-time mode a controller may lag the plant legitimately).
+      bool producer_gone_or_past = true;
+      for (const auto& [key, st] : bus.Peers()) {
+        if (key.first == node::kController && st.state < node::kDone && st.tick <= rows.next() &&
+            bus.AgeOf(key) < liveness::kSilentAfterS) {
+          producer_gone_or_past = false;
+        }
+      }
+      if (plant != nullptr && plant->tick > rows.next() + 1 && producer_gone_or_past &&
+          stuck.seconds() > sc.dds.watchdog_s + 1.0) {
+        writer.Flush();
+        const monitor::Awaiting a = rows.awaiting();
+        const std::string what =
+            a == monitor::Awaiting::kState ? "PlantState" :
+            a == monitor::Awaiting::kNextState ? "PlantState of the next step" :
+            a == monitor::Awaiting::kDisturbance ? "Disturbance" : "the applied variant's Telemetry";
+        throw std::runtime_error("step " + std::to_string(rows.next()) + " cannot be logged: " +
+                                 what + " never arrived (the plant is at step " +
+                                 std::to_string(plant->tick) + ")");
+      }
+      if (plant != nullptr && plant->state == node::kFailed) {
+        writer.Flush();
+        throw std::runtime_error("the plant failed at step " + std::to_string(plant->tick) +
+                                 ": " + dds::GetText(plant->detail));
+      }
+    }
+  }
+  writer.Flush();
+  res.verdict = judge.Judge(res.monitor);
+  res.wall_s = wall.seconds();
+  WriteOutputs(&bus, sc, args, res, rows);
+  node::StatusReport done(node::kDone, last);
+  done.verdict = res.verdict.pass ? 1 : 0;
+  bus.PublishStatus(done);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let the status go out
+  return res.verdict.pass ? 0 : 1;
+}
+
+}  // namespace quadsmc::monitor_node
