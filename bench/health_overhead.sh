@@ -13,7 +13,8 @@
 #   hz-continuous  `quadsmc hz PlantState --continuous` (a reader of every sample throughout);
 # the last four only when chosen, e.g. QUADSMC_OVERHEAD_CONDITIONS="none top hz hz-continuous"
 # (default: "none top status").
-# The wall time is the plant's own "N steps in X s wall" (start-up excluded). Each run's
+# The wall time is the plant's own "N steps in X s of stepping" (first to last step: start-up and
+# the wait for the monitor's outputs excluded). Each run's
 # telemetry.csv must equal the first one (the tools never change the result).
 # Prints one JSON object: per condition the runs, their median and its change vs none, the
 # median of the per-round (paired) changes, and the CPU seconds the tool itself used.
@@ -26,8 +27,8 @@ BIN="$BUILD/bin/quadsmc"
 TMP="$(mktemp -d)"
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$TMP"' EXIT
 
-wall_of() {  # the plant's wall seconds from a launch log
-  grep -oE 'quadsmc-plant: [0-9]+ steps in [0-9.]+ s wall' "$1" | grep -oE '[0-9.]+ s wall' | grep -oE '^[0-9.]+'
+wall_of() {  # the plant's stepping seconds from a launch log
+  grep -oE 'quadsmc-plant: [0-9]+ steps in [0-9.]+ s of stepping' "$1" | grep -oE '[0-9.]+ s of' | grep -oE '^[0-9.]+'
 }
 
 run_one() {  # condition round

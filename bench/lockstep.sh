@@ -36,8 +36,8 @@ best=""
 for i in $(seq 1 "$RUNS"); do
   echo "bench: quadsmc launch configs/paper.yaml (run $i/$RUNS)..." >&2
   "$BUILD/bin/quadsmc" launch "$ROOT/configs/paper.yaml" --out "$TMP/run$i" > "$TMP/run$i.log" 2>&1
-  rate=$(grep -oE 'quadsmc-plant: [0-9]+ steps in [0-9.]+ s wall \([0-9]+ steps/s\)' "$TMP/run$i.log" |
-    grep -oE '\([0-9]+' | tr -d '(')
+  rate=$(grep -oE 'quadsmc-plant: [0-9]+ steps in [0-9.]+ s of stepping \(stepping rate [0-9]+ steps/s' "$TMP/run$i.log" |
+    grep -oE 'rate [0-9]+' | grep -oE '[0-9]+')
   us=$(awk -v r="$rate" 'BEGIN {printf "%.1f", 1e6 / r}')
   cmp -s "$TMP/run$i/telemetry.csv" "$TMP/run1/telemetry.csv" || { echo "runs differ" >&2; exit 1; }
   if [ -z "$best" ] || awk -v a="$us" -v b="$best" 'BEGIN {exit !(a < b)}'; then best="$us"; fi

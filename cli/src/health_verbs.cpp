@@ -5,12 +5,15 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 
 #include "quadsmc/health/health.hpp"
 #include "quadsmc/health/health_model.hpp"
 #include "quadsmc/config.hpp"
+#include "quadsmc/config/scenario.hpp"
+#include "quadsmc/launch/multihost.hpp"
 
 namespace quadsmc::app {
 
@@ -37,10 +40,14 @@ const char* kExitCodes =
     "2 bad arguments, 3 DDS could not be joined, 4 ERROR or STALE, 5 nothing found "
     "(no quadsmc process; echo/hz: no writer or no sample) within --timeout.";
 
-void AddCommon(CLI::App* app, CommonArgs* a, bool with_config) {
+void AddCommon(CLI::App* app, CommonArgs* a, bool with_config, std::string* host) {
   app->add_option("--tag", a->tag,
                   "join this launch's isolated loopback domain (the tag `quadsmc launch` prints); "
-                  "default: the domain configured by CYCLONEDDS_URI");
+                  "with a multi-host --config: the run's tag (default quadsmc); default: the domain "
+                  "configured by CYCLONEDDS_URI");
+  app->add_option("--host", *host,
+                  "with a multi-host --config: this machine's hosts[].name (default: the host whose "
+                  "address is on this machine)");
   app->add_option("--domain", a->domain, "DDS domain id (default 0)")->check(CLI::Range(0, 232));
   app->add_option("--timeout", a->timeout_s, "discovery timeout [s]")->check(CLI::PositiveNumber);
   app->add_option("--security", a->security,
@@ -49,12 +56,42 @@ void AddCommon(CLI::App* app, CommonArgs* a, bool with_config) {
   app->add_flag("!--no-proc", a->use_proc,
                 "judge processes on this host only through DDS, as from another machine (by default "
                 "/proc tells at once when a local process is stopped or gone)");
-  if (with_config) {
-    app->add_option("--config", a->config,
-                    "the scenario YAML the run uses (configured rates and thresholds); default: read "
-                    "from the plant's command line when it runs on this host");
-    app->add_option("--set", a->sets, "override a config value as the run does: key.path=value");
+  app->add_option("--config", a->config,
+                  with_config
+                      ? "the scenario YAML the run uses: with hosts: (a multi-host run) the tool joins it "
+                        "with this machine's generated DDS config (as launch --print-dds-config HOST); "
+                        "also the configured rates and thresholds (default: read from the plant's "
+                        "command line when it runs on this host)"
+                      : "the scenario YAML of a multi-host run (hosts:): the tool joins it with this "
+                        "machine's generated DDS config (as launch --print-dds-config HOST)");
+  app->add_option("--set", a->sets, "override a config value as the run does: key.path=value");
+}
+
+/// --config FILE of a multi-host run: the generated DDS config of this machine's host instead
+/// of --tag / CYCLONEDDS_URI. Returns an error message for bad combinations, "" otherwise.
+std::string ResolveMultiHost(CommonArgs* a, const std::string& host, bool domain_given) {
+  if (a->config.empty()) {
+    return host.empty() ? "" : "--host needs --config FILE (the config of a multi-host run, with hosts:)";
   }
+  const Scenario sc = LoadScenario(a->config, a->sets);
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  if (sc.hosts.empty()) {
+    return host.empty() ? "" : "--host " + host + ": " + a->config + " has hosts: [] (a local run: use --tag T)";
+  }
+  // CYCLONEDDS_URI set by hand keeps working (the config then gives the rates only), unless
+  // --host asks for the generated config.
+  if (host.empty() && uri != nullptr && *uri != '\0' && a->tag.empty()) return "";
+  if (!a->security.empty()) {
+    return "--security: a multi-host run's DDS Security is security.dir of " + a->config +
+           " (the tool uses its tool identity); drop --security";
+  }
+  const auto join = JoinOfConfig(sc, a->config, host, a->tag);
+  a->dds_xml = join->xml;
+  a->join_option = join->option;
+  a->multihost_host = join->host;
+  a->tag.clear();  // in the generated XML
+  if (!domain_given) a->domain = join->domain;
+  return "";
 }
 
 }  // namespace
@@ -73,31 +110,32 @@ int HealthMain(int argc, char** argv) {
   double slice = 0.1;
   EchoArgs e;
   HzArgs h;
+  std::string host;
   CLI::App app;
   app.name("quadsmc " + verb);
   app.footer(kExitCodes);
   if (verb == "list") {
     app.description("Every quadsmc process in the domain (role, variant, vehicle, host, pid, version, uptime), "
                     "discovered through DDS: built-in participant data and the processes' Status.");
-    AddCommon(&app, &a, false);
+    AddCommon(&app, &a, false, &host);
     app.add_flag("--json", a.json, "JSON output");
   } else if (verb == "status") {
     app.description("Health of every process (OK / WARN / ERROR / STALE with the reason) and of every vehicle "
                     "(active controller, step, sim time, real-time factor, sliding-variable convergence).");
-    AddCommon(&app, &a, true);
+    AddCommon(&app, &a, true, &host);
     app.add_flag("--json", a.json, "JSON output");
     app.add_option("--window", window, "listen this long after discovery [s] (default 0.4)")->check(CLI::NonNegativeNumber);
   } else if (verb == "doctor") {
     app.description("Finds and explains problems: missing roles, QoS mismatches (offered vs requested per topic), "
                     "writers without readers, a lockstep stall and the role that holds the step, discovery "
                     "misconfiguration, clock skew between hosts.");
-    AddCommon(&app, &a, true);
+    AddCommon(&app, &a, true, &host);
     app.add_flag("--json", a.json, "JSON output");
     app.add_option("--window", window, "listen this long after discovery [s] (default 1.0)")->check(CLI::NonNegativeNumber);
   } else if (verb == "top") {
     app.description("Live table refreshed about once a second: topics (writers/readers, rate, period jitter, lost "
                     "samples) and processes (level, step lag). q or Ctrl-C quits.");
-    AddCommon(&app, &a, true);
+    AddCommon(&app, &a, true, &host);
     app.add_option("--iterations", iterations, "stop after N refreshes (default: until q/Ctrl-C)");
     app.add_flag("--json", a.json, "one JSON report (as status --json, plus topics) per refresh, one per line");
     app.add_option("--period", period, "refresh period [s]")->check(CLI::Range(0.1, 60.0));
@@ -111,7 +149,7 @@ int HealthMain(int argc, char** argv) {
   } else if (verb == "echo") {
     app.description("Prints the samples of a topic: PlantState, Reference, Disturbance, Command, Telemetry or "
                     "Status (with or without the quadsmc_ prefix).");
-    AddCommon(&app, &a, false);
+    AddCommon(&app, &a, false, &host);
     app.add_option("topic", e.topic, "topic name")->required();
     app.add_flag("--csv", e.csv, "one CSV row per sample (header first)");
     app.add_flag("--once", e.once, "print one sample and exit");
@@ -131,7 +169,7 @@ int HealthMain(int argc, char** argv) {
   } else if (verb == "hz") {
     app.description("Rate of a topic: mean rate and min/max/std of the period, by arrival time, by the writers' "
                     "source timestamps and by the samples' own step stamps.");
-    AddCommon(&app, &a, false);
+    AddCommon(&app, &a, false, &host);
     app.add_option("topic", h.topic, "topic name")->required();
     app.add_option("--window", h.window, "statistics over the last N samples (default 1000)")->check(CLI::Range(2, 10000000));
     app.add_option("--duration", h.duration_s, "exit after S seconds")->check(CLI::PositiveNumber);
@@ -167,6 +205,11 @@ int HealthMain(int argc, char** argv) {
     return health_exit::kBadArgs;
   }
   try {
+    const std::string bad = ResolveMultiHost(&a, host, app.get_option("--domain")->count() > 0);
+    if (!bad.empty()) {
+      std::fprintf(stderr, "quadsmc %s: %s\n", verb.c_str(), bad.c_str());
+      return health_exit::kBadArgs;
+    }
     dds::InstallSignalHandlers();
     if (verb == "list") {
       if (a.timeout_s < 0) a.timeout_s = 1.0;

@@ -99,6 +99,9 @@ int main(int argc, char** argv) {
                          "(default: the host whose address is local)");
   launch_cmd->add_option("--print-dds-config", launch.print_dds_config,
                          "with hosts: print the Cyclone DDS XML of host NAME and exit");
+  launch_cmd->add_option("--firewall", launch.firewall,
+                         "with --print-dds-config HOST: print the firewall commands for HOST instead "
+                         "(nft: nftables, bare Debian 12 included)");
   quadsmc::app::AgentArgs agent;  // docs/multihost.md
   CLI::App* agent_cmd = app.add_subcommand(
       "agent", "Multi-host runs: start and stop this host's processes for quadsmc launch");
@@ -116,8 +119,14 @@ int main(int argc, char** argv) {
       ->required();
   swap_cmd->add_option("--at-step", swap.at_step, "effective step (default: as soon as possible)");
   swap_cmd->add_option("--timeout", swap.timeout_s, "seconds to wait for the plant's answer");
-  swap_cmd->add_option("--tag", swap.tag, "the launch's discovery tag (printed by launch)");
-  swap_cmd->add_option("--domain", swap.domain, "DDS domain id");
+  swap_cmd->add_option("--tag", swap.tag, "the launch's discovery tag (printed by launch; with --config, "
+                       "the multi-host run's, default quadsmc)");
+  swap_cmd->add_option("--config", swap.config,
+                       "a multi-host run's config (hosts:): join it with this machine's generated DDS "
+                       "config (as launch --print-dds-config HOST); --tag is then the run's tag");
+  swap_cmd->add_option("--host", swap.host, "with --config: this machine's hosts[].name (default: by address)");
+  swap_cmd->add_option("--set", swap.sets, "with --config: override a config value as the run does");
+  CLI::Option* swap_domain = swap_cmd->add_option("--domain", swap.domain, "DDS domain id");
   swap_cmd->add_option("--vehicle", swap.vehicle, "vehicle id");
   swap_cmd->footer("Exit codes: 0 done, 1 refused (reason printed), 2 bad arguments, 3 no answer.");
   quadsmc::app::SecurityCommand security;  // security init DIR (security_command.cpp)
@@ -149,6 +158,10 @@ int main(int argc, char** argv) {
       return RunSim(sim);
     }
 #ifdef QUADSMC_HAVE_DDS
+    if (*launch_cmd && !launch.firewall.empty() && launch.print_dds_config.empty()) {
+      std::cerr << "quadsmc launch: --firewall needs --print-dds-config HOST\n";
+      return 2;
+    }
     if (*launch_cmd && !launch.print_dds_config.empty()) return quadsmc::app::PrintDdsConfig(launch);
     if (*launch_cmd) {
       if (launch.out.empty()) {
@@ -158,7 +171,10 @@ int main(int argc, char** argv) {
       return quadsmc::app::Launch(launch);
     }
     if (*agent_cmd) return quadsmc::app::RunAgent(agent);
-    if (*swap_cmd) return quadsmc::app::Swap(swap);
+    if (*swap_cmd) {
+      swap.domain_given = swap_domain->count() > 0;
+      return quadsmc::app::Swap(swap);
+    }
     if (*security.command) return quadsmc::app::RunSecurity(security);
 #endif
   } catch (const quadsmc::ConfigError& e) {

@@ -528,6 +528,11 @@ std::vector<controller::VariantKind> Scenario::HotVariants() const {
   return hot;
 }
 
+std::string VariantNameOfId(std::int32_t id) {
+  const auto kind = controller::VariantFromId(id);
+  return kind ? std::string(controller::VariantName(*kind)) : "variant " + std::to_string(id);
+}
+
 const HostEntry* Scenario::HostNamed(const std::string& name) const {
   for (const HostEntry& h : hosts) {
     if (h.name == name) return &h;

@@ -238,7 +238,10 @@ int main(int argc, char** argv) {
                   RangesText(rows.ranges_without_telemetry()).c_str());
       std::fflush(stdout);
     }
-    node::StatusReport done(node::kDone, last);
+    // The verdict, and its first failure for a launcher on another host (Status.detail).
+    node::StatusReport done(node::kDone, last,
+                            res.verdict.failures.empty() ? std::string()
+                                                         : "failed: " + res.verdict.failures.front());
     done.verdict = res.verdict.pass ? 1 : 0;
     bus.PublishStatus(done);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let the status go out

@@ -344,7 +344,10 @@ int main(int argc, char** argv) {
         bus.PublishStatus(r);
       }
     }
-    const double rate = static_cast<double>(last + 1) / run_clock.seconds();
+    // The stepping rate: steps 0..last over the wall time from the first step to the last one
+    // (what follows, waiting for the monitor's outputs, is not stepping).
+    const double stepping_s = run_clock.seconds();
+    const double rate = static_cast<double>(last + 1) / stepping_s;
     node::StatusReport finishing(node::kRunning, last, "waiting for the monitor");
     finishing.waiting_role = node::kMonitor;
     finishing.misses = misses;
@@ -359,9 +362,11 @@ int main(int argc, char** argv) {
     done.misses = misses;
     done.rate_hz = rate;
     bus.PublishStatus(done);
-    std::fprintf(stderr, "quadsmc-plant: %lld steps in %.3f s wall (%.0f steps/s), %lld misses\n",
-                 static_cast<long long>(last + 1), run_clock.seconds(), rate,
-                 static_cast<long long>(misses));
+    std::fprintf(stderr,
+                 "quadsmc-plant: %lld steps in %.3f s of stepping (stepping rate %.0f steps/s, first "
+                 "to last step), %lld misses; %.3f s wall until the monitor was done\n",
+                 static_cast<long long>(last + 1), stepping_s, rate, static_cast<long long>(misses),
+                 run_clock.seconds());
     return 0;
   });
 }

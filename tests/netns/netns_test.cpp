@@ -112,24 +112,7 @@ class Lab {
   /// `discovery`: dds.discovery (unicast or multicast); "" keeps paper.yaml's.
   explicit Lab(const std::string& extra_placement = "", const std::string& security_dir = "",
                const std::string& discovery = "") {
-    CleanStale();
-    dir_ = ::testing::TempDir() + "/" + Prefix();
-    Sh("rm -rf " + dir_ + " && mkdir -p " + dir_);
-    std::string script =
-        "set -e; ip netns add " + Ns("br") + "; ip -n " + Ns("br") + " link set lo up;" +
-        "ip -n " + Ns("br") + " link add br0 type bridge; ip -n " + Ns("br") + " link set br0 up;";
-    int i = 1;
-    for (const char* h : kHosts) {
-      const std::string ns = Ns(h);
-      const std::string br = Ns("br");
-      const std::string v = Veth(h);
-      script += "ip netns add " + ns + ";ip link add " + v + " netns " + ns +
-                " type veth peer name " + v + "p netns " + br + ";" + "ip -n " + br + " link set " +
-                v + "p master br0; ip -n " + br + " link set " + v + "p up;" + "ip -n " + ns +
-                " addr add 10.231.77." + std::to_string(i++) + "/24 dev " + v + ";" + "ip -n " +
-                ns + " link set lo up; ip -n " + ns + " link set " + v + " up;";
-    }
-    ok_ = Sh(script) == 0;
+    MakeNamespaces();
     std::string y = Read(kPaper);
     if (!security_dir.empty()) Replace(&y, "\nsecurity:", "  dir: \"\"", "  dir: " + security_dir);
     if (!discovery.empty()) Replace(&y, "\ndds:", "  discovery: unicast", "  discovery: " + discovery);
@@ -152,6 +135,44 @@ class Lab {
                                     AgentLog(h)));
     }
   }
+  /// The namespaces only, with `config_text` as the config (no agent started: see Agent).
+  struct Bare {};
+  Lab(Bare, const std::string& config_text) {
+    MakeNamespaces();
+    config_ = dir_ + "/config.yaml";
+    std::ofstream(config_) << config_text;
+  }
+  /// Starts `argv` in namespace `ns` (a, b, c) like the agents: stopped with the lab.
+  pid_t Start(const std::string& ns, const std::vector<std::string>& argv, const std::string& log) {
+    std::vector<std::string> full = {"ip", "netns", "exec", Ns(ns)};
+    full.insert(full.end(), argv.begin(), argv.end());
+    agents_.push_back(SpawnLogged(full, log));
+    return agents_.back();
+  }
+
+ private:
+  void MakeNamespaces() {
+    CleanStale();
+    dir_ = ::testing::TempDir() + "/" + Prefix();
+    Sh("rm -rf " + dir_ + " && mkdir -p " + dir_);
+    std::string script =
+        "set -e; ip netns add " + Ns("br") + "; ip -n " + Ns("br") + " link set lo up;" +
+        "ip -n " + Ns("br") + " link add br0 type bridge; ip -n " + Ns("br") + " link set br0 up;";
+    int i = 1;
+    for (const char* h : kHosts) {
+      const std::string ns = Ns(h);
+      const std::string br = Ns("br");
+      const std::string v = Veth(h);
+      script += "ip netns add " + ns + ";ip link add " + v + " netns " + ns +
+                " type veth peer name " + v + "p netns " + br + ";" + "ip -n " + br + " link set " +
+                v + "p master br0; ip -n " + br + " link set " + v + "p up;" + "ip -n " + ns +
+                " addr add 10.231.77." + std::to_string(i++) + "/24 dev " + v + ";" + "ip -n " +
+                ns + " link set lo up; ip -n " + ns + " link set " + v + " up;";
+    }
+    ok_ = Sh(script) == 0;
+  }
+
+ public:
   ~Lab() {
     for (const pid_t p : agents_) ::kill(p, SIGTERM);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
@@ -234,7 +255,9 @@ struct PlantLine {
   long long misses{-1};
 };
 PlantLine PlantOf(const std::string& log) {
-  static const std::regex re("quadsmc-plant: ([0-9]+) steps in ([0-9.]+) s wall \\([0-9]+ steps/s\\), ([0-9]+) misses");
+  static const std::regex re(
+      "quadsmc-plant: ([0-9]+) steps in ([0-9.]+) s of stepping \\(stepping rate [0-9]+ steps/s, "
+      "first to last step\\), ([0-9]+) misses");
   PlantLine p;
   for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it) {
     p.steps = std::stoll((*it)[1]);
@@ -695,6 +718,230 @@ TEST(Netns, LinkDownWithoutStandbyNamesTheLostHost) {
   EXPECT_EQ(rc, 3) << log;
   EXPECT_NE(log.find("host b (10.231.77.2)"), std::string::npos) << log;
   EXPECT_EQ(lab.Leftovers(), 0) << "processes left in the namespaces";
+}
+
+
+// ------------------------------------------------------------------------ the shipped example
+
+const std::string kExample = std::string(QUADSMC_SOURCE_DIR) + "/configs/multihost-example.yaml";
+const std::string kDoc = std::string(QUADSMC_SOURCE_DIR) + "/docs/multihost.md";
+const char* const kExampleHosts[] = {"workstation", "board", "laptop"};
+
+TEST(MultiHostConfig, TheShippedExampleLoadsAndPrintsEveryHostsConfigAndFirewall) {
+  // The loader accepts it, as it is.
+  EXPECT_EQ(Sh(kBin + " sim " + kExample + " --print-config >/dev/null 2>&1"), 0);
+  const std::string doc = Read(kDoc);
+  for (const char* h : kExampleHosts) {
+    const std::string xml = Out(kBin + " launch " + kExample + " --print-dds-config " + h + " 2>&1; echo rc=$?");
+    EXPECT_NE(xml.find("rc=0"), std::string::npos) << h << ": " << xml;
+    EXPECT_NE(xml.find("Cyclone DDS config of host " + std::string(h)), std::string::npos) << xml;
+    for (const char* a : {"192.168.50.10", "192.168.50.20", "192.168.50.30"}) {
+      EXPECT_NE(xml.find("<Peer Address=\"" + std::string(a) + "\"/>"), std::string::npos) << xml;
+    }
+    // The range the tool computes, in the XML's comment and in the nft commands.
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(xml, m, std::regex("accept UDP ([0-9]+)-([0-9]+) from the other hosts"))) << xml;
+    const std::string range = m[1].str() + "-" + m[2].str();
+    EXPECT_EQ(range, "7410-7435") << "workstation has 3 processes: indices 0..12";
+    const std::string nft = Out(kBin + " launch " + kExample + " --print-dds-config " + h + " --firewall nft 2>&1");
+    EXPECT_NE(nft.find("\nnft add table inet quadsmc\n"), std::string::npos) << nft;
+    EXPECT_NE(nft.find("\nnft add chain inet quadsmc input '{ type filter hook input priority 0; policy accept; }'\n"),
+              std::string::npos) << nft;
+    const std::string rule = "nft add rule inet quadsmc input ip saddr '{ 192.168.50.10, 192.168.50.20, "
+                             "192.168.50.30 }' udp dport " + range + " accept";
+    EXPECT_NE(nft.find("\n" + rule + "\n"), std::string::npos) << nft;
+    // Every line is a comment or an nft command: it can be piped to sh.
+    std::istringstream lines(nft);
+    for (std::string line; std::getline(lines, line);) {
+      EXPECT_TRUE(line.rfind("# ", 0) == 0 || line.rfind("nft ", 0) == 0) << line;
+    }
+    // The doc shows exactly what the tool prints (one source of truth for the range).
+    EXPECT_NE(doc.find(rule), std::string::npos) << "docs/multihost.md lacks: " << rule;
+  }
+  EXPECT_NE(doc.find("configs/multihost-example.yaml"), std::string::npos);
+  EXPECT_EQ(doc.find("configs/field.yaml"), std::string::npos);
+  EXPECT_NE(doc.find("--print-dds-config board --firewall nft"), std::string::npos);
+  EXPECT_NE(doc.find("quadsmc swap hover --config configs/multihost-example.yaml"), std::string::npos);
+  EXPECT_NE(Read(std::string(QUADSMC_SOURCE_DIR) + "/README.md").find("./quadsmc build"), std::string::npos);
+  // Bad options are named, exit 2.
+  const std::string bad = Out(kBin + " launch " + kExample + " --print-dds-config board --firewall pf 2>&1; echo rc=$?");
+  EXPECT_NE(bad.find("--firewall pf: unknown firewall (known: nft)"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("rc=2"), std::string::npos) << bad;
+  const std::string lone = Out(kBin + " launch " + kExample + " --firewall nft 2>&1; echo rc=$?");
+  EXPECT_NE(lone.find("--firewall needs --print-dds-config HOST"), std::string::npos) << lone;
+  EXPECT_NE(lone.find("rc=2"), std::string::npos) << lone;
+}
+
+TEST(MultiHostConfig, ToolsAndAgentNameTheHostThatIsNotThisMachine) {
+  // None of the example's addresses is on this machine (192.168.50.0/24 is not configured
+  // here; skip where it is).
+  if (Sh("ip -4 addr | grep -q '192\\.168\\.50\\.'") == 0) GTEST_SKIP() << "192.168.50.x is local here";
+  const std::string agent = Out(kBin + " agent --host board " + kExample + " 2>&1; echo rc=$?");
+  EXPECT_NE(agent.find("agent: error: --host board: address 192.168.50.20 of host board is not on this machine"),
+            std::string::npos) << agent;
+  EXPECT_NE(agent.find("this machine has none of the configured hosts' addresses"), std::string::npos) << agent;
+  EXPECT_NE(agent.find("rc=2"), std::string::npos) << agent;
+  for (const std::string verb : {"status", "list", "doctor", "top --iterations 1", "echo Status", "hz Status"}) {
+    const std::string out = Out(kBin + " " + verb + " --config " + kExample + " --timeout 1 2>&1; echo rc=$?");
+    EXPECT_NE(out.find("this machine has none of the addresses of its hosts"), std::string::npos) << verb << ": " << out;
+    EXPECT_NE(out.find("pass --host NAME"), std::string::npos) << out;
+    EXPECT_NE(out.find("rc=2"), std::string::npos) << out;
+  }
+  const std::string host = Out(kBin + " status --config " + kExample + " --host laptop --timeout 1 2>&1; echo rc=$?");
+  EXPECT_NE(host.find("--host laptop: address 192.168.50.30 of host laptop is not on this machine"), std::string::npos)
+      << host;
+  EXPECT_NE(host.find("rc=2"), std::string::npos) << host;
+  const std::string unknown = Out(kBin + " status --config " + kExample + " --host nope 2>&1; echo rc=$?");
+  EXPECT_NE(unknown.find("--host nope: no such host in " + kExample + " (hosts: workstation, board, laptop)"),
+            std::string::npos) << unknown;
+  const std::string alone = Out(kBin + " status --host board 2>&1; echo rc=$?");
+  EXPECT_NE(alone.find("--host needs --config FILE"), std::string::npos) << alone;
+  EXPECT_NE(alone.find("rc=2"), std::string::npos) << alone;
+  const std::string swap = Out(kBin + " swap hover --config " + kExample + " --host board 2>&1; echo rc=$?");
+  EXPECT_NE(swap.find("--host board: address 192.168.50.20 of host board is not on this machine"), std::string::npos)
+      << swap;
+  EXPECT_NE(swap.find("rc=2"), std::string::npos) << swap;
+  // A local config keeps --tag: --host makes no sense there.
+  const std::string local = Out(kBin + " swap hover --config " + kPaper + " --host board 2>&1; echo rc=$?");
+  EXPECT_NE(local.find("has hosts: [] (a local run: use --tag T)"), std::string::npos) << local;
+  // The hint of a tool that looked by --tag names the option of a multi-host run too.
+  const std::string tag = Out(kBin + " swap hover --tag qsmh-none-" + std::to_string(::getpid()) +
+                              " --timeout 0.5 2>&1; echo rc=$?");
+  EXPECT_NE(tag.find("no plant found within 0.5 s (--tag qsmh-none-"), std::string::npos) << tag;
+  EXPECT_NE(tag.find("a multi-host run (hosts: in its config) is found with --config FILE [--host NAME]"),
+            std::string::npos) << tag;
+  EXPECT_NE(tag.find("rc=3"), std::string::npos) << tag;
+}
+
+/// docs/multihost.md, step by step, with the shipped example: its addresses are the lab's
+/// (workstation = namespace a, board = b, laptop = c), everything else as shipped.
+TEST(Netns, FollowsTheMultiHostDocWithTheShippedExample) {
+  REQUIRE_LAB(lab);
+  if (Sh("command -v nft >/dev/null") != 0) GTEST_SKIP() << "nft (Debian package nftables) is missing";
+  std::string y = Read(kExample);
+  for (const auto& [from, to] : {std::make_pair("192.168.50.10", "10.231.77.1"),
+                                 std::make_pair("192.168.50.20", "10.231.77.2"),
+                                 std::make_pair("192.168.50.30", "10.231.77.3")}) {
+    Replace(&y, "\nhosts:", from, to);
+  }
+  Lab lab(Lab::Bare{}, y);
+  ASSERT_TRUE(lab.ok());
+  const std::string cfg = lab.config();
+  const char* const ns_of[] = {"a", "b", "c"};
+  // 2. The firewall: the printed commands, run as printed (twice: they are idempotent), then a
+  // drop policy on that chain, so that nothing but what they accept gets through.
+  for (int i = 0; i < 3; ++i) {
+    const std::string h = kExampleHosts[i];
+    const std::string nft = "ip netns exec " + Ns(ns_of[i]) + " ";
+    for (int round = 0; round < 2; ++round) {
+      ASSERT_EQ(Sh(nft + "sh -c '" + kBin + " launch " + cfg + " --print-dds-config " + h +
+                   " --firewall nft | sh -e' >/dev/null 2>&1"),
+                0) << h;
+    }
+    ASSERT_EQ(Sh(nft + "nft chain inet quadsmc input '{ policy drop; }'"), 0);
+    const std::string rules = Out(nft + "nft list chain inet quadsmc input");
+    EXPECT_NE(rules.find("policy drop"), std::string::npos) << rules;
+    EXPECT_NE(rules.find("udp dport 7410-7435 accept"), std::string::npos) << rules;
+    EXPECT_EQ(rules.find("udp dport"), rules.rfind("udp dport")) << "one rule: " << rules;
+  }
+  // 3. An agent on each machine, exactly as the doc writes it (the default tag: the
+  // namespaces are a network of their own).
+  for (int i = 0; i < 3; ++i) {
+    lab.Start(ns_of[i], {kBin, "agent", "--host", kExampleHosts[i], cfg}, lab.AgentLog(ns_of[i]));
+  }
+  // 4. launch on the laptop (the monitor's host).
+  const std::string out = lab.dir() + "/field";
+  const std::string launch_log = lab.dir() + "/launch.log";
+  const pid_t launch = lab.Start("c", {kBin, "launch", cfg, "--out", out, "--set", "scenario.duration_s=8",
+                                       "--set", "scenario.mode=realtime", "--set", "scenario.speed_factor=0.5"},
+                                 launch_log);
+  ASSERT_TRUE(WaitFor([&] { return Read(launch_log).find("launch: step") != std::string::npos; }, 90))
+      << Read(launch_log) << Read(lab.AgentLog("a"));
+  std::string log = Read(launch_log);
+  EXPECT_NE(log.find("launch: watch it from any host of the run: quadsmc status --config " + cfg), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("swap: quadsmc swap VARIANT --config " + cfg), std::string::npos) << log;
+  // The tools via --config, on other hosts: status on the workstation, list on the board.
+  auto tool = [&](const std::string& ns, const std::string& args, std::string* text) {
+    const std::string f = lab.dir() + "/tool.out";
+    const int rc = Sh("ip netns exec " + Ns(ns) + " " + kBin + " " + args + " >" + f + " 2>&1");
+    *text = Read(f);
+    return rc;
+  };
+  std::string status;
+  const int status_rc = tool("a", "status --config " + cfg + " --timeout 30", &status);
+  EXPECT_TRUE(status_rc == 0 || status_rc == 1) << status;  // real time on a busy VM: WARN is fair
+  EXPECT_NE(status.find("multi-host run (--config " + cfg + ": host workstation)"), std::string::npos) << status;
+  EXPECT_NE(status.find("controller[amsmc-ssosm*]"), std::string::npos) << status;
+  EXPECT_NE(status.find("controller amsmc-ssosm (pid"), std::string::npos) << status;
+  std::string list;
+  EXPECT_EQ(tool("b", "list --config " + cfg + " --timeout 30", &list), 0) << list;
+  EXPECT_NE(list.find("amsmc-ssosm*"), std::string::npos) << list;
+  EXPECT_TRUE(std::regex_search(list, std::regex("agent .* agent for host laptop, running [0-9]+ process")))
+      << list;
+  std::string swap;
+  EXPECT_EQ(tool("c", "swap hover --config " + cfg + " --timeout 60", &swap), 0) << swap;
+  EXPECT_NE(swap.find("swap: done: amsmc-ssosm -> hover"), std::string::npos) << swap;
+  // The launcher reports the verdict and where the outputs are, and exits with the verdict.
+  const int rc = Reap(launch, 120);
+  log = Read(launch_log);
+  const std::string summary = Read(out + "/summary.json");
+  ASSERT_TRUE(rc == 0 || rc == 1) << log << Read(lab.AgentLog("c"));
+  const bool pass = summary.find("\"verdict\": {\"pass\": true") != std::string::npos;
+  EXPECT_EQ(rc, pass ? 0 : 1) << summary;
+  EXPECT_NE(log.find(std::string("verdict: ") + (pass ? "PASS" : "FAIL") +
+                     " (judged by quadsmc-monitor on host laptop, 10.231.77.3"),
+            std::string::npos) << log;
+  EXPECT_NE(log.find("telemetry: " + out + "/telemetry.csv (on host laptop)"), std::string::npos) << log;
+  EXPECT_NE(log.find("summary: " + out + "/summary.json (on host laptop)"), std::string::npos) << log;
+  EXPECT_NE(log.find("exit " + std::to_string(rc) + " (the verdict)"), std::string::npos) << log;
+  EXPECT_NE(log.find("stepping rate"), std::string::npos) << log;
+  EXPECT_EQ(lab.Leftovers(), 0) << "the three agents run on, nothing else";
+}
+
+TEST(Netns, AnAgentWhoseHostIsNotThisMachineIsRefused) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  auto agent_in_a = [&](const std::string& host, std::string* text) {
+    const std::string f = lab.dir() + "/wrong.out";
+    const int rc = Sh("ip netns exec " + Ns("a") + " timeout 60 " + kBin + " agent --host " + host + " " +
+                      lab.config() + " --tag " + Prefix() + "-wrong >" + f + " 2>&1");
+    *text = Read(f);
+    return rc;
+  };
+  std::string out;
+  // Host c has interface "": its address is not in namespace a.
+  EXPECT_EQ(agent_in_a("c", &out), 2) << out;
+  EXPECT_NE(out.find("agent: error: --host c: address 10.231.77.3 of host c is not on this machine "
+                     "(its IPv4 addresses: "), std::string::npos) << out;
+  EXPECT_NE(out.find("this machine has the address of host a (10.231.77.1 on " + Veth("a") + ")"),
+            std::string::npos) << out;
+  // Host b names its interface, which namespace a does not have.
+  EXPECT_EQ(agent_in_a("b", &out), 2) << out;
+  EXPECT_NE(out.find("interface " + Veth("b") + " of host b is not on this machine"), std::string::npos) << out;
+  EXPECT_NE(out.find("this machine has the address of host a"), std::string::npos) << out;
+  EXPECT_EQ(out.find("dds_create_domain"), std::string::npos) << out;
+}
+
+TEST(Netns, ASecondAgentForTheSameHostIsRefused) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  ASSERT_TRUE(WaitFor([&] { return Read(lab.AgentLog("a")).find("agent: host a ") != std::string::npos; }, 60))
+      << Read(lab.AgentLog("a"));
+  const std::string f = lab.dir() + "/second.out";
+  const int rc = Sh("ip netns exec " + Ns("a") + " timeout 60 " + kBin + " agent --host a " + lab.config() +
+                    " --tag " + Prefix() + " >" + f + " 2>&1");
+  const std::string out = Read(f);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("agent: error: another agent already serves host a on domain 0 with tag " + Prefix() +
+                     " (pid "), std::string::npos) << out;
+  EXPECT_NE(out.find("one agent per host"), std::string::npos) << out;
+  // The first one serves on: a run goes through with one plant.
+  std::string log;
+  EXPECT_EQ(lab.Launch(lab.dir() + "/one", {"scenario.duration_s=2"}, &log), 0) << log;
+  EXPECT_EQ(Read(lab.AgentLog("a")).find("gives way"), std::string::npos);
 }
 
 }  // namespace

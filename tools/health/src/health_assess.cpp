@@ -646,7 +646,17 @@ Report Assess(const Snapshot& s, bool deep) {
     o.host = p.host;
     o.pid = p.pid;
     o.kind = "foreign";
-    if (p.process.find("quadsmc") != std::string::npos) {
+    const auto agent = s.agents.find(p.pid);
+    if (agent != s.agents.end() && p.process.find("quadsmc") != std::string::npos) {
+      // A multi-host agent: its hosts[].name and what it does, from its heartbeat.
+      o.kind = "agent";
+      const double age = static_cast<double>(s.now_ns - agent->second.last_recv_ns) * 1e-9;
+      o.state = age > 2 * kStaleS ? "silent " + Seconds(age)
+                : agent->second.running == 0
+                    ? std::string("idle")
+                    : "running " + std::to_string(agent->second.running) + " process(es)";
+      o.process = "agent for host " + agent->second.host;
+    } else if (p.process.find("quadsmc") != std::string::npos) {
       o.kind = "tool";
       const auto l = s.local.find(p.pid);
       if (p.host == s.local_host && l != s.local.end() && l->second.cmdline.size() >= 2 &&
@@ -679,9 +689,17 @@ Report Assess(const Snapshot& s, bool deep) {
       for (const auto& [tag, pids] : tags) {
         hint += " --tag " + tag + " (" + std::to_string(pids.size()) + " processes)";
       }
+    } else if (s.multihost) {
+      hint = "is the multi-host run going (its agents and `quadsmc launch`, with the same --tag)? "
+             "Is UDP open between the hosts (`quadsmc launch CONFIG --print-dds-config HOST "
+             "--firewall nft` prints the commands)?";
     } else {
-      hint = "is a launch running? (`quadsmc launch CONFIG --out DIR` prints its tag); on another "
-             "machine, check that CYCLONEDDS_URI names the same domain, interface and peers";
+      hint = "is a launch running? (`quadsmc launch CONFIG --out DIR` prints how to watch it: "
+             "--tag T for a local launch, --config FILE for a multi-host one)";
+    }
+    for (const auto& [config, run] : LocalMultiHostRuns()) {
+      hint += "; " + std::to_string(run.second) + " quadsmc process(es) of a multi-host run of " + config +
+              " on this host: --config " + config + (run.first.empty() ? "" : " --host " + run.first);
     }
     hint += "; a secured run (security.dir in its config) is only visible with --security DIR";
     find(Level::kError, "discovery", "no participant found", why, hint);
@@ -704,6 +722,10 @@ Report Assess(const Snapshot& s, bool deep) {
                "; a process beyond that cannot create its participant",
            "stop unused tools");
     }
+  } else if (s.multihost) {
+    // Generated from --config: checked by the config loader; nothing to analyse.
+    find(Level::kOk, "discovery", "DDS config generated from " + s.join_option +
+                                      " (as `quadsmc launch CONFIG --print-dds-config HOST` prints it)");
   } else {
     // CYCLONEDDS_URI analysis.
     const char* uri = std::getenv("CYCLONEDDS_URI");
@@ -732,7 +754,8 @@ Report Assess(const Snapshot& s, bool deep) {
       find(Level::kOk, "discovery", "CYCLONEDDS_URI unset: Cyclone defaults (multicast discovery)",
            "processes started with --tag (as `quadsmc launch` does) live in isolated loopback domains "
            "and are invisible here",
-           "pass --tag TAG to watch a launch");
+           "pass --tag TAG to watch a local launch, or --config FILE [--host NAME] for a multi-host "
+           "run (a config with hosts:): `quadsmc launch` prints the command");
     } else {
       auto has = [&](const std::string& re) { return std::regex_search(xml, std::regex(re, std::regex::icase)); };
       std::smatch m;
@@ -807,7 +830,11 @@ Report Assess(const Snapshot& s, bool deep) {
       if (why.find("lockstep stalled") != std::string::npos) {
         hint = "the plant's watchdog (dds.watchdog_s) ends the run if this lasts";
       } else if (why.rfind("no ", 0) == 0) {
-        hint = "start the missing role (build/bin/quadsmc-ROLE CONFIG --tag TAG) or check that it uses the same tag/domain";
+        hint = s.multihost
+                   ? "check that the agent of its host runs (quadsmc agent --host NAME CONFIG, same --tag) "
+                     "and that UDP is open towards it (launch CONFIG --print-dds-config NAME --firewall nft)"
+                   : "start the missing role (build/bin/quadsmc-ROLE CONFIG --tag TAG) or check that it "
+                     "uses the same tag/domain";
       }
       find(v.level == Level::kOk ? Level::kWarn : v.level, why.find("lockstep") != std::string::npos ? "lockstep" : "roles",
            "vehicle " + std::to_string(v.vehicle) + ": " + why, "", hint);
@@ -821,7 +848,9 @@ Report Assess(const Snapshot& s, bool deep) {
     find(Level::kError, "roles", "participants found but no quadsmc Status",
          "quadsmc processes publish quadsmc_Status every " + quadsmc::Num(kHeartbeatS) +
              " s; these participants are other tools or programs",
-         "check the tag / domain of the launch");
+         s.multihost ? "check the --tag of the multi-host run (agents and launch; default quadsmc)"
+                     : "check the tag / domain of the launch (--tag T for a local launch, --config FILE "
+                       "for a multi-host run)");
   }
 
   // QoS.

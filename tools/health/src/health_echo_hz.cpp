@@ -117,7 +117,10 @@ void ExplainNoWriter(const dds::Participant& p, const char* topic, const dds::Re
     std::fprintf(stderr, "  %u incompatible writers (last policy %s): change --qos\n", inc.total_count,
                  dds::QosPolicyName(inc.last_policy_id).c_str());
   } else if (writers == 0) {
-    std::fprintf(stderr, "  no writer of %s in the domain (is the run started? right --tag?)\n", topic);
+    std::fprintf(stderr,
+                 "  no writer of %s in the domain (is the run started? --tag T for a local launch, "
+                 "--config FILE [--host NAME] for a multi-host one)\n",
+                 topic);
   }
 }
 

@@ -109,6 +109,10 @@ std::string Seconds(double s) {
 // ------------------------------------------------------------------------------ connection
 
 std::string DescribeConnection(const CommonArgs& a) {
+  if (!a.dds_xml.empty()) {
+    return "multi-host run (" + a.join_option + ": host " + a.multihost_host + "), domain " +
+           std::to_string(a.domain);
+  }
   if (!a.tag.empty()) {
     return "tag " + a.tag + " (isolated loopback domain), domain " + std::to_string(a.domain);
   }
@@ -118,8 +122,37 @@ std::string DescribeConnection(const CommonArgs& a) {
                                          : std::string("Cyclone defaults (CYCLONEDDS_URI unset)"));
 }
 
+std::string JoinOption(const CommonArgs& a) {
+  if (!a.dds_xml.empty()) return a.join_option;
+  if (!a.tag.empty()) return "--tag " + a.tag;
+  return "";
+}
+
+std::string JoinedXml(const CommonArgs& a) {
+  if (!a.dds_xml.empty()) return a.dds_xml;
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  std::string xml;
+  if (uri == nullptr) return xml;
+  std::stringstream list{std::string(uri)};
+  for (std::string item; std::getline(list, item, ',');) {
+    while (!item.empty() && item.front() == ' ') item.erase(item.begin());
+    if (item.rfind("file://", 0) == 0) {
+      std::ifstream in(item.substr(7));
+      std::stringstream ss;
+      ss << in.rdbuf();
+      xml += ss.str();
+    } else {
+      xml += item;
+    }
+  }
+  return xml;
+}
+
 std::unique_ptr<dds::Participant> Join(const CommonArgs& a) {
   try {
+    if (!a.dds_xml.empty()) {
+      return std::make_unique<dds::Participant>(static_cast<std::uint32_t>(a.domain), a.dds_xml);
+    }
     if (!a.tag.empty()) {
       dds::LoopbackOptions o;
       o.verbosity = "severe";  // the tool must not spray Cyclone warnings over its output
@@ -226,8 +259,54 @@ std::map<std::string, std::vector<int>> LocalTags() {
     if (pid == ::getpid()) continue;
     const ProcInfo p = ReadProc(pid);
     if (p.cmdline.empty() || p.cmdline[0].find("quadsmc") == std::string::npos) continue;
+    // An agent's --tag is that of a multi-host run, which no --tag alone joins.
+    if (p.cmdline.size() > 1 && p.cmdline[1] == "agent") continue;
     for (std::size_t i = 0; i + 1 < p.cmdline.size(); ++i) {
       if (p.cmdline[i] == "--tag") out[p.cmdline[i + 1]].push_back(pid);
+    }
+  }
+  ::closedir(d);
+  return out;
+}
+
+std::map<std::string, std::pair<std::string, int>> LocalMultiHostRuns() {
+  std::map<std::string, std::pair<std::string, int>> out;
+  DIR* d = ::opendir("/proc");
+  if (d == nullptr) return out;
+  auto absolute = [](const std::string& path, const std::string& cwd) {
+    return path.empty() || path.front() == '/' || cwd.empty() ? path : cwd + "/" + path;
+  };
+  while (dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    if (name.empty() || !std::all_of(name.begin(), name.end(), ::isdigit)) continue;
+    const int pid = std::atoi(name.c_str());
+    if (pid == ::getpid()) continue;
+    const ProcInfo p = ReadProc(pid);
+    if (p.cmdline.size() < 2 || p.cmdline[0].find("quadsmc") == std::string::npos) continue;
+    if (p.cmdline[1] == "agent") {  // quadsmc agent --host H CONFIG [--tag T]
+      std::string host;
+      std::string config;
+      for (std::size_t i = 2; i < p.cmdline.size(); ++i) {
+        const std::string& v = p.cmdline[i];
+        if ((v == "--host" || v == "--tag") && i + 1 < p.cmdline.size()) {
+          if (v == "--host") host = p.cmdline[i + 1];
+          ++i;
+        } else if (v.rfind("--host=", 0) == 0) {
+          host = v.substr(7);
+        } else if (!v.empty() && v.front() != '-' && config.empty()) {
+          config = v;
+        }
+      }
+      if (config.empty()) continue;
+      auto& entry = out[absolute(config, p.cwd)];
+      if (!host.empty()) entry.first = host;
+      ++entry.second;
+      continue;
+    }
+    // quadsmc-ROLE CONFIG --dds-config FILE: a process an agent started.
+    if (RoleOfExecutable(p.cmdline[0]) >= 0 &&
+        std::find(p.cmdline.begin(), p.cmdline.end(), "--dds-config") != p.cmdline.end()) {
+      ++out[absolute(p.cmdline[1], p.cwd)].second;
     }
   }
   ::closedir(d);
@@ -321,6 +400,11 @@ Observer::Observer(const CommonArgs& args, const Options& options)
   // process arrives at once. Low rate, so reliable costs nothing on the critical path.
   status_reader_ = std::make_unique<dds::Reader<quadsmc_msg_Status>>(
       *participant_, *status_topic_, dds::Qos().Reliable().TransientLocal(1).KeepLast(8));
+  // The agents' heartbeats (multi-host runs): best effort, the latest few; a reader costs
+  // their reliable writers nothing.
+  agent_topic_ = std::make_unique<dds::Topic<quadsmc_msg_AgentReport>>(*participant_);
+  agent_reader_ = std::make_unique<dds::Reader<quadsmc_msg_AgentReport>>(
+      *participant_, *agent_topic_, dds::Qos().BestEffort().KeepLast(64).UserData(dds::kToolUserData));
   waitset_ = std::make_unique<dds::WaitSet>();
   waitset_->AttachReadCondition(*status_reader_);
   waitset_->AttachShutdown();
@@ -462,6 +546,16 @@ void Observer::Poll() {
   const std::int64_t now = dds::WallClockNs();
   discovery_->Poll();
   PollStatus(now);
+  agent_buf_.clear();
+  agent_reader_->Take(&agent_buf_, 64);
+  for (const quadsmc_msg_AgentReport& r : agent_buf_) {
+    if (r.kind != 0) continue;
+    AgentTrack& t = agents_[r.pid];
+    t.host = dds::GetText(r.host);
+    t.pid = r.pid;
+    t.running = r.running;
+    t.last_recv_ns = now;
+  }
   ApplyTaps();
   PollTaps(now);
 }
@@ -594,6 +688,10 @@ Snapshot Observer::Snap() {
   s.telemetry = telemetry_;
   s.topics = topics_;
   s.connection = DescribeConnection(args_);
+  s.agents = agents_;
+  s.join_option = JoinOption(args_);
+  s.multihost = !args_.dds_xml.empty();
+  s.joined_xml = JoinedXml(args_);
   s.observed_s = static_cast<double>(s.now_ns - start_ns_) * 1e-9;
   if (args_.use_proc) {
     for (const auto& [key, p] : s.processes) {

@@ -9,6 +9,7 @@
 
 #include "quadsmc/health/health_model.hpp"
 #include "quadsmc/config.hpp"
+#include "quadsmc/config/scenario.hpp"
 
 namespace quadsmc::app {
 
@@ -54,8 +55,23 @@ void NothingFound(const CommonArgs& a, const Observer* obs, const char* verb) {
   if (a.security.empty()) {
     std::fprintf(stderr, "  (a secured run, with security.dir in its config, is only visible with --security DIR)\n");
   }
-  if (a.tag.empty() && !tags.empty()) {
+  if (a.tag.empty() && a.dds_xml.empty() && !tags.empty()) {
     std::fprintf(stderr, "  (without --tag the tool joins the domain of CYCLONEDDS_URI, not a launch's isolated one)\n");
+  }
+  for (const auto& [config, run] : LocalMultiHostRuns()) {
+    std::fprintf(stderr, "  hint: %d quadsmc process(es) of a multi-host run of %s on this host: quadsmc %s --config %s%s\n",
+                 run.second, config.c_str(), verb, config.c_str(),
+                 run.first.empty() ? "" : (" --host " + run.first).c_str());
+  }
+  if (!a.dds_xml.empty()) {
+    std::fprintf(stderr,
+                 "  (a multi-host run: are its agents and `quadsmc launch` running, with the same --tag "
+                 "(default quadsmc)? is UDP open between the hosts (`quadsmc launch CONFIG "
+                 "--print-dds-config HOST --firewall nft`)?)\n");
+  } else if (!a.tag.empty()) {
+    std::fprintf(stderr,
+                 "  (--tag finds a local launch; a multi-host run (hosts: in its config) is found with "
+                 "--config FILE [--host NAME])\n");
   }
 }
 
@@ -65,6 +81,7 @@ json ProcessJson(const ProcessReport& r) {
             {"state", StateLabel(r.state)},  {"tick", r.tick},       {"t", r.t},
             {"uptime_s", r.uptime_s},        {"age_s", r.age_s},     {"level", LevelName(r.level)},
             {"reasons", r.reasons},          {"variant", r.variant}, {"active", r.active},
+            {"variant_name", std::get<1>(r.key) == 3 ? json(VariantNameOfId(r.variant)) : json(nullptr)},
             {"gone", r.gone}};
   j["status_interval_s"] = r.interval_s >= 0 ? json(r.interval_s) : json(nullptr);
   j["lag_steps"] = r.lag_steps ? json(*r.lag_steps) : json(nullptr);
@@ -93,8 +110,10 @@ json VehicleJson(const VehicleReport& v) {
 json OthersJson(const Report& r) {
   json a = json::array();
   for (const OtherParticipant& o : r.others) {
-    a.push_back({{"kind", o.kind}, {"process", o.process}, {"pid", o.pid}, {"host", o.host},
-                 {"guid", o.guid.ToString()}});
+    json j = {{"kind", o.kind}, {"process", o.process}, {"pid", o.pid}, {"host", o.host},
+              {"guid", o.guid.ToString()}};
+    if (!o.state.empty()) j["state"] = o.state;
+    a.push_back(j);
   }
   return a;
 }
@@ -107,7 +126,7 @@ std::string VehicleLine(const VehicleReport& v) {
   }
   if (v.rtf >= 0) line += "  RTF " + Fmt("%.3g", v.rtf) + " (" + Fmt("%.0f", v.rate_hz) + " steps/s)";
   if (v.active_pid >= 0) {
-    line += "  controller" + (v.active_variant >= 0 ? " variant " + std::to_string(v.active_variant) : std::string()) +
+    line += "  controller" + (v.active_variant >= 0 ? " " + VariantNameOfId(v.active_variant) : std::string()) +
             " (pid " + std::to_string(v.active_pid) + ")";
   } else {
     line += "  no active controller";
@@ -150,25 +169,31 @@ int ListMain(const CommonArgs& a) {
     json procs = json::array();
     for (const ProcessReport& p : r.processes) {
       if (p.gone) continue;
-      procs.push_back({{"role", p.role}, {"variant", p.variant}, {"vehicle", std::get<0>(p.key)},
+      procs.push_back({{"role", p.role}, {"variant", p.variant},
+                       {"variant_name", std::get<1>(p.key) == 3 ? json(VariantNameOfId(p.variant)) : json(nullptr)},
+                       {"vehicle", std::get<0>(p.key)},
                        {"host", p.host}, {"pid", std::get<2>(p.key)}, {"version", p.version},
                        {"uptime_s", p.uptime_s}, {"state", StateLabel(p.state)}, {"active", p.active}});
     }
     std::cout << json{{"connection", s.connection}, {"processes", procs}, {"others", OthersJson(r)}}.dump(2) << '\n';
     return health_exit::kOk;
   }
-  std::printf("%-12s %-7s %-7s %-16s %-8s %-8s %-9s %s\n", "ROLE", "VARIANT", "VEHICLE", "HOST", "PID",
+  std::printf("%-12s %-13s %-7s %-16s %-8s %-8s %-9s %s\n", "ROLE", "VARIANT", "VEHICLE", "HOST", "PID",
               "VERSION", "UPTIME", "STATE");
   for (const ProcessReport& p : r.processes) {
     if (p.gone) continue;
-    const std::string variant = std::get<1>(p.key) == 3 ? std::to_string(p.variant) + (p.active ? "*" : "") : "-";
-    std::printf("%-12s %-7s %-7d %-16s %-8d %-8s %-9s %s\n", p.role.c_str(), variant.c_str(),
+    const std::string variant =
+        std::get<1>(p.key) == 3 ? VariantNameOfId(p.variant) + (p.active ? "*" : "") : "-";
+    std::printf("%-12s %-13s %-7d %-16s %-8d %-8s %-9s %s\n", p.role.c_str(), variant.c_str(),
                 std::get<0>(p.key), p.host.c_str(), std::get<2>(p.key), p.version.c_str(),
                 Seconds(p.uptime_s).c_str(), StateLabel(p.state).c_str());
   }
   for (const OtherParticipant& o : r.others) {
-    std::printf("%-12s %-7s %-7s %-16s %-8d %-8s %-9s %s\n", o.kind.c_str(), "-", "-", o.host.c_str(), o.pid,
-                "-", "-", (o.process + " (no quadsmc Status)").c_str());
+    // Agents by their heartbeat: the host they serve and what they do; the rest publish no Status.
+    const std::string what = o.kind == "agent" ? o.process + ", " + o.state
+                                               : o.process + " (no quadsmc Status)";
+    std::printf("%-12s %-13s %-7s %-16s %-8d %-8s %-9s %s\n", o.kind.c_str(), "-", "-", o.host.c_str(), o.pid,
+                "-", "-", what.c_str());
   }
   return health_exit::kOk;
 }
@@ -206,11 +231,14 @@ int StatusMain(const CommonArgs& a, double window_s) {
   }
   std::printf("quadsmc status: %s: %zu processes, answered in %.2f s\n", s.connection.c_str(),
               r.processes.size(), answered);
-  std::printf("%-6s %-12s %-8s %-10s %-9s %-9s %-7s %-8s %-8s %s\n", "LEVEL", "ROLE", "PID", "HOST", "STATE",
+  std::printf("%-6s %-25s %-8s %-10s %-9s %-9s %-7s %-8s %-8s %s\n", "LEVEL", "ROLE", "PID", "HOST", "STATE",
               "STEP", "LAG", "AGE", "UPTIME", "REASON");
   for (const ProcessReport& p : r.processes) {
     const std::string lag = p.lag_steps ? std::to_string(*p.lag_steps) : "-";
-    std::printf("%-6s %-12s %-8d %-10s %-9s %-9lld %-7s %-8s %-8s %s\n", LevelName(p.level), p.role.c_str(),
+    const std::string role = std::get<1>(p.key) == 3
+                                 ? p.role + "[" + VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
+                                 : p.role;
+    std::printf("%-6s %-25s %-8d %-10s %-9s %-9lld %-7s %-8s %-8s %s\n", LevelName(p.level), role.c_str(),
                 std::get<2>(p.key), p.host.c_str(), StateLabel(p.state).c_str(),
                 static_cast<long long>(p.tick), lag.c_str(), Seconds(p.age_s).c_str(),
                 Seconds(p.uptime_s).c_str(), Join(p.reasons, "; ").c_str());
@@ -221,7 +249,10 @@ int StatusMain(const CommonArgs& a, double window_s) {
   }
   if (!r.others.empty()) {
     std::vector<std::string> names;
-    for (const OtherParticipant& x : r.others) names.push_back(x.kind + " " + x.process + " pid " + std::to_string(x.pid));
+    for (const OtherParticipant& x : r.others) {
+      names.push_back(x.kind == "agent" ? x.process + " (" + x.host + ", pid " + std::to_string(x.pid) + ", " + x.state + ")"
+                                        : x.kind + " " + x.process + " pid " + std::to_string(x.pid));
+    }
     std::printf("other participants: %s\n", Join(names, ", ").c_str());
   }
   if (!s.config.known) std::printf("(configured rates unknown: pass --config FILE for rate checks)\n");
@@ -243,8 +274,9 @@ int DoctorMain(const CommonArgs& a, double window_s) {
     throw;
   } catch (const std::exception& e) {
     std::printf("[ERROR] discovery: %s\n", e.what());
-    std::printf("        hint: check CYCLONEDDS_URI (or --tag), the network interface, and how many DDS "
-                "processes run on this host\n");
+    std::printf("        hint: check %s, the network interface, and how many DDS processes run on "
+                "this host\n",
+                a.dds_xml.empty() ? "CYCLONEDDS_URI (or --tag)" : (a.join_option + " (the host's address and interface)").c_str());
     return health_exit::kRuntime;
   }
   const bool found = obs->WaitDiscovery(a.timeout_s);

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quadsmc/health/health_model.hpp"
+#include "quadsmc/config/scenario.hpp"
 
 namespace quadsmc::app::health {
 namespace {
@@ -141,7 +142,9 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
     if (v.last_tick >= 0) out += Fmt("/%lld", static_cast<long long>(v.last_tick));
     if (v.tick >= 0) out += Fmt("  t %.3f s", v.t);
     if (v.rtf >= 0) out += Fmt("  RTF %.3g (%.0f steps/s)", v.rtf, v.rate_hz);
-    if (v.active_pid >= 0) out += Fmt("  controller v%d pid %d", v.active_variant, v.active_pid);
+    if (v.active_pid >= 0) {
+      out += "  controller " + VariantNameOfId(v.active_variant) + " pid " + std::to_string(v.active_pid);
+    }
     const Convergence& c = v.convergence;
     if (c.samples > 0) out += Fmt("  s: %s |s1| %.3g |s2| %.3g", c.state.c_str(), c.s1, c.s2);
     out += "\n";

@@ -87,6 +87,11 @@ int RunAgent(const AgentArgs& a) {
   const std::string tag = a.tag.empty() ? kMultiHostTag : a.tag;
   // ConfigError for an unknown host; with security.dir the agent authenticates as `tool`.
   const std::string xml = HostDdsConfigXml(sc, a.host, tag, "tool");
+  // The wrong --host would start that host's processes here, beside the right ones.
+  if (const std::string why = HostNotHereReason(sc, a.host); !why.empty()) {
+    std::fprintf(stderr, "agent: error: --host %s: %s\n", a.host.c_str(), why.c_str());
+    return 2;
+  }
   // The generated config, for the processes this agent starts (--dds-config FILE): one file
   // for every role, or, with security.dir, one per role carrying that role's identity.
   std::vector<TempFile> files;
@@ -109,6 +114,56 @@ int RunAgent(const AgentArgs& a) {
   dds::Topic<quadsmc_msg_AgentReport> rep_topic(participant);
   dds::Reader<quadsmc_msg_AgentRequest> requests(participant, req_topic, node::Bus::DataQos());
   dds::Writer<quadsmc_msg_AgentReport> reports(participant, rep_topic, node::Bus::DataQos());
+  // The other agents' heartbeats: one agent per host and tag. A new agent listens for a
+  // heartbeat of its host before it announces itself; two that started together both hear the
+  // other afterwards, and the younger one (later start, then higher pid) gives way.
+  dds::Reader<quadsmc_msg_AgentReport> others(participant, rep_topic, node::Bus::DataQos());
+  char token_buf[96];
+  const auto started_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::system_clock::now().time_since_epoch()).count();
+  std::snprintf(token_buf, sizeof token_buf, "agent since %lld pid %d", static_cast<long long>(started_ns),
+                static_cast<int>(::getpid()));
+  const std::string token = token_buf;
+  std::vector<quadsmc_msg_AgentReport> other_buf;
+  // A heartbeat of another agent for this host: its description, if this agent must give way.
+  auto rival = [&](bool probing) -> std::string {
+    other_buf.clear();
+    others.Take(&other_buf, 64);
+    for (const quadsmc_msg_AgentReport& r : other_buf) {
+      if (r.kind != 0 || dds::GetText(r.host) != a.host) continue;
+      const std::string theirs = dds::GetText(r.detail);
+      if (theirs == token) continue;  // this agent's own heartbeat
+      long long since = 0;
+      int pid = 0;
+      if (std::sscanf(theirs.c_str(), "agent since %lld pid %d", &since, &pid) != 2) {
+        since = 0;  // an older agent without the token: it was there first
+        pid = r.pid;
+      }
+      const bool they_first = probing || since < started_ns ||
+                              (since == started_ns && pid < static_cast<int>(::getpid()));
+      if (!they_first) {
+        std::fprintf(stderr, "agent: another agent for host %s appeared (pid %d); it gives way to this one\n",
+                     a.host.c_str(), r.pid);
+        continue;
+      }
+      return "another agent already serves host " + a.host + " on domain " + std::to_string(sc.dds.domain) +
+             " with tag " + tag + " (pid " + std::to_string(r.pid) +
+             (r.running > 0 ? ", running " + std::to_string(r.running) + " process(es)" : std::string()) +
+             "): one agent per host; stop that one first, or check --host (this machine: " +
+             LocalHostName(sc) + ")";
+    }
+    return "";
+  };
+  {
+    const auto probe_end = Clock::now() + std::chrono::duration<double>(liveness::kLostAfterS);
+    while (Clock::now() < probe_end && !dds::ShutdownRequested()) {
+      if (const std::string why = rival(true); !why.empty()) {
+        std::fprintf(stderr, "agent: error: %s\n", why.c_str());
+        return 2;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
   std::fprintf(stderr,
                "agent: host %s (%s) pid %d tag %s config %s hash %s; DDS config %s%s; "
                "participant indices 0..%d%s\n",
@@ -132,7 +187,7 @@ int RunAgent(const AgentArgs& a) {
     r.running = running;
     dds::SetText(r.host, a.host);
     dds::SetText(r.config_hash, sc.config_hash);
-    dds::SetText(r.detail, detail);
+    dds::SetText(r.detail, kind == 0 ? token : detail);
     try {
       reports.Write(r);
     } catch (const std::exception& e) {
@@ -229,6 +284,13 @@ int RunAgent(const AgentArgs& a) {
     procs.erase(std::remove_if(procs.begin(), procs.end(),
                                [](const Proc& p) { return !p.child.alive(); }),
                 procs.end());
+    if (const std::string why = rival(false); !why.empty()) {
+      std::fprintf(stderr, "agent: error: %s\n", why.c_str());
+      std::vector<Subprocess*> children;
+      for (Proc& p : procs) children.push_back(&p.child);
+      StopAll(children, 1.5);
+      return 2;
+    }
     if (Since(last_beat) >= liveness::kHeartbeatS) {
       last_beat = Clock::now();
       report(0, 0, -1, static_cast<int>(::getpid()), 0, "");

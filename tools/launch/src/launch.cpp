@@ -115,6 +115,11 @@ int Launch(const LaunchArgs& a) {
                  static_cast<int>(kids.back().process.pid()), tag.c_str());
   }
 
+  std::fprintf(stderr,
+               "launch: watch it: quadsmc status --tag %s (or top, doctor, list, echo, hz); swap: "
+               "quadsmc swap VARIANT --tag %s\n",
+               tag.c_str(), tag.c_str());
+
   const Tick last = sc.last_tick();
   const node::Stopwatch wall;
   node::Stopwatch progress;

@@ -51,7 +51,7 @@ int MaxParticipantIndexOf(const Scenario& sc) {
 }
 
 std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const std::string& tag,
-                             const std::string& identity) {
+                             const std::string& identity, const std::string& verbosity) {
   const HostEntry* me = sc.HostNamed(host);
   if (me == nullptr) {
     std::string list;
@@ -67,6 +67,7 @@ std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const 
   for (const HostEntry& h : sc.hosts) o.peers.push_back(h.address);
   o.max_auto_participant_index = MaxParticipantIndexOf(sc);
   o.multicast_discovery = sc.dds.discovery == "multicast";
+  o.verbosity = verbosity;
   if (!sc.security.dir.empty()) {
     const auto& ids = dds::kSecurityIdentities;
     if (std::find(ids.begin(), ids.end(), identity) == ids.end()) {
@@ -79,16 +80,59 @@ std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const 
   return dds::UnicastConfigXml(o);
 }
 
+FirewallPorts FirewallPortsOf(const Scenario& sc) {
+  const int max_index = MaxParticipantIndexOf(sc);
+  const int first = sc.dds.discovery == "multicast" ? 7400 + 250 * sc.dds.domain
+                                                    : dds::PortsOf(sc.dds.domain, 0).discovery;
+  return {first, dds::PortsOf(sc.dds.domain, max_index).data};
+}
+
+std::string NftFirewallScript(const Scenario& sc, const std::string& config, const std::string& host) {
+  const HostEntry* me = sc.HostNamed(host);
+  const FirewallPorts ports = FirewallPortsOf(sc);
+  std::string peers;
+  for (const HostEntry& h : sc.hosts) peers += (peers.empty() ? "" : ", ") + h.address;
+  const bool multicast = sc.dds.discovery == "multicast";
+  std::string s;
+  s += "# quadsmc: nftables rules for host " + host + " (" + me->address + ") of " + config +
+       ", DDS domain " + std::to_string(sc.dds.domain) + ":\n";
+  s += "# accept UDP " + std::to_string(ports.first) + "-" + std::to_string(ports.last) +
+       " (participant indices 0.." + std::to_string(MaxParticipantIndexOf(sc)) +
+       ") from every host of the run" + (multicast ? ", and IGMP (multicast discovery)" : "") + ".\n";
+  s += "# Run as root on " + host + ", e.g.: quadsmc launch " + config + " --print-dds-config " +
+       host + " --firewall nft | sudo sh\n";
+  s += "# Creates table inet quadsmc and its input chain when missing (policy accept: it opens, it\n"
+       "# never closes anything); running it again replaces the rule. nftables accepts a packet\n"
+       "# only if every input chain accepts it: if another table drops by default (e.g. inet filter\n"
+       "# of /etc/nftables.conf), add the same rule to that table's input chain too.\n";
+  s += "nft add table inet quadsmc\n";
+  s += "nft add chain inet quadsmc input '{ type filter hook input priority 0; policy accept; }'\n";
+  s += "nft flush chain inet quadsmc input\n";
+  s += "nft add rule inet quadsmc input ip saddr '{ " + peers + " }' udp dport " +
+       std::to_string(ports.first) + "-" + std::to_string(ports.last) + " accept\n";
+  if (multicast) {
+    s += "nft add rule inet quadsmc input ip saddr '{ " + peers + " }' ip protocol igmp accept\n";
+  }
+  return s;
+}
+
 int PrintDdsConfig(const LaunchArgs& a) {
   const Scenario sc = LoadScenario(a.config, a.sets);
   // HOST or HOST:IDENTITY (the identity of a secured run: a role, tool or agent).
   const std::size_t colon = a.print_dds_config.find(':');
   const std::string host = a.print_dds_config.substr(0, colon);
   const std::string identity = colon == std::string::npos ? "tool" : a.print_dds_config.substr(colon + 1);
+  if (!a.firewall.empty() && a.firewall != "nft") {
+    std::fprintf(stderr, "launch: error: --firewall %s: unknown firewall (known: nft)\n", a.firewall.c_str());
+    return 2;
+  }
   const std::string xml = HostDdsConfigXml(sc, host, a.tag, identity);
+  if (a.firewall == "nft") {
+    std::fputs(NftFirewallScript(sc, a.config, host).c_str(), stdout);
+    return 0;
+  }
   const int max_index = MaxParticipantIndexOf(sc);
-  const dds::ParticipantPorts first = dds::PortsOf(sc.dds.domain, 0);
-  const dds::ParticipantPorts last = dds::PortsOf(sc.dds.domain, max_index);
+  const FirewallPorts ports = FirewallPortsOf(sc);
   const bool multicast = sc.dds.discovery == "multicast";
   std::string pretty;
   for (std::size_t i = 0; i < xml.size(); ++i) {
@@ -109,31 +153,122 @@ int PrintDdsConfig(const LaunchArgs& a) {
   }
   std::printf("<!-- quadsmc: Cyclone DDS config of host %s (%s) for %s, domain %d, tag %s.\n"
               "     Use: quadsmc-ROLE %s --dds-config FILE, or CYCLONEDDS_URI=file://FILE.\n"
+              "     The tools need no file: quadsmc status|swap|... --config %s [--host %s].\n"
               "     %d process(es) placed here; participant indices 0..%d on every host.\n"
-              "     Firewall: accept UDP %d-%d from the other hosts (%s).\n"
+              "     Firewall: accept UDP %d-%d from the other hosts (%s);\n"
+              "     the nft commands: add --firewall nft.\n"
               "     %s. -->\n%s\n",
               host.c_str(), sc.HostNamed(host)->address.c_str(), a.config.c_str(), sc.dds.domain,
-              a.tag.empty() ? kMultiHostTag : a.tag.c_str(), a.config.c_str(),
-              ProcessesOn(sc, host), max_index, multicast ? 7400 + 250 * sc.dds.domain : first.discovery,
-              last.data, discovery.c_str(), secured.c_str(), pretty.c_str());
+              a.tag.empty() ? kMultiHostTag : a.tag.c_str(), a.config.c_str(), a.config.c_str(),
+              host.c_str(), ProcessesOn(sc, host), max_index, ports.first, ports.last,
+              discovery.c_str(), secured.c_str(), pretty.c_str());
   return 0;
 }
 
-std::string LocalHostName(const Scenario& sc) {
+namespace {
+
+/// IPv4 addresses of this machine's interfaces: (interface, address), and the interface names.
+struct LocalNet {
+  std::vector<std::pair<std::string, std::string>> addresses;
+  std::set<std::string> interfaces;
+};
+
+LocalNet LocalNetwork() {
+  LocalNet net;
   ifaddrs* list = nullptr;
-  if (::getifaddrs(&list) != 0) return "";
-  std::set<std::string> local;
+  if (::getifaddrs(&list) != 0) return net;
   for (ifaddrs* i = list; i != nullptr; i = i->ifa_next) {
+    if (i->ifa_name != nullptr) net.interfaces.insert(i->ifa_name);
     if (i->ifa_addr == nullptr || i->ifa_addr->sa_family != AF_INET) continue;
     char buf[INET_ADDRSTRLEN];
     const auto* sin = reinterpret_cast<const sockaddr_in*>(i->ifa_addr);
-    if (::inet_ntop(AF_INET, &sin->sin_addr, buf, sizeof buf) != nullptr) local.insert(buf);
+    if (::inet_ntop(AF_INET, &sin->sin_addr, buf, sizeof buf) != nullptr) {
+      net.addresses.emplace_back(i->ifa_name, buf);
+    }
   }
   ::freeifaddrs(list);
+  return net;
+}
+
+}  // namespace
+
+std::string LocalHostName(const Scenario& sc) {
+  const LocalNet net = LocalNetwork();
   for (const HostEntry& h : sc.hosts) {
-    if (local.count(h.address) != 0) return h.name;
+    for (const auto& [ifname, address] : net.addresses) {
+      if (address == h.address) return h.name;
+    }
   }
   return "";
+}
+
+std::string HostNotHereReason(const Scenario& sc, const std::string& host) {
+  const HostEntry* me = sc.HostNamed(host);
+  if (me == nullptr) return "no host named '" + host + "' in " + sc.source;
+  const LocalNet net = LocalNetwork();
+  std::string why;
+  std::string on;  // the interface that carries the address
+  for (const auto& [ifname, address] : net.addresses) {
+    if (address == me->address) on = ifname;
+  }
+  if (!me->interface.empty() && net.interfaces.count(me->interface) == 0) {
+    std::string names;
+    for (const std::string& n : net.interfaces) names += (names.empty() ? "" : ", ") + n;
+    why = "interface " + me->interface + " of host " + host + " is not on this machine (its interfaces: " +
+          names + ")";
+  } else if (on.empty()) {
+    std::string here;
+    for (const auto& [ifname, address] : net.addresses) {
+      here += (here.empty() ? "" : ", ") + address + " on " + ifname;
+    }
+    why = "address " + me->address + " of host " + host + " is not on this machine (its IPv4 addresses: " +
+          (here.empty() ? std::string("none") : here) + ")";
+  } else if (!me->interface.empty() && on != me->interface) {
+    why = "address " + me->address + " of host " + host + " is on interface " + on + ", not on " +
+          me->interface + " (hosts[].interface)";
+  }
+  if (why.empty()) return "";
+  std::string mine;
+  for (const HostEntry& h : sc.hosts) {
+    for (const auto& [ifname, address] : net.addresses) {
+      if (address == h.address) mine += (mine.empty() ? "" : ", ") + h.name + " (" + h.address + " on " + ifname + ")";
+    }
+  }
+  return why + "; " +
+         (mine.empty() ? "this machine has none of the configured hosts' addresses (hosts: in " + sc.source +
+                             ")"
+                       : "this machine has the address of host " + mine);
+}
+
+std::optional<MultiHostJoin> JoinOfConfig(const Scenario& sc, const std::string& config,
+                                          const std::string& host, const std::string& tag) {
+  if (sc.hosts.empty()) return std::nullopt;
+  MultiHostJoin j;
+  j.host = host.empty() ? LocalHostName(sc) : host;
+  if (j.host.empty()) {
+    std::string list;
+    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name + " (" + h.address + ")";
+    throw ConfigError("--config " + config + ": this machine has none of the addresses of its hosts (" +
+                      list + "): pass --host NAME\n");
+  }
+  if (sc.HostNamed(j.host) == nullptr) {
+    std::string list;
+    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
+    throw ConfigError("--host " + j.host + ": no such host in " + config + " (hosts: " + list + ")\n");
+  }
+  const std::string why = HostNotHereReason(sc, j.host);
+  if (!why.empty()) throw ConfigError("--host " + j.host + ": " + why + "\n");
+  j.tag = tag.empty() ? kMultiHostTag : tag;
+  j.domain = sc.dds.domain;
+  j.xml = HostDdsConfigXml(sc, j.host, j.tag, "tool", "severe");
+  j.option = "--config " + config + (host.empty() ? "" : " --host " + host) +
+             (j.tag == kMultiHostTag ? "" : " --tag " + j.tag);
+  return j;
+}
+
+std::string WatchOptions(const Scenario& sc, const std::string& config, const std::string& tag) {
+  if (sc.hosts.empty()) return "--tag " + tag;
+  return "--config " + config + (tag.empty() || tag == kMultiHostTag ? "" : " --tag " + tag);
 }
 
 namespace {
@@ -231,6 +366,13 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
                    "launch: error: --set %s: across hosts the agents take it from %s itself; "
                    "change it there on every host\n",
                    key, a.config.c_str());
+      return 2;
+    }
+  }
+  if (!a.host.empty()) {
+    const std::string why = HostNotHereReason(sc, host);
+    if (!why.empty()) {
+      std::fprintf(stderr, "launch: error: --host %s: %s\n", host.c_str(), why.c_str());
       return 2;
     }
   }
@@ -352,13 +494,14 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
           missing += " " + h + " (" + sc.HostNamed(h)->address + ")";
         }
       }
+      const FirewallPorts ports = FirewallPortsOf(sc);
       std::fprintf(stderr,
                    "launch: error: no agent answered within %.0f s (dds.discovery_timeout_s) on:%s; "
                    "start `quadsmc agent --host NAME %s --tag %s` there and check that UDP %d-%d "
-                   "is open between the hosts\n",
+                   "is open between the hosts (`quadsmc launch %s --print-dds-config NAME "
+                   "--firewall nft` prints the commands)\n",
                    sc.dds.discovery_timeout_s, missing.c_str(), a.config.c_str(), tag.c_str(),
-                   dds::PortsOf(sc.dds.domain, 0).discovery,
-                   dds::PortsOf(sc.dds.domain, MaxParticipantIndexOf(sc)).data);
+                   ports.first, ports.last, a.config.c_str());
       return 3;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -393,8 +536,8 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
       p.pid = r.pid;
       p.started = true;
       p.alive = true;
-      std::fprintf(stderr, "launch: started %s on %s pid %d (tag %s)\n", p.name.c_str(),
-                   p.host.c_str(), p.pid, tag.c_str());
+      std::fprintf(stderr, "launch: started %s on %s pid %d\n", p.name.c_str(), p.host.c_str(),
+                   p.pid);
     } else if (r.kind == 2) {
       p.alive = false;
       p.status = r.wait_status;
@@ -433,6 +576,14 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     std::fprintf(stderr, "launch: error: %s\n", failure.c_str());
     stop_everything(3.0);
     return 3;
+  }
+  {
+    const std::string opts = WatchOptions(sc, a.config, tag);
+    std::fprintf(stderr,
+                 "launch: watch it from any host of the run: quadsmc status %s (or top, doctor, list, "
+                 "echo, hz); swap: quadsmc swap VARIANT %s (the tools find their host by address; "
+                 "--host NAME otherwise)\n",
+                 opts.c_str(), opts.c_str());
   }
 
   // 3. Run: progress, deaths, lost hosts, failovers.
@@ -519,18 +670,34 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
           poll_reports(on_event);
         }
         stop_everything(2.0);
+        // The verdict and where the outputs are, as a local launch shows them (the monitor's
+        // own report goes to the stderr of its host's agent).
+        const int code = WEXITSTATUS(p.status);
+        const HostEntry* mh = sc.HostNamed(p.host);
+        const std::string where = " (on host " + p.host + ")";
+        std::printf("verdict: %s (judged by quadsmc-monitor on host %s, %s; its full report is in "
+                    "that host's agent log)\n",
+                    code == 0 ? "PASS" : "FAIL", p.host.c_str(), mh ? mh->address.c_str() : "?");
+        const quadsmc_msg_Status* mon = bus.PeerOf(node::kMonitor);
+        if (code != 0 && mon != nullptr && !dds::GetText(mon->detail).empty()) {
+          std::printf("  %s\n", dds::GetText(mon->detail).c_str());
+        }
+        std::printf("telemetry: %s/telemetry.csv%s\nsummary: %s/summary.json%s\nfigures: %s/*.png%s\n",
+                    out.c_str(), where.c_str(), out.c_str(), where.c_str(), out.c_str(), where.c_str());
+        std::fflush(stdout);
         if (a.progress) {
           const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
           std::fprintf(stderr, "launch: finished in %.2f s wall", run_wall.seconds());
           if (plant != nullptr) {
-            std::fprintf(stderr, "; plant: %lld steps at %.0f steps/s (%.1f us per step), %lld misses",
+            std::fprintf(stderr,
+                         "; plant: %lld steps, stepping rate %.0f steps/s (%.1f us per step), %lld misses",
                          static_cast<long long>(plant->tick + 1), plant->wall_rate_hz,
                          plant->wall_rate_hz > 0 ? 1e6 / plant->wall_rate_hz : 0.0,
                          static_cast<long long>(plant->misses));
           }
-          std::fprintf(stderr, "\n");
+          std::fprintf(stderr, "; exit %d (the verdict)\n", code);
         }
-        return WEXITSTATUS(p.status);
+        return code;
       }
       if (WIFEXITED(p.status) && WEXITSTATUS(p.status) == 0) continue;
       if (p.reported) continue;

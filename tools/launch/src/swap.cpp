@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <thread>
 
+#include "quadsmc/config/scenario.hpp"
 #include "quadsmc/controller/variants.hpp"
+#include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/dds/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 
@@ -20,8 +22,35 @@ int Swap(const SwapArgs& a) {
     return 2;
   }
   const std::int32_t target = controller::VariantId(*kind);
-  dds::Participant participant(static_cast<std::uint32_t>(a.domain),
-                               a.tag.empty() ? std::string() : dds::LoopbackConfigXml(a.tag));
+  std::string xml = a.tag.empty() ? std::string() : dds::LoopbackConfigXml(a.tag);
+  std::int32_t domain = a.domain;
+  // How this run was looked for, and what else finds a run (for the hint when nothing answers).
+  std::string looked = a.tag.empty() ? "CYCLONEDDS_URI" : "--tag " + a.tag;
+  std::string hint = a.tag.empty()
+                         ? "pass --tag T for a local launch, --config FILE [--host NAME] for a multi-host "
+                           "run (`quadsmc launch` prints the command)"
+                         : "--tag finds a local launch; a multi-host run (hosts: in its config) is found "
+                           "with --config FILE [--host NAME]";
+  if (!a.host.empty() && a.config.empty()) {
+    std::fprintf(stderr, "quadsmc swap: --host needs --config FILE (the config of a multi-host run)\n");
+    return 2;
+  }
+  if (!a.config.empty()) {
+    const Scenario sc = LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+    if (const auto join = JoinOfConfig(sc, a.config, a.host, a.tag)) {
+      xml = join->xml;
+      if (!a.domain_given) domain = join->domain;
+      looked = join->option + " (host " + join->host + ")";
+      hint = "is the multi-host run going (its agents and `quadsmc launch`, with the same --tag)? "
+             "Is UDP open between the hosts (`quadsmc launch " + a.config + " --print-dds-config " +
+             join->host + " --firewall nft`)?";
+    } else if (!a.host.empty()) {
+      std::fprintf(stderr, "quadsmc swap: --host %s: %s has hosts: [] (a local run: use --tag T)\n",
+                   a.host.c_str(), a.config.c_str());
+      return 2;
+    }
+  }
+  dds::Participant participant(static_cast<std::uint32_t>(domain), xml);
   const dds::Qos qos = dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll();
   dds::Topic<quadsmc_msg_SwapRequest> req_topic(participant);
   dds::Topic<quadsmc_msg_SwapResult> res_topic(participant);
@@ -34,8 +63,8 @@ int Swap(const SwapArgs& a) {
   // Both directions must be matched before the request goes out (volatile, reliable).
   while (writer.MatchedCount() < 1 || reader.MatchedCount() < 1) {
     if (elapsed() > a.timeout_s) {
-      std::fprintf(stderr, "quadsmc swap: no plant found within %.1f s (tag %s)\n", a.timeout_s,
-                   a.tag.empty() ? "(CYCLONEDDS_URI)" : a.tag.c_str());
+      std::fprintf(stderr, "quadsmc swap: no plant found within %.1f s (%s)\n  hint: %s\n", a.timeout_s,
+                   looked.c_str(), hint.c_str());
       return 3;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));

@@ -208,6 +208,10 @@ struct Scenario {
   [[nodiscard]] std::vector<SwapAt> SwapSchedule() const;
 };
 
+/// The name of a controller variant's wire id ("amsmc-ssosm" for 0), "variant N" when unknown
+/// (for the tools, which see ids in Status and Telemetry).
+[[nodiscard]] std::string VariantNameOfId(std::int32_t id);
+
 /// Loads, applies "key.path=value" overrides, decodes strictly and validates.
 /// Throws ConfigError whose what() holds every problem, one per line.
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});

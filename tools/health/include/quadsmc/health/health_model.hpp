@@ -72,10 +72,25 @@ struct CommonArgs {
   bool json{false};
   bool use_proc{true};         // use /proc for processes on this host (false: judge as remote)
   std::string security;        // DDS Security directory (`quadsmc security init`): identity "tool"
+  /// A multi-host run found from its config (`--config FILE [--host H]`): the Cyclone XML of
+  /// this machine's host (generated as `launch --print-dds-config HOST` does) and the options
+  /// that found it ("--config FILE --host H"), for messages and hints. Empty: --tag or
+  /// CYCLONEDDS_URI.
+  std::string dds_xml;
+  std::string join_option;
+  std::string multihost_host;  // the host of the run this machine is
 };
 
 /// How the tool joined DDS, for messages ("tag T (loopback), domain 0").
 std::string DescribeConnection(const CommonArgs& a);
+/// The options that find the kind of run this tool looked for: "--config FILE --host H" for a
+/// multi-host run, "--tag T" for a local launch, "" for CYCLONEDDS_URI.
+std::string JoinOption(const CommonArgs& a);
+/// The Cyclone XML the tool joined with: the generated one, or CYCLONEDDS_URI's files/text.
+std::string JoinedXml(const CommonArgs& a);
+/// quadsmc processes of multi-host runs on this host (agents and the processes they started
+/// with --dds-config): their config file (absolute) -> (host of the agent, if seen; count).
+std::map<std::string, std::pair<std::string, int>> LocalMultiHostRuns();
 
 /// The participant of the tool. Throws std::runtime_error with an explanation (and the
 /// Cyclone error) when the domain cannot be joined.
@@ -168,6 +183,14 @@ struct TopicTrack {
   std::uint32_t incompatible{0}; // REQUESTED_INCOMPATIBLE_QOS of the tool's reader
 };
 
+/// A `quadsmc agent` as seen through its AgentReport heartbeat (4 Hz).
+struct AgentTrack {
+  std::string host;             // its hosts[].name
+  int pid{0};
+  int running{0};               // processes it runs now
+  std::int64_t last_recv_ns{0};
+};
+
 struct Snapshot {
   std::int64_t now_ns{0};
   std::string local_host;
@@ -179,11 +202,15 @@ struct Snapshot {
   std::map<std::int32_t, std::deque<TelemetryPoint>> telemetry;  // per vehicle, newest last
   std::map<TopicId, TopicTrack> topics;
   std::map<int, ProcInfo> local;  // pid -> /proc facts for processes on this host
+  std::map<int, AgentTrack> agents;  // pid -> the agents heard (multi-host runs)
   /// quadsmc-ROLE processes on this host started with the tool's --tag (whether or not DDS
   /// sees them: a stopped or dead process does not answer discovery).
   std::map<int, ProcInfo> tagged;
   RunConfig config;
   std::string connection;
+  std::string join_option;        // JoinOption of the tool's arguments
+  bool multihost{false};          // joined a multi-host run through --config
+  std::string joined_xml;         // JoinedXml of the tool's arguments
   double observed_s{0};           // how long the tool has been listening
 };
 
@@ -232,6 +259,10 @@ class Observer {
   std::unique_ptr<dds::Discovery> discovery_;
   std::unique_ptr<dds::Topic<quadsmc_msg_Status>> status_topic_;
   std::unique_ptr<dds::Reader<quadsmc_msg_Status>> status_reader_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_AgentReport>> agent_topic_;
+  std::unique_ptr<dds::Reader<quadsmc_msg_AgentReport>> agent_reader_;
+  std::vector<quadsmc_msg_AgentReport> agent_buf_;
+  std::map<int, AgentTrack> agents_;
   std::unique_ptr<dds::WaitSet> waitset_;
   std::unique_ptr<Taps> taps_;
   bool taps_on_{false};
@@ -314,7 +345,8 @@ struct OtherParticipant {
   std::string process;
   std::string host;
   int pid{-1};
-  std::string kind;    // "launcher", "tool", "foreign"
+  std::string kind;    // "agent", "launcher", "tool", "foreign"
+  std::string state;   // agents: "idle", "running N process(es)", "silent X s"
 };
 
 struct Report {

@@ -13,6 +13,7 @@ struct LaunchArgs {
   bool progress{true};
   std::string host;              // multi-host: this machine's hosts[].name ("" = by address)
   std::string print_dds_config;  // multi-host: print this host's Cyclone XML and exit
+  std::string firewall;          // with print_dds_config: "nft" prints the firewall commands
 };
 
 /// Starts plant, guidance, disturbance, controller and monitor; returns the monitor's exit code

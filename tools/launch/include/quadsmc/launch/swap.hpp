@@ -2,6 +2,7 @@
 /// `quadsmc swap VARIANT`: a swap transaction against a running launch.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace quadsmc::app {
 
@@ -12,9 +13,17 @@ struct SwapArgs {
   std::string tag;           // the launch's discovery tag (empty: CYCLONEDDS_URI)
   std::int32_t domain{0};
   std::int32_t vehicle{1};
+  bool domain_given{false};  // --domain on the command line (else a --config's dds.domain)
+  /// A multi-host run: its config (with hosts:) and this machine's host ("" = by address); the
+  /// tool joins with the generated DDS config (launch --print-dds-config HOST), --tag is the
+  /// run's tag (default quadsmc).
+  std::string config;
+  std::string host;
+  std::vector<std::string> sets;
 };
 
-/// Exit codes: 0 done, 1 refused (the reason is printed), 2 bad arguments, 3 no answer in time.
+/// Exit codes: 0 done, 1 refused (the reason is printed), 2 bad arguments (a bad --config or
+/// --host is named), 3 no answer in time.
 int Swap(const SwapArgs& args);
 
 }  // namespace quadsmc::app
