@@ -892,8 +892,10 @@ TEST(Netns, FollowsTheMultiHostDocWithTheShippedExample) {
   EXPECT_NE(log.find(std::string("verdict: ") + (pass ? "PASS" : "FAIL") +
                      " (judged by quadsmc-monitor on host laptop, 10.231.77.3"),
             std::string::npos) << log;
-  EXPECT_NE(log.find("telemetry: " + out + "/telemetry.csv (on host laptop)"), std::string::npos) << log;
-  EXPECT_NE(log.find("summary: " + out + "/summary.json (on host laptop)"), std::string::npos) << log;
+  std::string real = Out("realpath " + out);  // the launcher prints --out made absolute
+  while (!real.empty() && real.back() == '\n') real.pop_back();
+  EXPECT_NE(log.find("telemetry: " + real + "/telemetry.csv (on host laptop)"), std::string::npos) << log;
+  EXPECT_NE(log.find("summary: " + real + "/summary.json (on host laptop)"), std::string::npos) << log;
   EXPECT_NE(log.find("exit " + std::to_string(rc) + " (the verdict)"), std::string::npos) << log;
   EXPECT_NE(log.find("stepping rate"), std::string::npos) << log;
   EXPECT_EQ(lab.Leftovers(), 0) << "the three agents run on, nothing else";
