@@ -701,7 +701,10 @@ Report Assess(const Snapshot& s, bool deep) {
       hint += "; " + std::to_string(run.second) + " quadsmc process(es) of a multi-host run of " + config +
               " on this host: --config " + config + (run.first.empty() ? "" : " --host " + run.first);
     }
-    hint += "; a secured run (security.dir in its config) is only visible with --security DIR";
+    if (!s.multihost) {
+      hint += "; a secured run (security.dir in its config) is only visible with --security DIR (a "
+              "multi-host one with --config FILE)";
+    }
     find(Level::kError, "discovery", "no participant found", why, hint);
   } else {
     find(Level::kOk, "discovery",

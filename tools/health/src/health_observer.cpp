@@ -164,7 +164,8 @@ std::unique_ptr<dds::Participant> Join(const CommonArgs& a) {
     }
     if (!a.security.empty()) {
       throw std::invalid_argument("--security needs --tag (without a tag, put the <Security> element "
-                                  "in the CYCLONEDDS_URI configuration)");
+                                  "in the CYCLONEDDS_URI configuration; a secured multi-host run: "
+                                  "--config FILE, without --security)");
     }
     return std::make_unique<dds::Participant>(static_cast<std::uint32_t>(a.domain));
   } catch (const dds::Error& e) {

@@ -52,8 +52,10 @@ void NothingFound(const CommonArgs& a, const Observer* obs, const char* verb) {
       std::fprintf(stderr, "  hint: %zu quadsmc processes on this host use --tag %s\n", pids.size(), tag.c_str());
     }
   }
-  if (a.security.empty()) {
-    std::fprintf(stderr, "  (a secured run, with security.dir in its config, is only visible with --security DIR)\n");
+  if (a.security.empty() && a.dds_xml.empty()) {
+    std::fprintf(stderr,
+                 "  (a secured run, with security.dir in its config, is only visible with --security DIR; "
+                 "a secured multi-host run with --config FILE)\n");
   }
   if (a.tag.empty() && a.dds_xml.empty() && !tags.empty()) {
     std::fprintf(stderr, "  (without --tag the tool joins the domain of CYCLONEDDS_URI, not a launch's isolated one)\n");
