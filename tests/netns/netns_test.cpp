@@ -852,6 +852,8 @@ TEST(Netns, FollowsTheMultiHostDocWithTheShippedExample) {
   // 4. launch on the laptop (the monitor's host).
   const std::string out = lab.dir() + "/field";
   const std::string launch_log = lab.dir() + "/launch.log";
+  // Real time at half speed, 8 s: long enough for the tools below on a loaded machine.
+  const std::string sets = " --set scenario.duration_s=8 --set scenario.mode=realtime --set scenario.speed_factor=0.5";
   const pid_t launch = lab.Start("c", {kBin, "launch", cfg, "--out", out, "--set", "scenario.duration_s=8",
                                        "--set", "scenario.mode=realtime", "--set", "scenario.speed_factor=0.5"},
                                  launch_log);
@@ -869,16 +871,21 @@ TEST(Netns, FollowsTheMultiHostDocWithTheShippedExample) {
     return rc;
   };
   std::string status;
-  const int status_rc = tool("a", "status --config " + cfg + " --timeout 30", &status);
+  const int status_rc = tool("a", "status --config " + cfg + sets + " --timeout 30", &status);
   EXPECT_TRUE(status_rc == 0 || status_rc == 1) << status;  // real time on a busy VM: WARN is fair
   EXPECT_NE(status.find("multi-host run (--config " + cfg + ": host workstation)"), std::string::npos) << status;
   EXPECT_NE(status.find("controller[amsmc-ssosm*]"), std::string::npos) << status;
   EXPECT_NE(status.find("controller amsmc-ssosm (pid"), std::string::npos) << status;
+  EXPECT_NE(status.find("realtime  step"), std::string::npos) << "the --set overrides apply: " << status;
+  EXPECT_TRUE(std::regex_search(status, std::regex("agent for host board \\([^)]*running 1 process")))
+      << status;
   std::string list;
   EXPECT_EQ(tool("b", "list --config " + cfg + " --timeout 30", &list), 0) << list;
   EXPECT_NE(list.find("amsmc-ssosm*"), std::string::npos) << list;
   EXPECT_TRUE(std::regex_search(list, std::regex("agent .* agent for host laptop, running [0-9]+ process")))
       << list;
+  std::printf("[ status --config, on the workstation ]\n%s[ list --config, on the board ]\n%s", status.c_str(),
+              list.c_str());
   std::string swap;
   EXPECT_EQ(tool("c", "swap hover --config " + cfg + " --timeout 60", &swap), 0) << swap;
   EXPECT_NE(swap.find("swap: done: amsmc-ssosm -> hover"), std::string::npos) << swap;

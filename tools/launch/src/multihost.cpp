@@ -418,8 +418,8 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
   std::set<std::string> needed;
   for (const RemoteProc& p : procs) needed.insert(p.host);
 
-  std::fprintf(stderr, "launch: across hosts from %s (tag %s, run %llx): waiting for the agents of",
-               host.c_str(), tag.c_str(), static_cast<unsigned long long>(run_id));
+  std::fprintf(stderr, "launch: across hosts from %s (run %llx, the agents' --tag %s): waiting for the agents of",
+               host.c_str(), static_cast<unsigned long long>(run_id), tag.c_str());
   for (const std::string& h : needed) std::fprintf(stderr, " %s", h.c_str());
   std::fprintf(stderr, "\n");
 
