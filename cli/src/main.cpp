@@ -109,7 +109,9 @@ int main(int argc, char** argv) {
       ->required();
   agent_cmd->add_option("--host", agent.host, "this machine's hosts[].name")->required();
   agent_cmd->add_option("--tag", agent.tag, "discovery tag (default \"quadsmc\")");
-  agent_cmd->footer("Runs until SIGINT/SIGTERM. Exit codes: 0 stopped, 2 bad input, 3 DDS error.");
+  agent_cmd->footer("Runs until SIGINT/SIGTERM. Exit codes: 0 stopped, 2 bad input (also: the host's "
+                    "address or interface is not on this machine, or another agent already serves the "
+                    "host on this domain and tag), 3 DDS error.");
   launch_cmd->footer("Exit codes: 0 pass, 1 verdict fails, 2 bad input, 3 a role died or stalled "
                      "(named on stderr), 130 interrupted.");
   quadsmc::app::SwapArgs swap;

@@ -763,6 +763,11 @@ TEST(MultiHostConfig, TheShippedExampleLoadsAndPrintsEveryHostsConfigAndFirewall
   EXPECT_NE(doc.find("--print-dds-config board --firewall nft"), std::string::npos);
   EXPECT_NE(doc.find("quadsmc swap hover --config configs/multihost-example.yaml"), std::string::npos);
   EXPECT_NE(Read(std::string(QUADSMC_SOURCE_DIR) + "/README.md").find("./quadsmc build"), std::string::npos);
+  // Multicast discovery: the range starts at 7400, and IGMP is accepted.
+  const std::string mc = Out(kBin + " launch " + kExample + " --set dds.discovery=multicast --print-dds-config laptop "
+                             "--firewall nft 2>&1");
+  EXPECT_NE(mc.find("udp dport 7400-7435 accept\n"), std::string::npos) << mc;
+  EXPECT_NE(mc.find("ip protocol igmp accept\n"), std::string::npos) << mc;
   // Bad options are named, exit 2.
   const std::string bad = Out(kBin + " launch " + kExample + " --print-dds-config board --firewall pf 2>&1; echo rc=$?");
   EXPECT_NE(bad.find("--firewall pf: unknown firewall (known: nft)"), std::string::npos) << bad;
@@ -852,9 +857,10 @@ TEST(Netns, FollowsTheMultiHostDocWithTheShippedExample) {
   // 4. launch on the laptop (the monitor's host).
   const std::string out = lab.dir() + "/field";
   const std::string launch_log = lab.dir() + "/launch.log";
-  // Real time at half speed, 8 s: long enough for the tools below on a loaded machine.
-  const std::string sets = " --set scenario.duration_s=8 --set scenario.mode=realtime --set scenario.speed_factor=0.5";
-  const pid_t launch = lab.Start("c", {kBin, "launch", cfg, "--out", out, "--set", "scenario.duration_s=8",
+  // Real time at half speed, 10 s (20 s of wall time): long enough for the tools below on a
+  // loaded machine.
+  const std::string sets = " --set scenario.duration_s=10 --set scenario.mode=realtime --set scenario.speed_factor=0.5";
+  const pid_t launch = lab.Start("c", {kBin, "launch", cfg, "--out", out, "--set", "scenario.duration_s=10",
                                        "--set", "scenario.mode=realtime", "--set", "scenario.speed_factor=0.5"},
                                  launch_log);
   ASSERT_TRUE(WaitFor([&] { return Read(launch_log).find("launch: step") != std::string::npos; }, 90))
@@ -951,6 +957,37 @@ TEST(Netns, ASecondAgentForTheSameHostIsRefused) {
   std::string log;
   EXPECT_EQ(lab.Launch(lab.dir() + "/one", {"scenario.duration_s=2"}, &log), 0) << log;
   EXPECT_EQ(Read(lab.AgentLog("a")).find("gives way"), std::string::npos);
+  // Two agents for one host started together (another tag: a run of its own): one of them
+  // gives way (exit 2) — the later one while it still listens for a first one, or, when
+  // neither heard the other in time, the younger one once both beat — and the other serves on.
+  const std::string twin_tag = Prefix() + "-twin";
+  pid_t twins[2];
+  for (int i = 0; i < 2; ++i) {
+    twins[i] = SpawnLogged({"ip", "netns", "exec", Ns("a"), kBin, "agent", "--host", "a", lab.config(), "--tag",
+                            twin_tag},
+                           lab.dir() + "/twin" + std::to_string(i) + ".log");
+  }
+  int st = 0;
+  int exited = -1;
+  ASSERT_TRUE(WaitFor([&] {
+    for (int i = 0; i < 2; ++i) {
+      if (::waitpid(twins[i], &st, WNOHANG) == twins[i]) {
+        exited = i;
+        return true;
+      }
+    }
+    return false;
+  }, 60)) << "neither of two agents for host a gave way";
+  const std::string loser = Read(lab.dir() + "/twin" + std::to_string(exited) + ".log");
+  const std::string winner = Read(lab.dir() + "/twin" + std::to_string(1 - exited) + ".log");
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 2) << loser;
+  EXPECT_NE(loser.find("another agent already serves host a"), std::string::npos) << loser;
+  EXPECT_TRUE(WaitFor([&] { return Read(lab.dir() + "/twin" + std::to_string(1 - exited) + ".log")
+                                       .find("agent: host a ") != std::string::npos; }, 30))
+      << winner;
+  EXPECT_EQ(::waitpid(twins[1 - exited], &st, WNOHANG), 0) << "the other agent serves on";
+  ::kill(twins[1 - exited], SIGTERM);
+  EXPECT_EQ(Reap(twins[1 - exited], 30), 0);
 }
 
 }  // namespace
