@@ -194,20 +194,23 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
   }
   if (!with_data) out += "(* from the plant's Status: --no-data)\n";
 
-  out += Fmt("\n%-6s %-12s %-8s %-10s %-8s %9s %7s %8s  %s\n", "LEVEL", "ROLE", "PID", "HOST", "STATE",
+  out += Fmt("\n%-6s %-25s %-8s %-10s %-8s %9s %7s %8s  %s\n", "LEVEL", "ROLE", "PID", "HOST", "STATE",
              "STEP", "LAG", "AGE", "REASON");
   for (const ProcessReport& p : rep.processes) {
     std::string reason;
     for (const std::string& x : p.reasons) reason += (reason.empty() ? "" : "; ") + x;
     if (reason.size() > 90) reason = reason.substr(0, 87) + "...";
     const std::string lag = p.lag_steps ? std::to_string(*p.lag_steps) : "-";
-    out += Fmt("%-6s %-12s %-8d %-10s %-8s %9lld %7s %8s  %s\n", LevelName(p.level), p.role.c_str(),
+    const std::string role = std::get<1>(p.key) == 3
+                                 ? p.role + "[" + VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
+                                 : p.role;
+    out += Fmt("%-6s %-25s %-8d %-10s %-8s %9lld %7s %8s  %s\n", LevelName(p.level), role.c_str(),
                std::get<2>(p.key), p.host.substr(0, 10).c_str(), StateLabel(p.state).c_str(),
                static_cast<long long>(p.tick), lag.c_str(), Seconds(p.age_s).c_str(), reason.c_str());
   }
   for (const OtherParticipant& o : rep.others) {
-    out += Fmt("%-6s %-12s %-8d %-10s %s\n", "-", o.kind.c_str(), o.pid, o.host.substr(0, 10).c_str(),
-               o.process.c_str());
+    out += Fmt("%-6s %-25s %-8d %-10s %s\n", "-", o.kind.c_str(), o.pid, o.host.substr(0, 10).c_str(),
+               (o.kind == "agent" ? o.process + ", " + o.state : o.process).c_str());
   }
   return out;
 }
