@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -125,6 +126,7 @@ int RunAgent(const AgentArgs& a) {
                 static_cast<int>(::getpid()));
   const std::string token = token_buf;
   std::vector<quadsmc_msg_AgentReport> other_buf;
+  std::set<std::string> yielding;  // younger rivals already named (they exit on our heartbeat)
   // A heartbeat of another agent for this host: its description, if this agent must give way.
   auto rival = [&](bool probing) -> std::string {
     other_buf.clear();
@@ -142,15 +144,16 @@ int RunAgent(const AgentArgs& a) {
       const bool they_first = probing || since < started_ns ||
                               (since == started_ns && pid < static_cast<int>(::getpid()));
       if (!they_first) {
-        std::fprintf(stderr, "agent: another agent for host %s appeared (pid %d); it gives way to this one\n",
-                     a.host.c_str(), r.pid);
+        if (yielding.insert(theirs).second) {
+          std::fprintf(stderr, "agent: another agent for host %s appeared (pid %d); it gives way to this one\n",
+                       a.host.c_str(), r.pid);
+        }
         continue;
       }
       return "another agent already serves host " + a.host + " on domain " + std::to_string(sc.dds.domain) +
              " with tag " + tag + " (pid " + std::to_string(r.pid) +
              (r.running > 0 ? ", running " + std::to_string(r.running) + " process(es)" : std::string()) +
-             "): one agent per host; stop that one first, or check --host (this machine: " +
-             LocalHostName(sc) + ")";
+             "): one agent per host; stop that one first, or check --host";
     }
     return "";
   };
