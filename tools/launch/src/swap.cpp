@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <thread>
 
@@ -35,9 +36,14 @@ int Swap(const SwapArgs& a) {
     std::fprintf(stderr, "quadsmc swap: --host needs --config FILE (the config of a multi-host run)\n");
     return 2;
   }
+  // As the health tools: a CYCLONEDDS_URI set by hand keeps working unless --host or --tag asks
+  // for the generated config.
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  const bool by_uri = a.host.empty() && a.tag.empty() && uri != nullptr && *uri != '\0';
   if (!a.config.empty()) {
     const Scenario sc = LoadScenario(a.config, a.sets);  // ConfigError: exit 2
-    if (const auto join = JoinOfConfig(sc, a.config, a.host, a.tag)) {
+    const auto join = by_uri && !sc.hosts.empty() ? std::nullopt : JoinOfConfig(sc, a.config, a.host, a.tag);
+    if (join) {
       xml = join->xml;
       if (!a.domain_given) domain = join->domain;
       looked = join->option + " (host " + join->host + ")";
