@@ -223,9 +223,6 @@ std::string HostNotHereReason(const Scenario& sc, const std::string& host) {
     }
     why = "address " + me->address + " of host " + host + " is not on this machine (its IPv4 addresses: " +
           (here.empty() ? std::string("none") : here) + ")";
-  } else if (!me->interface.empty() && on != me->interface) {
-    why = "address " + me->address + " of host " + host + " is on interface " + on + ", not on " +
-          me->interface + " (hosts[].interface)";
   }
   if (why.empty()) return "";
   std::string mine;

@@ -49,9 +49,9 @@ struct FirewallPorts {
 int PrintDdsConfig(const LaunchArgs& args);
 /// The hosts[].name whose address is configured on a local interface ("" if none).
 [[nodiscard]] std::string LocalHostName(const Scenario& sc);
-/// Why the host named `host` cannot be this machine: its address is not on a local interface,
-/// or its `interface` does not exist here or does not carry that address; each message also
-/// says which configured hosts' addresses this machine has. "" when it can be this machine.
+/// Why the host named `host` cannot be this machine: its `interface` (when named) does not
+/// exist here, or its address is not on any local interface; each message also says which
+/// configured hosts' addresses this machine has. "" when it can be this machine.
 [[nodiscard]] std::string HostNotHereReason(const Scenario& sc, const std::string& host);
 
 /// How a tool (status, top, doctor, list, echo, hz, swap) joins a multi-host run from the run's
