@@ -937,6 +937,21 @@ TEST(Netns, AnAgentWhoseHostIsNotThisMachineIsRefused) {
   EXPECT_NE(out.find("interface " + Veth("b") + " of host b is not on this machine"), std::string::npos) << out;
   EXPECT_NE(out.find("this machine has the address of host a"), std::string::npos) << out;
   EXPECT_EQ(out.find("dds_create_domain"), std::string::npos) << out;
+  // The three agents of the lab, idle: `list --config` (run's tag) finds them between runs.
+  for (const char* h : kHosts) {
+    ASSERT_TRUE(WaitFor([&] { return Read(lab.AgentLog(h)).find("agent: host " + std::string(h) + " ") !=
+                                     std::string::npos; }, 60)) << Read(lab.AgentLog(h));
+  }
+  const std::string f = lab.dir() + "/idle.out";
+  const auto t_list = std::chrono::steady_clock::now();
+  const int rc = Sh("ip netns exec " + Ns("c") + " " + kBin + " list --config " + lab.config() + " --tag " +
+                    Prefix() + " --timeout 30 >" + f + " 2>&1");
+  const std::string idle = Read(f);
+  std::printf("[ list idle ] %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_list).count());
+  EXPECT_EQ(rc, 0) << idle;
+  for (const char* h : kHosts) {
+    EXPECT_NE(idle.find("agent for host " + std::string(h) + ", idle"), std::string::npos) << idle;
+  }
 }
 
 TEST(Netns, ASecondAgentForTheSameHostIsRefused) {

@@ -647,7 +647,15 @@ Report Assess(const Snapshot& s, bool deep) {
     o.pid = p.pid;
     o.kind = "foreign";
     const auto agent = s.agents.find(p.pid);
-    if (agent != s.agents.end() && p.process.find("quadsmc") != std::string::npos) {
+    bool agent_writer = false;  // only agents write quadsmc_AgentReport
+    for (const auto& [wg, w] : s.writers) {
+      agent_writer = agent_writer || (w.participant.Participant() == g && w.topic == "quadsmc_AgentReport");
+    }
+    if (agent == s.agents.end() && agent_writer) {
+      o.kind = "agent";
+      o.state = "starting (no heartbeat yet)";
+      o.process = "agent";
+    } else if (agent != s.agents.end() && p.process.find("quadsmc") != std::string::npos) {
       // A multi-host agent: its hosts[].name and what it does, from its heartbeat.
       o.kind = "agent";
       const double age = static_cast<double>(s.now_ns - agent->second.last_recv_ns) * 1e-9;

@@ -594,7 +594,7 @@ bool Observer::Spin(double seconds) {
   return !dds::ShutdownRequested();
 }
 
-bool Observer::WaitDiscovery(double timeout_s) {
+bool Observer::WaitDiscovery(double timeout_s, bool agents_suffice) {
   const std::int64_t t0 = dds::WallClockNs();
   const auto deadline = t0 + static_cast<std::int64_t>(timeout_s * 1e9);
   std::size_t last_count = 0;
@@ -617,7 +617,15 @@ bool Observer::WaitDiscovery(double timeout_s) {
     constexpr std::int64_t kStatusPendingNs = 1'000'000'000;
     bool pending = false;
     for (const auto& [g, w] : discovery_->writers()) {
-      if (w.topic != "quadsmc_Status" || w.participant.Participant() == discovery_->self()) continue;
+      if (w.participant.Participant() == discovery_->self()) continue;
+      // An agent's heartbeat (4 Hz, volatile): listed as an agent once one has come.
+      if (w.topic == "quadsmc_AgentReport") {
+        const auto pi = discovery_->participants().find(w.participant.Participant());
+        const int pid = pi == discovery_->participants().end() ? -1 : pi->second.pid;
+        if (agents_.count(pid) == 0 && now - w.first_seen_ns < kStatusPendingNs) pending = true;
+        continue;
+      }
+      if (w.topic != "quadsmc_Status") continue;
       bool seen = false;
       for (const auto& [k, p] : processes_) {
         if (p.participant && *p.participant == w.participant.Participant()) seen = true;
@@ -625,6 +633,7 @@ bool Observer::WaitDiscovery(double timeout_s) {
       if (!seen && now - w.first_seen_ns < kStatusPendingNs) pending = true;
     }
     if (alive > 0 && !pending && now - quiet_since > 100'000'000) return true;
+    if (agents_suffice && !agents_.empty() && !pending && now - quiet_since > 500'000'000) return false;
     if (now >= deadline) return alive > 0;
   }
 }

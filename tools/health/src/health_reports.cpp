@@ -160,7 +160,8 @@ std::string ReportJson(const Snapshot& s, const Report& r, double answered_s) {
 
 int ListMain(const CommonArgs& a) {
   Observer obs(a, {});
-  if (!obs.WaitDiscovery(a.timeout_s)) {
+  // The agents of a multi-host run count as found even between runs (idle, no process).
+  if (!obs.WaitDiscovery(a.timeout_s, true) && obs.Snap().agents.empty()) {
     if (a.json) std::cout << json{{"processes", json::array()}, {"others", json::array()}}.dump(2) << '\n';
     NothingFound(a, &obs, "list");
     return health_exit::kNothing;

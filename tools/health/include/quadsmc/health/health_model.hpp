@@ -235,7 +235,8 @@ class Observer {
   bool Spin(double seconds);
   /// Waits until discovery looks complete (participants and their Status seen, nothing new
   /// for a moment) or `timeout_s` passes; false when no quadsmc process was found.
-  bool WaitDiscovery(double timeout_s);
+  /// `agents_suffice`: also done (returning false) once only multi-host agents answer (list).
+  bool WaitDiscovery(double timeout_s, bool agents_suffice = false);
   /// The current picture (with /proc facts for local processes and the run config).
   Snapshot Snap();
   /// Creates (true) or deletes (false) the data taps. Deleted taps cost the writers nothing;
