@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "quadsmc/dds/participant.hpp"
+#include "quadsmc/launch/agent.hpp"
 
 namespace {
 
@@ -816,6 +817,21 @@ TEST(MultiHostConfig, ToolsAndAgentNameTheHostThatIsNotThisMachine) {
   EXPECT_NE(tag.find("a multi-host run (hosts: in its config) is found with --config FILE [--host NAME]"),
             std::string::npos) << tag;
   EXPECT_NE(tag.find("rc=3"), std::string::npos) << tag;
+}
+
+TEST(MultiHostConfig, OfTwoAgentsForOneHostTheYoungerGivesWay) {
+  using quadsmc::app::AgentGivesWay;
+  using quadsmc::app::AgentToken;
+  // While it listens before its first heartbeat, an agent gives way to any other.
+  EXPECT_TRUE(AgentGivesWay(100, 7, AgentToken(200, 9), true));
+  // Both beat: the later start gives way; at the same time the higher pid.
+  EXPECT_TRUE(AgentGivesWay(200, 9, AgentToken(100, 7), false));
+  EXPECT_FALSE(AgentGivesWay(100, 7, AgentToken(200, 9), false));
+  EXPECT_TRUE(AgentGivesWay(100, 9, AgentToken(100, 7), false));
+  EXPECT_FALSE(AgentGivesWay(100, 7, AgentToken(100, 9), false));
+  // A heartbeat without a token (an agent of an older version) was there first.
+  EXPECT_TRUE(AgentGivesWay(100, 7, "", false));
+  EXPECT_EQ(AgentToken(123456789012345678LL, 42), "agent since 123456789012345678 pid 42");
 }
 
 /// docs/multihost.md, step by step, with the shipped example: its addresses are the lab's

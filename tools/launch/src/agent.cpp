@@ -78,6 +78,20 @@ double Since(Clock::time_point t) {
 
 }  // namespace
 
+std::string AgentToken(long long started_ns, int pid) {
+  return "agent since " + std::to_string(started_ns) + " pid " + std::to_string(pid);
+}
+
+bool AgentGivesWay(long long started_ns, int pid, const std::string& theirs, bool probing) {
+  if (probing) return true;
+  long long since = 0;
+  int other = 0;
+  if (std::sscanf(theirs.c_str(), "agent since %lld pid %d", &since, &other) != 2) {
+    return true;  // an agent without the token: it was there first
+  }
+  return since < started_ns || (since == started_ns && other < pid);
+}
+
 int RunAgent(const AgentArgs& a) {
   const Scenario sc = LoadScenario(a.config);
   if (sc.hosts.empty()) {
@@ -119,12 +133,9 @@ int RunAgent(const AgentArgs& a) {
   // heartbeat of its host before it announces itself; two that started together both hear the
   // other afterwards, and the younger one (later start, then higher pid) gives way.
   dds::Reader<quadsmc_msg_AgentReport> others(participant, rep_topic, node::Bus::DataQos());
-  char token_buf[96];
-  const auto started_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                              std::chrono::system_clock::now().time_since_epoch()).count();
-  std::snprintf(token_buf, sizeof token_buf, "agent since %lld pid %d", static_cast<long long>(started_ns),
-                static_cast<int>(::getpid()));
-  const std::string token = token_buf;
+  const long long started_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   std::chrono::system_clock::now().time_since_epoch()).count();
+  const std::string token = AgentToken(started_ns, static_cast<int>(::getpid()));
   std::vector<quadsmc_msg_AgentReport> other_buf;
   std::set<std::string> yielding;  // younger rivals already named (they exit on our heartbeat)
   // A heartbeat of another agent for this host: its description, if this agent must give way.
@@ -135,15 +146,7 @@ int RunAgent(const AgentArgs& a) {
       if (r.kind != 0 || dds::GetText(r.host) != a.host) continue;
       const std::string theirs = dds::GetText(r.detail);
       if (theirs == token) continue;  // this agent's own heartbeat
-      long long since = 0;
-      int pid = 0;
-      if (std::sscanf(theirs.c_str(), "agent since %lld pid %d", &since, &pid) != 2) {
-        since = 0;  // an older agent without the token: it was there first
-        pid = r.pid;
-      }
-      const bool they_first = probing || since < started_ns ||
-                              (since == started_ns && pid < static_cast<int>(::getpid()));
-      if (!they_first) {
+      if (!AgentGivesWay(started_ns, static_cast<int>(::getpid()), theirs, probing)) {
         if (yielding.insert(theirs).second) {
           std::fprintf(stderr, "agent: another agent for host %s appeared (pid %d); it gives way to this one\n",
                        a.host.c_str(), r.pid);
