@@ -790,7 +790,8 @@ TEST(MultiHostConfig, ToolsAndAgentNameTheHostThatIsNotThisMachine) {
   for (const std::string verb : {"status", "list", "doctor", "top --iterations 1", "echo Status", "hz Status"}) {
     const std::string out = Out(kBin + " " + verb + " --config " + kExample + " --timeout 1 2>&1; echo rc=$?");
     EXPECT_NE(out.find("this machine has none of the addresses of its hosts"), std::string::npos) << verb << ": " << out;
-    EXPECT_NE(out.find("pass --host NAME"), std::string::npos) << out;
+    EXPECT_NE(out.find("run the tool on a host of the run, or fix the addresses in hosts:"), std::string::npos)
+        << out;
     EXPECT_NE(out.find("rc=2"), std::string::npos) << out;
   }
   const std::string host = Out(kBin + " status --config " + kExample + " --host laptop --timeout 1 2>&1; echo rc=$?");
@@ -807,6 +808,20 @@ TEST(MultiHostConfig, ToolsAndAgentNameTheHostThatIsNotThisMachine) {
   EXPECT_NE(swap.find("--host board: address 192.168.50.20 of host board is not on this machine"), std::string::npos)
       << swap;
   EXPECT_NE(swap.find("rc=2"), std::string::npos) << swap;
+  // The launcher: by address, or an unknown / non-local --host.
+  const std::string none = Out(kBin + " launch " + kExample + " --out " + ::testing::TempDir() + "/" + Prefix() +
+                               "-none 2>&1; echo rc=$?");
+  EXPECT_NE(none.find("this machine is none of the hosts of " + kExample), std::string::npos) << none;
+  EXPECT_NE(none.find("rc=2"), std::string::npos) << none;
+  const std::string nope = Out(kBin + " launch " + kExample + " --host nope --out " + ::testing::TempDir() + "/" +
+                               Prefix() + "-none 2>&1; echo rc=$?");
+  EXPECT_NE(nope.find("--host nope: no such host in " + kExample + " (hosts: workstation, board, laptop)"),
+            std::string::npos) << nope;
+  const std::string far = Out(kBin + " launch " + kExample + " --host board --out " + ::testing::TempDir() + "/" +
+                              Prefix() + "-none 2>&1; echo rc=$?");
+  EXPECT_NE(far.find("launch: error: --host board: address 192.168.50.20 of host board is not on this machine"),
+            std::string::npos) << far;
+  EXPECT_NE(far.find("rc=2"), std::string::npos) << far;
   // A local config keeps --tag: --host makes no sense there.
   const std::string local = Out(kBin + " swap hover --config " + kPaper + " --host board 2>&1; echo rc=$?");
   EXPECT_NE(local.find("has hosts: [] (a local run: use --tag T)"), std::string::npos) << local;

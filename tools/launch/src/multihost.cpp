@@ -246,7 +246,8 @@ std::optional<MultiHostJoin> JoinOfConfig(const Scenario& sc, const std::string&
     std::string list;
     for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name + " (" + h.address + ")";
     throw ConfigError("--config " + config + ": this machine has none of the addresses of its hosts (" +
-                      list + "): pass --host NAME\n");
+                      list + "): run the tool on a host of the run, or fix the addresses in hosts: (`ip -4 "
+                      "addr` shows this machine's)\n");
   }
   if (sc.HostNamed(j.host) == nullptr) {
     std::string list;
@@ -344,10 +345,18 @@ class Remote {
 
 int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
   const std::string host = a.host.empty() ? LocalHostName(sc) : a.host;
-  if (host.empty() || sc.HostNamed(host) == nullptr) {
+  if (!host.empty() && sc.HostNamed(host) == nullptr) {
+    std::string list;
+    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
+    std::fprintf(stderr, "launch: error: --host %s: no such host in %s (hosts: %s)\n", host.c_str(),
+                 a.config.c_str(), list.c_str());
+    return 2;
+  }
+  if (host.empty()) {
     std::fprintf(stderr,
                  "launch: error: this machine is none of the hosts of %s (no local interface "
-                 "has one of their addresses); pass --host NAME\n",
+                 "has one of their addresses): launch on a host of the run, or fix the addresses in "
+                 "hosts: (`ip -4 addr` shows this machine's)\n",
                  a.config.c_str());
     return 2;
   }
