@@ -403,9 +403,15 @@ Observer::Observer(const CommonArgs& args, const Options& options)
       *participant_, *status_topic_, dds::Qos().Reliable().TransientLocal(1).KeepLast(8));
   // The agents' heartbeats (multi-host runs): best effort, the latest few; a reader costs
   // their reliable writers nothing.
-  agent_topic_ = std::make_unique<dds::Topic<quadsmc_msg_AgentReport>>(*participant_);
-  agent_reader_ = std::make_unique<dds::Reader<quadsmc_msg_AgentReport>>(
-      *participant_, *agent_topic_, dds::Qos().BestEffort().KeepLast(64).UserData(dds::kToolUserData));
+  // A secured domain whose permissions predate the agents' topics denies it: then no agents.
+  try {
+    agent_topic_ = std::make_unique<dds::Topic<quadsmc_msg_AgentReport>>(*participant_);
+    agent_reader_ = std::make_unique<dds::Reader<quadsmc_msg_AgentReport>>(
+        *participant_, *agent_topic_, dds::Qos().BestEffort().KeepLast(64).UserData(dds::kToolUserData));
+  } catch (const dds::Error&) {
+    agent_reader_.reset();
+    agent_topic_.reset();
+  }
   waitset_ = std::make_unique<dds::WaitSet>();
   waitset_->AttachReadCondition(*status_reader_);
   waitset_->AttachShutdown();
@@ -548,7 +554,7 @@ void Observer::Poll() {
   discovery_->Poll();
   PollStatus(now);
   agent_buf_.clear();
-  agent_reader_->Take(&agent_buf_, 64);
+  if (agent_reader_) agent_reader_->Take(&agent_buf_, 64);
   for (const quadsmc_msg_AgentReport& r : agent_buf_) {
     if (r.kind != 0) continue;
     AgentTrack& t = agents_[r.pid];
