@@ -256,7 +256,10 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args) {
   res.verdict = judge.Judge(res.monitor);
   res.wall_s = wall.seconds();
   WriteOutputs(&bus, sc, args, res, rows);
-  node::StatusReport done(node::kDone, last);
+  // The verdict, and its first failure for a launcher on another host (Status.detail).
+  node::StatusReport done(node::kDone, last,
+                          res.verdict.failures.empty() ? std::string()
+                                                       : "failed: " + res.verdict.failures.front());
   done.verdict = res.verdict.pass ? 1 : 0;
   bus.PublishStatus(done);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let the status go out

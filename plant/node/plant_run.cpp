@@ -241,8 +241,10 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args, const Hooks& hooks)
   bus.PublishStatus({node::kRunning, 0});
   stepper.Run(sc.InitialPlantState(), &transport);
   const Tick last = sc.last_tick();
-  const double wall = transport.Now();
-  const double rate = static_cast<double>(last + 1) / wall;
+  // The stepping rate: steps 0..last over the wall time from the first step to the last one
+  // (what follows, waiting for the monitor's outputs, is not stepping).
+  const double stepping_s = transport.Now();
+  const double rate = static_cast<double>(last + 1) / stepping_s;
   node::StatusReport finishing(node::kRunning, last, "waiting for the monitor");
   finishing.waiting_role = node::kMonitor;
   finishing.misses = stepper.misses();
@@ -257,9 +259,11 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args, const Hooks& hooks)
   done.misses = stepper.misses();
   done.rate_hz = rate;
   bus.PublishStatus(done);
-  std::fprintf(stderr, "quadsmc-plant: %lld steps in %.3f s wall (%.0f steps/s), %lld misses\n",
-               static_cast<long long>(last + 1), transport.Now(), rate,
-               static_cast<long long>(stepper.misses()));
+  std::fprintf(stderr,
+               "quadsmc-plant: %lld steps in %.3f s of stepping (stepping rate %.0f steps/s, first "
+               "to last step), %lld misses; %.3f s wall until the monitor was done\n",
+               static_cast<long long>(last + 1), stepping_s, rate,
+               static_cast<long long>(stepper.misses()), transport.Now());
   return 0;
 }
 

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quadsmc/health/health_model.hpp"
+#include "quadsmc/config/scenario.hpp"
 
 namespace quadsmc::app::health {
 namespace {
@@ -141,7 +142,9 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
     if (v.last_tick >= 0) out += Fmt("/%lld", static_cast<long long>(v.last_tick));
     if (v.tick >= 0) out += Fmt("  t %.3f s", v.t);
     if (v.rtf >= 0) out += Fmt("  RTF %.3g (%.0f steps/s)", v.rtf, v.rate_hz);
-    if (v.active_pid >= 0) out += Fmt("  controller v%d pid %d", v.active_variant, v.active_pid);
+    if (v.active_pid >= 0) {
+      out += "  controller " + VariantNameOfId(v.active_variant) + " pid " + std::to_string(v.active_pid);
+    }
     const Convergence& c = v.convergence;
     if (c.samples > 0) out += Fmt("  s: %s |s1| %.3g |s2| %.3g", c.state.c_str(), c.s1, c.s2);
     out += "\n";
@@ -191,20 +194,23 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
   }
   if (!with_data) out += "(* from the plant's Status: --no-data)\n";
 
-  out += Fmt("\n%-6s %-12s %-8s %-10s %-8s %9s %7s %8s  %s\n", "LEVEL", "ROLE", "PID", "HOST", "STATE",
+  out += Fmt("\n%-6s %-25s %-8s %-10s %-8s %9s %7s %8s  %s\n", "LEVEL", "ROLE", "PID", "HOST", "STATE",
              "STEP", "LAG", "AGE", "REASON");
   for (const ProcessReport& p : rep.processes) {
     std::string reason;
     for (const std::string& x : p.reasons) reason += (reason.empty() ? "" : "; ") + x;
     if (reason.size() > 90) reason = reason.substr(0, 87) + "...";
     const std::string lag = p.lag_steps ? std::to_string(*p.lag_steps) : "-";
-    out += Fmt("%-6s %-12s %-8d %-10s %-8s %9lld %7s %8s  %s\n", LevelName(p.level), p.role.c_str(),
+    const std::string role = std::get<1>(p.key) == 3
+                                 ? p.role + "[" + VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
+                                 : p.role;
+    out += Fmt("%-6s %-25s %-8d %-10s %-8s %9lld %7s %8s  %s\n", LevelName(p.level), role.c_str(),
                std::get<2>(p.key), p.host.substr(0, 10).c_str(), StateLabel(p.state).c_str(),
                static_cast<long long>(p.tick), lag.c_str(), Seconds(p.age_s).c_str(), reason.c_str());
   }
   for (const OtherParticipant& o : rep.others) {
-    out += Fmt("%-6s %-12s %-8d %-10s %s\n", "-", o.kind.c_str(), o.pid, o.host.substr(0, 10).c_str(),
-               o.process.c_str());
+    out += Fmt("%-6s %-25s %-8d %-10s %s\n", "-", o.kind.c_str(), o.pid, o.host.substr(0, 10).c_str(),
+               (o.kind == "agent" ? o.process + ", " + o.state : o.process).c_str());
   }
   return out;
 }
