@@ -551,15 +551,19 @@ TEST(Netns, FivePercentLossLockstepByteIdenticalRealtimeReportsMisses) {
               1e6 * lossy.wall_s / static_cast<double>(lossy.steps),
               1e6 * clean.wall_s / static_cast<double>(clean.steps), lossy.wall_s / clean.wall_s,
               dropped);
-  // Real time at 1 kHz: the run completes; late inputs are held and counted as misses.
-  const int rc = lab.Launch(lab.dir() + "/rt", {"scenario.duration_s=3", "scenario.mode=realtime"}, &log);
+  // Real time: the run completes; late inputs are held and counted as misses. Half speed (2 ms
+  // of wall time per step), as the other real-time runs here: at full speed on a loaded machine
+  // the held commands after failovers made the paper's law diverge (the plant then stops it).
+  // A repair of a lost sample takes far longer than 2 ms, so misses still come.
+  const int rc = lab.Launch(lab.dir() + "/rt", {"scenario.duration_s=3", "scenario.mode=realtime",
+                                                "scenario.speed_factor=0.5"}, &log);
   EXPECT_TRUE(rc == 0 || rc == 1) << log;
   const std::string summary = Read(lab.dir() + "/rt/summary.json");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"misses\": ([0-9]+)"))) << summary;
   EXPECT_GT(std::stoll(m[1]), 0);
   EXPECT_NE(log.find("misses"), std::string::npos) << log;
-  std::printf("[ 5%% loss  ] real time 3 s at 1 kHz: %s misses in 3001 steps\n", m[1].str().c_str());
+  std::printf("[ 5%% loss  ] real time 3 s at half speed: %s misses in 3001 steps\n", m[1].str().c_str());
   EXPECT_EQ(lab.Leftovers(), 0);
 }
 

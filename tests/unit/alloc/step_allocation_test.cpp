@@ -50,7 +50,7 @@ TEST(StepAllocation, SteadyStateLockstepStepAllocatesNothing) {
     const controller::AmsmcOutput cout = bank.Step(cin, h, std::nullopt, &cs);
     const DisturbanceSample dsm = dist.Step({k, t}, h, &ds);
     const monitor::TelemetryRow row{t, ps, cout.surfaces, cout.command, dsm.start,
-                                    controller::VariantId(bank.Active(cs))};
+                                    controller::VariantId(bank.Active(cs)), false, {}};
     mon.Step(row, &ms);
     plant.Step({cout.command, dsm}, h, &ps);
   };
