@@ -149,7 +149,12 @@ std::vector<std::string> With(std::vector<std::string> a, const std::vector<std:
 class Roles {
  public:
   Roles(const std::string& tag, const std::vector<std::string>& sets) : tag_(tag) {
-    std::vector<std::string> common = {"--tag", tag, "--set", "variants.standbys=[]"};
+    // These tests watch the processes, not the flight: in real time on a loaded machine the
+    // held late commands can make the paper's law diverge in its first steps (|u1| > 1e6, which
+    // the plant rejects), and the plant would stop the run after 10 such commands. Holding the
+    // last valid command instead keeps every role running for the tools to look at.
+    std::vector<std::string> common = {"--tag", tag, "--set", "variants.standbys=[]", "--set",
+                                       "dds.invalid_hold_steps=1000000000"};
     for (const std::string& s : sets) {
       common.push_back("--set");
       common.push_back(s);

@@ -140,6 +140,21 @@ std::vector<Field> SelectFields(TopicId id, const std::vector<std::string>& name
   return out;
 }
 
+/// Waits until a plant is past its start-up handshake, so that a data reader never stands in for
+/// a missing role; false (explained on stderr unless shutting down) when none comes in time.
+bool WaitForRunningSimulation(const dds::Participant& p, const CommonArgs& a, const char* verb) {
+  if (WaitUntilSafeToSubscribe(p, a.timeout_s)) return true;
+  if (!dds::ShutdownRequested()) {
+    std::fprintf(stderr,
+                 "quadsmc %s: no running simulation on %s within %s (no plant past its start-up "
+                 "handshake). A data reader is only attached once every role is running: the nodes "
+                 "count matched readers at start-up, and a tool must not stand in for a missing one. "
+                 "--now subscribes at once.\n",
+                 verb, DescribeConnection(a).c_str(), Seconds(a.timeout_s).c_str());
+  }
+  return false;
+}
+
 template <class T>
 int EchoT(const CommonArgs& a, const EchoArgs& e, TopicId id) {
   const std::vector<Field> fields = SelectFields(id, e.fields);
@@ -150,15 +165,7 @@ int EchoT(const CommonArgs& a, const EchoArgs& e, TopicId id) {
                          "reliable KEEP_ALL lockstep streams: a slow terminal then slows the run\n");
   }
   auto p = Join(a);
-  if (id != TopicId::kStatus && !e.now && !WaitUntilSafeToSubscribe(*p, a.timeout_s)) {
-    if (!dds::ShutdownRequested()) {
-      std::fprintf(stderr,
-                   "quadsmc %s: no running simulation on %s within %s (no plant past its start-up "
-                   "handshake). A data reader is only attached once every role is running: the nodes "
-                   "count matched readers at start-up, and a tool must not stand in for a missing one. "
-                   "--now subscribes at once.\n",
-                   "echo", DescribeConnection(a).c_str(), Seconds(a.timeout_s).c_str());
-    }
+  if (id != TopicId::kStatus && !e.now && !WaitForRunningSimulation(*p, a, "echo")) {
     return dds::ShutdownRequested() ? 0 : 5;
   }
   dds::Topic<T> topic(*p);
@@ -348,15 +355,7 @@ std::string KeyOf(const quadsmc_msg_Status& s) {
 template <class T>
 int HzT(const CommonArgs& a, const HzArgs& h, TopicId id) {
   auto p = Join(a);
-  if (id != TopicId::kStatus && !h.now && !WaitUntilSafeToSubscribe(*p, a.timeout_s)) {
-    if (!dds::ShutdownRequested()) {
-      std::fprintf(stderr,
-                   "quadsmc %s: no running simulation on %s within %s (no plant past its start-up "
-                   "handshake). A data reader is only attached once every role is running: the nodes "
-                   "count matched readers at start-up, and a tool must not stand in for a missing one. "
-                   "--now subscribes at once.\n",
-                   "hz", DescribeConnection(a).c_str(), Seconds(a.timeout_s).c_str());
-    }
+  if (id != TopicId::kStatus && !h.now && !WaitForRunningSimulation(*p, a, "hz")) {
     return dds::ShutdownRequested() ? 0 : 5;
   }
   dds::Topic<T> topic(*p);

@@ -373,23 +373,33 @@ struct Observer::Taps {
   std::unique_ptr<Tap<quadsmc_msg_Telemetry>> telemetry;
 };
 
+namespace {
+
+/// What the assessment needs of a run's scenario; `source` says where the scenario came from.
+RunConfig RunConfigOf(const Scenario& sc, const std::string& source) {
+  RunConfig rc;
+  rc.known = true;
+  rc.source = source;
+  rc.hash = sc.config_hash;
+  rc.lockstep = sc.scenario.mode == RunMode::kLockstep;
+  rc.dt = sc.dt();
+  rc.speed_factor = sc.scenario.speed_factor;
+  rc.reach_threshold = sc.monitor.reach_threshold;
+  rc.last_tick = sc.last_tick();
+  rc.watchdog_s = sc.dds.watchdog_s;
+  return rc;
+}
+
+}  // namespace
+
 // ------------------------------------------------------------------------------ observer
 
 Observer::Observer(const CommonArgs& args, const Options& options)
     : args_(args), options_(options), start_ns_(dds::WallClockNs()) {
   if (!args_.config.empty()) {
     // Validated here so that a bad --config is reported before anything else.
-    RunConfig rc;
     const Scenario sc = LoadScenario(args_.config, args_.sets);
-    rc.known = true;
-    rc.source = "--config " + args_.config;
-    rc.hash = sc.config_hash;
-    rc.lockstep = sc.scenario.mode == RunMode::kLockstep;
-    rc.dt = sc.dt();
-    rc.speed_factor = sc.scenario.speed_factor;
-    rc.reach_threshold = sc.monitor.reach_threshold;
-    rc.last_tick = sc.last_tick();
-    rc.watchdog_s = sc.dds.watchdog_s;
+    const RunConfig rc = RunConfigOf(sc, "--config " + args_.config);
     config_cache_ = rc;
     config_cache_key_ = "--config";
     if (args_.security.empty()) args_.security = sc.security.dir;
@@ -673,16 +683,8 @@ void Observer::ResolveConfig(const Snapshot& s, RunConfig* out) {
     try {
       const Scenario sc = LoadScenario(path, sets);
       if (sc.config_hash != dds::GetText(p.last.config_hash)) return;  // not the same config
-      RunConfig rc;
-      rc.known = true;
-      rc.source = "the plant's command line (pid " + std::to_string(std::get<2>(key)) + "): " + path;
-      rc.hash = sc.config_hash;
-      rc.lockstep = sc.scenario.mode == RunMode::kLockstep;
-      rc.dt = sc.dt();
-      rc.speed_factor = sc.scenario.speed_factor;
-      rc.reach_threshold = sc.monitor.reach_threshold;
-      rc.last_tick = sc.last_tick();
-      rc.watchdog_s = sc.dds.watchdog_s;
+      const RunConfig rc = RunConfigOf(
+          sc, "the plant's command line (pid " + std::to_string(std::get<2>(key)) + "): " + path);
       config_cache_ = rc;
       *out = rc;
     } catch (const std::exception&) {
