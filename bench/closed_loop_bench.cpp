@@ -7,12 +7,12 @@
 namespace {
 const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";
 
-// The full 30 s paper scenario without I/O: reports ns per simulated step.
-void BM_PaperScenario30s(benchmark::State& state) {
-  const quadsmc::app::Scenario sc = quadsmc::app::LoadScenario(kPaper);
+/// One 30 s scenario in process without I/O, repeated: reports ns per simulated step.
+void Scenario30s(benchmark::State& state, const std::string& config) {
+  const quadsmc::config::Scenario sc = quadsmc::config::LoadScenario(config);
   const double steps = static_cast<double>(sc.last_tick() + 1);
   for (auto _ : state) {
-    quadsmc::app::RunResult r = quadsmc::app::RunInProcess(sc, nullptr);
+    quadsmc::sim::RunResult r = quadsmc::sim::RunInProcess(sc, nullptr);
     benchmark::DoNotOptimize(r.monitor.m.x_end);
   }
   // inverted rate: elapsed / (steps * iterations * 1e-9) = ns per simulated step
@@ -20,30 +20,31 @@ void BM_PaperScenario30s(benchmark::State& state) {
       steps * static_cast<double>(state.iterations()) * 1e-9,
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
+
+// The full 30 s paper scenario.
+void BM_PaperScenario30s(benchmark::State& state) { Scenario30s(state, kPaper); }
 BENCHMARK(BM_PaperScenario30s)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
-// A path law closed loop (orbit: guidance evaluation, turning law, path metrics) against the
-// paper's constant law above; issue 12 target: within 1.5x of BM_PaperScenario30s.
+// Path-law closed loops against the paper's constant law above; issue 12 target: each within
+// 1.5x of BM_PaperScenario30s. Orbit: guidance evaluation, turning law, path metrics.
 void BM_OrbitScenario30s(benchmark::State& state) {
-  const quadsmc::app::Scenario sc =
-      quadsmc::app::LoadScenario(std::string(QUADSMC_SOURCE_DIR) + "/configs/orbit.yaml");
-  const double steps = static_cast<double>(sc.last_tick() + 1);
-  for (auto _ : state) {
-    quadsmc::app::RunResult r = quadsmc::app::RunInProcess(sc, nullptr);
-    benchmark::DoNotOptimize(r.monitor.m.x_end);
-  }
-  state.counters["ns_per_step"] = benchmark::Counter(
-      steps * static_cast<double>(state.iterations()) * 1e-9,
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  Scenario30s(state, std::string(QUADSMC_SOURCE_DIR) + "/configs/orbit.yaml");
 }
 BENCHMARK(BM_OrbitScenario30s)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
+// The square waypoint mission: the path lookup and turn integration, the automatic switch, the
+// run-time feasibility check.
+void BM_SquareScenario30s(benchmark::State& state) {
+  Scenario30s(state, std::string(QUADSMC_SOURCE_DIR) + "/configs/square.yaml");
+}
+BENCHMARK(BM_SquareScenario30s)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
 // The same with the CSV trace written (what `quadsmc sim` does).
 void BM_PaperScenario30sWithTelemetry(benchmark::State& state) {
-  const quadsmc::app::Scenario sc = quadsmc::app::LoadScenario(kPaper);
+  const quadsmc::config::Scenario sc = quadsmc::config::LoadScenario(kPaper);
   for (auto _ : state) {
     quadsmc::monitor::TelemetryWriter w("/tmp/quadsmc_bench_telemetry.csv");
-    quadsmc::app::RunResult r = quadsmc::app::RunInProcess(sc, &w);
+    quadsmc::sim::RunResult r = quadsmc::sim::RunInProcess(sc, &w);
     benchmark::DoNotOptimize(r.monitor.m.x_end);
   }
 }

@@ -26,7 +26,10 @@ if [ -x "$BUILD/bench/dds/bench_dds_roundtrip" ]; then
   "$HERE/health_overhead.sh" "$BUILD" 3 || failed+=("health overhead")
   target "health tools: status latency, hz accuracy, STALE detection, doctor on a stall" \
     "$HERE/health_latency.sh" "$BUILD" 5
+  target "MCAP writer rate and the sim's recording cost (3 rounds; more: bench/mcap.sh BUILD N)" "$HERE/mcap.sh" "$BUILD" 3
   target "failover and real-time pacing (3 trials; more: bench/failover.sh BUILD N)" "$HERE/failover.sh" "$BUILD" 3
+  target "real time on 2 cores: misses alone and with top attached (3 pairs; more: bench/realtime.sh BUILD N)" \
+    "$HERE/realtime.sh" "$BUILD" 3
   pki="$(mktemp -d)"
   if "$BUILD/bin/quadsmc" security init "$pki/pki" > /dev/null 2>&1; then
     target "DDS Security: secured vs plain round trip" "$BUILD/bench/dds/bench_security_roundtrip" "$pki/pki"

@@ -13,6 +13,7 @@ scenario:
   vehicle_id: 1
   mode: lockstep             # distributed runs: the plant owns the clock
   speed_factor: 1.0          # realtime mode only
+  realtime_priority: 20      # realtime mode only: SCHED_FIFO priority of plant and controllers (others one less; 0: normal scheduling)
 
 plant:
   model: level_k             # [R E3, E20] u1 and psi_dot* + u0 applied directly ("Level K")
@@ -70,6 +71,13 @@ guidance:
     target_speed: 1.0
     gain: 1.0                # K [1/s]
     max_closing_speed: 2.0   # c [m/s]: v_c = v_T + sat_c(K (p_T - p))
+  waypoints:                # a polygon with curvature-continuous turns (docs/guidance.md)
+    points: [{x: 0.0, y: 0.0}, {x: 20.0, y: 0.0}, {x: 20.0, y: 20.0}, {x: 0.0, y: 20.0}]
+    closed: true             # back to points[0], round and round
+    speed: 2.0               # V [m/s]
+    turn_radius: 4.0         # R [m]: smallest turn radius (0: use switching_radius)
+    switching_radius: 0.0    # r [m]: turns start r before a corner (0: use turn_radius)
+    transition_length: 2.0   # L_r [m]: each curvature ramp (turn_radius)
   limits:                    # what CheckFlyable lets through (the config check samples the run)
     max_yaw_rate: 3.0        # |psi*'| [rad/s]
     max_yaw_accel: 20.0      # |psi*''| [rad/s^2]
@@ -105,6 +113,7 @@ controller:
   terminal:
     enabled: true            # [R terminal-phase] terminal-phase guard
     eps0: 1.0e-6             # [R defaults] Level K value; engages at t = 2.7 s
+    blend_s: 0.0             # [R terminal-phase] 0: alpha1 := 0 at the entry (the paper); > 0: it decays over this time [s]
   preliminary:
     u0: 0.5                  # [R terminal-phase, E22] used only if x0(t0) = 0
     duration_s: 0.2          # [R terminal-phase, E22]
@@ -119,6 +128,9 @@ controller:
     enabled: true
     k: 2.0                   # x1 decay rate [1/s]
     rate_eps: 0.05           # regularisation of 1/psi_dot [rad/s]
+    automatic: false         # true: paper's law where psi*' = 0, turning law where not, blended (docs/guidance.md)
+    rate_low: 0.02           # [rad/s] |psi*'| at or below: the paper's law
+    rate_high: 0.2           # [rad/s] |psi*'| at or above: the turning law
   pitch:                     # [P V-B] R_theta(s) = 0.09 Iy (1 + 10 s)/(1 + 0.1 s) [R E21]
     gain_over_iy: 0.09
     zero_s: 10.0
@@ -184,8 +196,33 @@ variants:                    # controller variants, swappable live (none of this
     speed_gain: 25.0         # [1/s] |x2| ~ 0.023/25 = 1e-3 against the 0.1 Hz forward disturbance tau_d1 s_theta/m (the rms s2 bound)
     accel_limit: 2.0         # [m/s^2] about 0.2 g
 
+uncertainty:                 # realism options, all off here (docs/robustness.md); seeded by scenario.random_seed
+  model:                     # the controllers' model of the vehicle = the plant's value x factor
+    mass_factor: 1.0
+    iy_factor: 1.0
+    iz_factor: 1.0
+  sensor:                    # the controllers measure the state delay_steps ago plus white noise (std per state)
+    delay_steps: 0
+    noise:
+      position: 0.0          # [m]
+      velocity: 0.0          # [m/s]
+      theta: 0.0             # [rad]
+      theta_rate: 0.0        # [rad/s]
+      psi: 0.0               # [rad]
+      psi_rate: 0.0          # [rad/s]
+  actuator:                  # the plant limits the applied u1 and yaw rate (0: none), then lags them (tau 0: none)
+    u1_limit: 0.0            # [m/s^2]
+    u1_tau_s: 0.0            # [s]
+    yaw_rate_limit: 0.0      # [rad/s]
+    yaw_rate_tau_s: 0.0      # [s]
+  disturbance:               # once per run: each amplitude x U[min, max], each phase + U[-spread, spread]
+    amplitude_min: 1.0
+    amplitude_max: 1.0
+    phase_spread: 0.0        # [rad]
+
+events: []                   # live changes at given times: [{t_s: 10.0, action: "swap pid"}, {t_s: 12.0, action: "set controller.gamma=200"}] (docs/control-room.md)
 dds:                         # distributed runs only (quadsmc launch / the quadsmc-* nodes)
-  domain: 0                  # each launch is isolated by its own discovery tag
+  domain: 0                  # isolation domain: a local launch picks a free id for 0
   window: 1024               # guidance and disturbance run this many steps ahead of the plant
   watchdog_s: 2.0            # lockstep: no progress for this long -> error naming the role
   discovery_timeout_s: 15.0
@@ -195,10 +232,22 @@ dds:                         # distributed runs only (quadsmc launch / the quads
   discovery: unicast         # multi-host (hosts:) only: unicast = every host's address as a peer
                              # (works on any network); multicast = participant discovery by
                              # multicast where the network carries it (docs/multihost.md)
+  isolation: tag             # tag = a Cyclone discovery tag per launch; domain = a DDS domain id of
+                             # its own, so any DDS implementation can join (docs/interop.md)
 
 security:                    # DDS Security (authentication, access control, encryption)
   dir: ""                    # "" = off; a directory from `quadsmc security init DIR` = on
 
+supervision:                 # what the launcher (and each agent) does when a role dies (docs/faults.md)
+  plant: never               # never = the run stops naming it; only a controller can rejoin a run
+  guidance: never
+  disturbance: never
+  monitor: never
+  controller: on-failure     # on-failure = restarted; it rejoins as a standby (bumpless re-sync)
+  restart_limit: 10          # restarts per controller variant in one run
+  backoff_s: 0.2             # before the first restart, doubled per quick death ...
+  backoff_max_s: 2.0         # ... up to this
+  stop_grace_s: 0.5          # a role stopped (SIGSTOP) this long is killed, then handled as a death
 hosts: []                    # [] = every process on this machine (quadsmc launch, loopback); else
                              # [{name: a, address: 10.0.0.1, interface: eth0}, ...] (docs/multihost.md)
 placement:                   # which host runs which process (hosts[].name); all "" / [] with hosts: []

@@ -20,7 +20,7 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(WARNING "QUADSMC_FUZZ with clang: also set QUADSMC_SANITIZE=ON (ASan + UBSan)")
   endif()
   # Coverage feedback from the project code the targets reach (loader, validation, codecs).
-  foreach(lib quadsmc_config quadsmc_sim quadsmc_dds quadsmc_idl quadsmc_plant quadsmc_guidance
+  foreach(lib quadsmc_mcap quadsmc_config quadsmc_sim quadsmc_dds quadsmc_msg quadsmc_plant quadsmc_guidance
               quadsmc_disturbance quadsmc_controller quadsmc_monitor)
     if(TARGET ${lib})
       target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
@@ -29,10 +29,11 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 enable_testing()  # for a fuzz-only build (QUADSMC_BUILD_TESTS=OFF): ctest --test-dir B/fuzz
-set(QUADSMC_FUZZ_TARGETS scenario codec cdr)
+set(QUADSMC_FUZZ_TARGETS scenario codec cdr mcap)
 set(fuzz_libs_scenario quadsmc::config)
-set(fuzz_libs_codec quadsmc::dds)
-set(fuzz_libs_cdr quadsmc::dds)
+set(fuzz_libs_codec quadsmc::msg)
+set(fuzz_libs_cdr quadsmc::msg)
+set(fuzz_libs_mcap quadsmc::mcap)
 
 foreach(t ${QUADSMC_FUZZ_TARGETS})
   add_executable(replay_${t} fuzz_${t}.cpp replay_main.cpp)
@@ -60,8 +61,8 @@ endforeach()
 
 # Regenerates the binary seeds of codec and cdr (committed): cmake --build B --target fuzz_seeds
 add_executable(fuzz_seedgen seedgen.cpp)
-target_link_libraries(fuzz_seedgen PRIVATE quadsmc::dds quadsmc_warnings)
+target_link_libraries(fuzz_seedgen PRIVATE quadsmc::msg quadsmc::mcap quadsmc_warnings)
 add_custom_target(fuzz_seeds
   COMMAND fuzz_seedgen ${CMAKE_CURRENT_SOURCE_DIR}/corpus
   DEPENDS fuzz_seedgen
-  COMMENT "writing fuzz/corpus/{codec,cdr} seeds")
+  COMMENT "writing fuzz/corpus/{codec,cdr,mcap} seeds")

@@ -1,4 +1,4 @@
-// Fuzz target: the sample decoders/validators of common/dds (quadsmc::dds::Decode for every wire
+// Fuzz target: the sample decoders/validators of common/dds (quadsmc::msg::Decode for every wire
 // struct, GetText/SetText for Status) fed with raw in-memory structs.
 //
 // Input layout: byte 0 selects the wire type (mod 6, msg.idl order: PlantState, Reference,

@@ -1,4 +1,4 @@
-// Fuzz target: the strict YAML scenario loader, quadsmc::app::LoadScenario(path, overrides).
+// Fuzz target: the strict YAML scenario loader, quadsmc::config::LoadScenario(path, overrides).
 //
 // Input layout: the bytes up to the first NUL are the scenario file (written to a temp file,
 // because the loader takes a path); every further NUL-separated chunk is one `--set key=value`
@@ -99,7 +99,7 @@ void CheckErrorText(const std::string& text) {
   }
 }
 
-void CheckLoaded(const quadsmc::app::Scenario& s) {
+void CheckLoaded(const quadsmc::config::Scenario& s) {
   if (!(s.dt() > 0.0) || s.last_tick() <= 0) Finding("loaded scenario has no steps");
   if (s.config_hash.size() != 16) Finding("config hash is not 16 hex digits");
   try {
@@ -116,7 +116,7 @@ void CheckLoaded(const quadsmc::app::Scenario& s) {
   // describe the same scenario.
   WriteFile(g_reload, s.effective_yaml.data(), s.effective_yaml.size());
   try {
-    const quadsmc::app::Scenario again = quadsmc::app::LoadScenario(g_reload);
+    const quadsmc::config::Scenario again = quadsmc::config::LoadScenario(g_reload);
     if (again.config_hash != s.config_hash) Finding("effective YAML reloads to another hash");
   } catch (const std::exception& e) {
     Finding(std::string("effective YAML does not load again: ") + e.what());
@@ -147,7 +147,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   WriteFile(g_path, text, yaml_size);
   try {
-    const quadsmc::app::Scenario s = quadsmc::app::LoadScenario(g_path, overrides);
+    const quadsmc::config::Scenario s = quadsmc::config::LoadScenario(g_path, overrides);
     CheckLoaded(s);
   } catch (const quadsmc::ConfigError& e) {
     CheckErrorText(e.what());

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # fuzz/run.sh [BUILD_DIR]: the fuzzing stage of `./quadsmc test` (also usable alone).
 #   1. configures BUILD_DIR (default build-fuzz) with clang-14, libFuzzer, ASan + UBSan, and builds
-#      the fuzz targets (fuzz_scenario, fuzz_codec, fuzz_cdr) and their replay drivers;
+#      the fuzz targets (fuzz_scenario, fuzz_codec, fuzz_cdr, fuzz_mcap) and their replay drivers;
 #   2. replays fuzz/regressions/<target>/ and fuzz/corpus/<target>/ (ctest -L fuzz);
-#   3. fuzzes each target for its share of QUADSMC_FUZZ_SECONDS (default 60: scenario 50 %,
-#      cdr 30 %, codec 20 %) and prints the inputs executed per target.
+#   3. fuzzes each target for its share of QUADSMC_FUZZ_SECONDS (default 60: scenario 40 %,
+#      cdr 25 %, codec 15 %, mcap 20 %) and prints the inputs executed per target.
 # New interesting inputs go to BUILD_DIR/fuzz-corpus/<target>/ (kept between local runs, never
 # into the repository). Exit 0: no finding; 1: a finding (input saved under
 # BUILD_DIR/fuzz-artifacts/<target>/: add it to fuzz/regressions/<target>/ with the fix);
@@ -36,9 +36,9 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
 say "replaying fuzz/regressions and fuzz/corpus"
 ctest --test-dir "$BUILD/fuzz" --output-on-failure -L fuzz >&2 || { say "a regression or seed input fails"; exit 1; }
 
-targets=(scenario cdr codec)
-declare -A share=([scenario]=50 [cdr]=30 [codec]=20)
-declare -A extra=([scenario]="-dict=$ROOT/fuzz/scenario.dict" [cdr]="" [codec]="")
+targets=(scenario cdr codec mcap)
+declare -A share=([scenario]=40 [cdr]=25 [codec]=15 [mcap]=20)
+declare -A extra=([scenario]="-dict=$ROOT/fuzz/scenario.dict" [cdr]="" [codec]="" [mcap]="")
 summary=()
 failed=0
 for t in "${targets[@]}"; do

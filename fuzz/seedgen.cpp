@@ -1,5 +1,5 @@
-// Writes the binary seed corpora of fuzz_codec and fuzz_cdr (fuzz/corpus/{codec,cdr}/) from
-// encoded samples: `fuzz_seedgen FUZZ_CORPUS_DIR`. The files are committed; rerun after a change
+// Writes the binary seed corpora of fuzz_codec, fuzz_cdr and fuzz_mcap (fuzz/corpus/{codec,cdr,
+// mcap}/) from encoded samples: `fuzz_seedgen FUZZ_CORPUS_DIR`. The files are committed; rerun after a change
 // of idl/quadsmc/msg.idl. cdr seeds are what a Cyclone writer puts in a DATA submessage: the
 // encapsulation header plus dds_stream_write output (XCDR1 and XCDR2, little and big endian).
 #include <dds/dds.h>
@@ -14,11 +14,13 @@
 #include <string>
 #include <vector>
 
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
+#include "quadsmc/record/mcap.hpp"
 
 namespace {
 
 namespace dds = quadsmc::dds;
+namespace msg = quadsmc::msg;
 
 std::string g_dir;
 
@@ -91,21 +93,21 @@ int main(int argc, char** argv) {
   p.vy = -0.7071067811865476;
   p.theta = 0.2617993877991494;
   p.psi = -0.7853981633974483;
-  Seed("plantstate-initial", 0, quadsmc_msg_PlantState_desc, dds::Encode(p, 1, 0.0));
+  Seed("plantstate-initial", 0, quadsmc_msg_PlantState_desc, msg::Encode(p, 1, 0.0));
   p.tick = 12345;
   p.x = 21.9;
   p.psi = -1e-7;
   p.psi_rate = -0.0;
-  Seed("plantstate-step", 0, quadsmc_msg_PlantState_desc, dds::Encode(p, 1, 12.345));
-  quadsmc_msg_PlantState bad = dds::Encode(p, 1, 12.345);
+  Seed("plantstate-step", 0, quadsmc_msg_PlantState_desc, msg::Encode(p, 1, 12.345));
+  quadsmc_msg_PlantState bad = msg::Encode(p, 1, 12.345);
   bad.vz = nan;
   Seed("plantstate-nan", 0, quadsmc_msg_PlantState_desc, bad);
 
   quadsmc::Reference r;
   r.tick = 7;
   r.vx = 1.5707963267948966;
-  Seed("reference-constant", 1, quadsmc_msg_Reference_desc, dds::Encode(r, 1, 0.007));
-  quadsmc_msg_Reference rbad = dds::Encode(r, 1, 0.007);
+  Seed("reference-constant", 1, quadsmc_msg_Reference_desc, msg::Encode(r, 1, 0.007));
+  quadsmc_msg_Reference rbad = msg::Encode(r, 1, 0.007);
   rbad.psi_accel = -inf;
   Seed("reference-inf", 1, quadsmc_msg_Reference_desc, rbad);
 
@@ -115,7 +117,7 @@ int main(int argc, char** argv) {
   d.mid.tau_d1 = 1.5707e-4;
   d.end.tau_d1 = 3.1415e-4;
   d.end.tau_d3 = 2.0e-5;
-  Seed("disturbance-paper", 2, quadsmc_msg_Disturbance_desc, dds::Encode(d, 1, 0.003));
+  Seed("disturbance-paper", 2, quadsmc_msg_Disturbance_desc, msg::Encode(d, 1, 0.003));
 
   quadsmc::Command c;
   c.tick = 42;
@@ -123,8 +125,8 @@ int main(int argc, char** argv) {
   c.forward_accel = -0.25;
   c.tau1 = 4.905;
   c.tau3 = 1e-4;
-  Seed("command-step", 3, quadsmc_msg_Command_desc, dds::Encode(c, 1, 2, 0.042));
-  quadsmc_msg_Command cbad = dds::Encode(c, 1, 2, 0.042);
+  Seed("command-step", 3, quadsmc_msg_Command_desc, msg::Encode(c, 1, 2, 0.042));
+  quadsmc_msg_Command cbad = msg::Encode(c, 1, 2, 0.042);
   cbad.t = nan;
   Seed("command-nan-t", 3, quadsmc_msg_Command_desc, cbad);
 
@@ -135,8 +137,8 @@ int main(int argc, char** argv) {
   s.s2 = -0.02;
   s.d2 = 1.0;
   s.phase = quadsmc::Phase::kTerminal;
-  Seed("telemetry-terminal", 4, quadsmc_msg_Telemetry_desc, dds::Encode(s, c, 1, 0, 2.7));
-  quadsmc_msg_Telemetry tbad = dds::Encode(s, c, 1, 0, 2.7);
+  Seed("telemetry-terminal", 4, quadsmc_msg_Telemetry_desc, msg::Encode(s, c, 1, 0, 2.7));
+  quadsmc_msg_Telemetry tbad = msg::Encode(s, c, 1, 0, 2.7);
   tbad.phase = 3;
   Seed("telemetry-bad-phase", 4, quadsmc_msg_Telemetry_desc, tbad);
 
@@ -153,13 +155,30 @@ int main(int argc, char** argv) {
   st.variant = -1;
   st.uptime_s = 3.5;
   st.t = 30.0;
-  dds::SetText(st.host, "ci-runner");
-  dds::SetText(st.version, "0.1.0");
-  dds::SetText(st.config_hash, "0123456789abcdef");
-  dds::SetText(st.detail, "waiting for Command(30000) from quadsmc-controller");
+  msg::SetText(st.host, "ci-runner");
+  msg::SetText(st.version, "0.1.0");
+  msg::SetText(st.config_hash, "0123456789abcdef");
+  msg::SetText(st.detail, "waiting for Command(30000) from quadsmc-controller");
   Seed("status-running", 5, quadsmc_msg_Status_desc, st);
   std::memset(st.detail, 'x', sizeof st.detail);  // no NUL: GetText must stop at the end
   Seed("status-unterminated", 5, quadsmc_msg_Status_desc, st);
-  std::printf("seedgen: wrote seeds into %s/{codec,cdr}\n", g_dir.c_str());
+  // mcap: two small recordings of Status samples (chunked, zstd and uncompressed, two chunks).
+  for (const auto c : {quadsmc::record::Compression::kZstd, quadsmc::record::Compression::kNone}) {
+    quadsmc::record::Writer w;
+    quadsmc::record::WriterOptions o;
+    o.compression = c;
+    o.chunk_size = 600;
+    const std::string path = g_dir + "/mcap/status-" +
+                             (c == quadsmc::record::Compression::kZstd ? "zstd" : "none") + ".mcap";
+    w.Open(path, o);
+    const auto schema = w.AddSchema("quadsmc::msg::Status", "omgidl", "module quadsmc { };");
+    const auto channel = w.AddChannel(schema, "quadsmc_Status", "cdr", {{"qos", "reliable"}});
+    for (std::uint32_t k = 0; k < 4; ++k) {
+      st.tick = k;
+      w.Write(channel, k, 1000u * k, 1000u * k, &st, sizeof st);
+    }
+    w.Close();
+  }
+  std::printf("seedgen: wrote seeds into %s/{codec,cdr,mcap}\n", g_dir.c_str());
   return 0;
 }

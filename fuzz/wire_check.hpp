@@ -1,5 +1,5 @@
 #pragma once
-// Shared by fuzz_codec and fuzz_cdr: the oracle for quadsmc::dds::Decode on one wire sample.
+// Shared by fuzz_codec and fuzz_cdr: the oracle for quadsmc::msg::Decode on one wire sample.
 //
 // For each wire struct (idl/quadsmc/msg.idl) the field lists below name every double, so the
 // oracle can say independently of codec.cpp what Decode must do:
@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "quadsmc/dds/codec.hpp"
-#include "quadsmc/dds/validate.hpp"
+#include "quadsmc/msg/codec.hpp"
+#include "quadsmc/msg/validate.hpp"
 
 namespace quadsmc::fuzz {
 
@@ -68,10 +68,10 @@ bool DecodeChecked(const char* target, const char* name, const Wire& in, bool ex
   constexpr unsigned char kPattern = 0xA5;
   V probe;
   std::memset(static_cast<void*>(&probe), kPattern, sizeof probe);
-  const bool quiet = quadsmc::dds::Decode(in, &probe, extra...);
+  const bool quiet = quadsmc::msg::Decode(in, &probe, extra...);
   std::string reason;
   std::memset(static_cast<void*>(out), kPattern, sizeof *out);
-  const bool ok = quadsmc::dds::Decode(in, out, extra..., &reason);
+  const bool ok = quadsmc::msg::Decode(in, out, extra..., &reason);
   if (ok != quiet) Finding(target, std::string(name) + ": verdict depends on the reason pointer");
   if (ok != expect_ok) {
     Finding(target, std::string(name) + ": Decode " + (ok ? "accepted" : "rejected") +
@@ -95,7 +95,7 @@ inline void CheckPlantState(const char* target, const quadsmc_msg_PlantState& in
   PlantState out;
   if (!DecodeChecked(target, "PlantState", in, finite, &out)) return;
   if (out.tick != in.tick) Finding(target, "PlantState.tick changed");
-  const quadsmc_msg_PlantState back = quadsmc::dds::Encode(out, in.vehicle_id, in.t);
+  const quadsmc_msg_PlantState back = quadsmc::msg::Encode(out, in.vehicle_id, in.t);
 #define X(w, v)                                                                             \
   if (!SameBits(out.v, in.w) || !SameBits(back.w, in.w)) Finding(target, "PlantState." #w " not bit-exact");
   QUADSMC_FUZZ_PLANTSTATE(X)
@@ -112,7 +112,7 @@ inline void CheckReference(const char* target, const quadsmc_msg_Reference& in) 
 #undef X
   Reference out;
   if (!DecodeChecked(target, "Reference", in, finite, &out)) return;
-  const quadsmc_msg_Reference back = quadsmc::dds::Encode(out, in.vehicle_id, in.t);
+  const quadsmc_msg_Reference back = quadsmc::msg::Encode(out, in.vehicle_id, in.t);
 #define X(w, v)                                                                            \
   if (!SameBits(out.v, in.w) || !SameBits(back.w, in.w)) Finding(target, "Reference." #w " not bit-exact");
   QUADSMC_FUZZ_REFERENCE(X)
@@ -129,7 +129,7 @@ inline void CheckCommand(const char* target, const quadsmc_msg_Command& in) {
 #undef X
   Command out;
   if (!DecodeChecked(target, "Command", in, finite, &out)) return;
-  const quadsmc_msg_Command back = quadsmc::dds::Encode(out, in.vehicle_id, in.variant, in.t);
+  const quadsmc_msg_Command back = quadsmc::msg::Encode(out, in.vehicle_id, in.variant, in.t);
 #define X(w, v)                                                                          \
   if (!SameBits(out.v, in.w) || !SameBits(back.w, in.w)) Finding(target, "Command." #w " not bit-exact");
   QUADSMC_FUZZ_COMMAND(X)
@@ -147,7 +147,7 @@ inline void CheckDisturbance(const char* target, const quadsmc_msg_Disturbance& 
 #undef X
   DisturbanceSample out;
   if (!DecodeChecked(target, "Disturbance", in, finite, &out)) return;
-  const quadsmc_msg_Disturbance back = quadsmc::dds::Encode(out, in.vehicle_id, in.t);
+  const quadsmc_msg_Disturbance back = quadsmc::msg::Encode(out, in.vehicle_id, in.t);
 #define X(f)                                                                           \
   if (!SameBits(out.start.f, in.start.f) || !SameBits(out.mid.f, in.mid.f) ||        \
       !SameBits(out.end.f, in.end.f) || !SameBits(back.start.f, in.start.f) ||       \
@@ -177,7 +177,7 @@ inline void CheckTelemetry(const char* target, const quadsmc_msg_Telemetry& in) 
     return;
   }
   const quadsmc_msg_Telemetry back =
-      quadsmc::dds::Encode(surfaces, command, in.vehicle_id, in.variant, in.t);
+      quadsmc::msg::Encode(surfaces, command, in.vehicle_id, in.variant, in.t);
 #define X(f)                                                                                \
   if (!SameBits(surfaces.f, in.f) || !SameBits(back.f, in.f)) Finding(target, "Telemetry." #f " not bit-exact");
   QUADSMC_FUZZ_SURFACES(X)
@@ -194,14 +194,14 @@ inline void CheckTelemetry(const char* target, const quadsmc_msg_Telemetry& in) 
 
 template <std::size_t N>
 void CheckText(const char* target, const char* name, const char (&field)[N]) {
-  const std::string text = quadsmc::dds::GetText(field);
+  const std::string text = quadsmc::msg::GetText(field);
   if (text.size() > N || text.find('\0') != std::string::npos) {
     Finding(target, std::string("Status.") + name + ": GetText overran the field");
   }
   char copy[N];
-  quadsmc::dds::SetText(copy, text);
+  quadsmc::msg::SetText(copy, text);
   if (copy[N - 1] != '\0') Finding(target, std::string("Status.") + name + ": SetText left no NUL");
-  const std::string again = quadsmc::dds::GetText(copy);
+  const std::string again = quadsmc::msg::GetText(copy);
   // A field filled to the last byte loses that byte (SetText keeps a terminating NUL).
   if (again != text.substr(0, N - 1)) {
     Finding(target, std::string("Status.") + name + ": SetText/GetText do not round-trip");
@@ -219,7 +219,7 @@ inline void CheckStatus(const char* target, const quadsmc_msg_Status& in) {
 /// sample's own vehicle/tick/variant (only the values decide), a window around the tick (edges of
 /// the int64 range included), another vehicle, or no running variant.
 struct Context {
-  quadsmc::dds::Expectation e;
+  quadsmc::msg::Expectation e;
   std::vector<std::int32_t> variants;
 };
 
@@ -279,7 +279,7 @@ bool SameValue(const V& a, const V& b) {
 }
 
 inline void CheckValidators(const char* target, int type, const void* sample, int mode) {
-  namespace d = quadsmc::dds;
+  namespace d = quadsmc::msg;
   switch (type) {
     case 0: {
       const auto& m = *static_cast<const quadsmc_msg_PlantState*>(sample);

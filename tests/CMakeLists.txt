@@ -16,25 +16,37 @@ quadsmc_test(unit_tests unit LIBS quadsmc::config SOURCES
   unit/plant/plant_test.cpp
   unit/plant/step_protocol_test.cpp
   unit/guidance/guidance_test.cpp
+  unit/guidance/waypoints_test.cpp
   unit/disturbance/disturbance_test.cpp
   unit/monitor/monitor_test.cpp
-  unit/config/scenario_test.cpp)
+  unit/monitor/shadow_test.cpp
+  unit/config/scenario_test.cpp
+  unit/config/yaml_reader_test.cpp)
 
 # Its own executable: it replaces the global operator new to count allocations.
 quadsmc_test(allocation_tests unit LIBS quadsmc::sim SOURCES unit/alloc/step_allocation_test.cpp)
 
+quadsmc_test(mcap_tests unit LIBS quadsmc::mcap SOURCES unit/record/mcap_test.cpp unit/record/parts_test.cpp)
+
 quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
   integration/paper_scenario_test.cpp
   integration/variants_test.cpp
+  integration/events_test.cpp
   integration/robustness_test.cpp
   integration/cli_test.cpp
-  integration/guidance_test.cpp)
+  integration/guidance_test.cpp
+  integration/uncertainty_test.cpp)
+
+# quadsmc batch (tools/batch): the grid, and the command run as a user runs it (GNU parallel).
+quadsmc_test(batch_tests integration LIBS quadsmc::batch nlohmann_json::nlohmann_json SOURCES
+  integration/batch_test.cpp)
 
 if(QUADSMC_WITH_DDS)
   add_subdirectory(dds)
   add_subdirectory(system)
   add_subdirectory(security)
   add_subdirectory(netns)
+  add_subdirectory(external)  # the Fast DDS program (needs a launch)
 endif()
 
 # The suite's rule: no test bounds a wall-clock figure from above (tests/lint/wallclock_bounds.sh).
@@ -57,3 +69,24 @@ add_test(NAME External.IdlPassesFoxgloveOmgidlParser
                  ${PROJECT_SOURCE_DIR}/idl/quadsmc/msg.idl)
 set_tests_properties(External.IdlPassesFastddsgen External.IdlPassesFoxgloveOmgidlParser PROPERTIES
                      LABELS external SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+if(QUADSMC_WITH_DDS)
+  # The recordings the tests make, read by the official MCAP readers (docs/recording.md):
+  # `sim` of the paper scenario (zstd chunks) and of a planned swap (uncompressed chunks), then
+  # tests/external/mcap_check.mjs on both run directories.
+  set(rec_dir ${PROJECT_BINARY_DIR}/test-recordings)
+  add_test(NAME External.Recordings.SimPaper
+           COMMAND $<TARGET_FILE:quadsmc_cli> sim ${PROJECT_SOURCE_DIR}/configs/paper.yaml
+                   --out ${rec_dir}/sim-paper --no-figures)
+  add_test(NAME External.Recordings.SimSwapUncompressed
+           COMMAND $<TARGET_FILE:quadsmc_cli> sim ${PROJECT_SOURCE_DIR}/configs/paper.yaml
+                   --out ${rec_dir}/sim-swap --no-figures --mcap-compression none
+                   "--set=variants.schedule=[{t_s: 10.0, variant: amsmc-fosm}]")
+  set_tests_properties(External.Recordings.SimPaper External.Recordings.SimSwapUncompressed PROPERTIES
+                       LABELS external TIMEOUT 300 FIXTURES_SETUP mcap_recordings)
+  add_test(NAME External.McapReadByOfficialReaders
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/external/run_node_check.sh mcap_check.mjs
+                   ${rec_dir}/sim-paper ${rec_dir}/sim-swap)
+  set_tests_properties(External.McapReadByOfficialReaders PROPERTIES
+                       LABELS external SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED mcap_recordings)
+endif()

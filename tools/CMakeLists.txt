@@ -3,3 +3,4 @@
 add_subdirectory(security)
 add_subdirectory(health)
 add_subdirectory(launch)
+add_subdirectory(record)

@@ -22,10 +22,11 @@
 #include <thread>
 #include <vector>
 
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 
 namespace dds = quadsmc::dds;
+namespace msg = quadsmc::msg;
 using Clock = std::chrono::steady_clock;
 using Sample = quadsmc_msg_PlantState;
 
@@ -112,7 +113,7 @@ Result RunPing(const std::string& topology, const dds::Participant& a, const dds
   for (int i = 0; i < total && !dds::ShutdownRequested(); ++i) {
     state.tick = i;
     state.x = static_cast<double>(i);
-    const Sample sample = dds::Encode(state, 1, 0.0);
+    const Sample sample = msg::Encode(state, 1, 0.0);
     const auto start = Clock::now();
     ping.Write(sample);
     bool echoed = false;

@@ -21,12 +21,13 @@
 #include <thread>
 #include <vector>
 
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 #include "quadsmc/dds/participant.hpp"
 #include "quadsmc/dds/security.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 
 namespace dds = quadsmc::dds;
+namespace msg = quadsmc::msg;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -97,7 +98,7 @@ RoundTrips PingPong(std::uint32_t first_domain, const std::string& pki, int warm
         quadsmc::Command c;
         c.tick = s.tick;
         c.tau1 = 4.905;
-        cmd_out.Write(dds::Encode(c, 1, 1, 1e-3 * static_cast<double>(s.tick)));
+        cmd_out.Write(msg::Encode(c, 1, 1, 1e-3 * static_cast<double>(s.tick)));
       }
     }
   });
@@ -109,7 +110,7 @@ RoundTrips PingPong(std::uint32_t first_domain, const std::string& pki, int warm
   for (int i = 0; i < warmup + samples; ++i) {
     ps.tick = i;
     const auto start = Clock::now();
-    state_out.Write(dds::Encode(ps, 1, 1e-3 * i));
+    state_out.Write(msg::Encode(ps, 1, 1e-3 * i));
     bool echoed = false;
     while (!echoed) {
       const auto left = kRoundTripTimeout - (Clock::now() - start);

@@ -15,7 +15,7 @@
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/launch/multihost.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::cli {
 
 namespace {
 constexpr const char* kVerbs[] = {"list", "status", "top", "echo", "hz", "doctor"};
@@ -30,6 +30,7 @@ bool IsHealthVerb(const char* verb) {
 }
 
 namespace health {
+using namespace ::quadsmc::health;  // the health library's arguments, reports and exit codes
 
 // ------------------------------------------------------------------------------ main
 
@@ -48,7 +49,10 @@ void AddCommon(CLI::App* app, CommonArgs* a, bool with_config, std::string* host
   app->add_option("--host", *host,
                   "with a multi-host --config: this machine's hosts[].name (default: the host whose "
                   "address is on this machine)");
-  app->add_option("--domain", a->domain, "DDS domain id (default 0)")->check(CLI::Range(0, 232));
+  app->add_option("--domain", a->domain,
+                  "DDS domain id (default 0); alone (no --tag, --config, CYCLONEDDS_URI): join the "
+                  "isolated loopback domain of a launch with dds.isolation: domain (launch prints it)")
+      ->check(CLI::Range(0, 232));
   app->add_option("--timeout", a->timeout_s, "discovery timeout [s]")->check(CLI::PositiveNumber);
   app->add_option("--security", a->security,
                   "DDS Security directory of a secured run (`quadsmc security init DIR`; the tool "
@@ -73,7 +77,7 @@ std::string ResolveMultiHost(CommonArgs* a, const std::string& host, bool domain
   if (a->config.empty()) {
     return host.empty() ? "" : "--host needs --config FILE (the config of a multi-host run, with hosts:)";
   }
-  const Scenario sc = LoadScenario(a->config, a->sets);
+  const config::Scenario sc = config::LoadScenario(a->config, a->sets);
   const char* uri = std::getenv("CYCLONEDDS_URI");
   if (sc.hosts.empty()) {
     return host.empty() ? "" : "--host " + host + ": " + a->config + " has hosts: [] (a local run: use --tag T)";
@@ -85,7 +89,7 @@ std::string ResolveMultiHost(CommonArgs* a, const std::string& host, bool domain
     return "--security: a multi-host run's DDS Security is security.dir of " + a->config +
            " (the tool uses its tool identity); drop --security";
   }
-  const auto join = JoinOfConfig(sc, a->config, host, a->tag);
+  const auto join = launch::JoinOfConfig(sc, a->config, host, a->tag);
   a->dds_xml = join->xml;
   a->join_option = join->option;
   a->multihost_host = join->host;
@@ -96,6 +100,11 @@ std::string ResolveMultiHost(CommonArgs* a, const std::string& host, bool domain
 
 }  // namespace
 }  // namespace health
+
+std::string JoinMultiHost(::quadsmc::health::CommonArgs* args, const std::string& host,
+                          bool domain_given) {
+  return health::ResolveMultiHost(args, host, domain_given);
+}
 
 int HealthMain(int argc, char** argv) {
   using namespace health;
@@ -210,6 +219,9 @@ int HealthMain(int argc, char** argv) {
       std::fprintf(stderr, "quadsmc %s: %s\n", verb.c_str(), bad.c_str());
       return health_exit::kBadArgs;
     }
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    a.domain_isolated = app.get_option("--domain")->count() > 0 && a.tag.empty() &&
+                        a.dds_xml.empty() && (uri == nullptr || *uri == '\0');
     dds::InstallSignalHandlers();
     if (verb == "list") {
       if (a.timeout_s < 0) a.timeout_s = 1.0;
@@ -245,4 +257,4 @@ int HealthMain(int argc, char** argv) {
   }
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::cli

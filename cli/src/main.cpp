@@ -7,7 +7,10 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 
+#include "batch_verbs.hpp"
+#include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/sim/runner.hpp"
 #include "quadsmc/config/scenario.hpp"
 #ifdef QUADSMC_HAVE_DDS
@@ -17,10 +20,16 @@
 #include "quadsmc/launch/multihost.hpp"
 #include "security_command.hpp"
 #include "quadsmc/launch/swap.hpp"
+#include "quadsmc/recorder/inspect.hpp"
+#include "quadsmc/recorder/play.hpp"
+#include "quadsmc/recorder/record.hpp"
+#include "quadsmc/recorder/recorder.hpp"
+#include "quadsmc/recorder/replay.hpp"
 #endif
 
 namespace {
-using quadsmc::app::Scenario;
+using quadsmc::config::Scenario;
+namespace config = quadsmc::config;
 
 struct SimArgs {
   std::string config;
@@ -28,49 +37,113 @@ struct SimArgs {
   std::vector<std::string> sets;
   bool no_figures{false};
   bool print_config{false};
+  bool no_mcap{false};
+  std::string mcap_compression{"zstd"};
 };
 
 int RunSim(const SimArgs& a) {
-  Scenario sc = quadsmc::app::LoadScenario(a.config, a.sets);
+  config::Scenario sc = quadsmc::config::LoadScenario(a.config, a.sets);
   if (a.print_config) {
     std::cout << sc.effective_yaml << '\n';
     return 0;
   }
-  quadsmc::app::MakeDirs(a.out);
+  quadsmc::sim::MakeDirs(a.out);
   std::fprintf(stderr, "sim: %s (config %s, hash %s), %lld steps of %g s\n",
                sc.scenario.name.c_str(), a.config.c_str(), sc.config_hash.c_str(),
                static_cast<long long>(sc.last_tick()), sc.dt());
   const std::string csv = a.out + "/telemetry.csv";
-  quadsmc::app::RunResult res;
+  quadsmc::sim::RunResult res;
+  quadsmc::sim::SampleObserver* observer = nullptr;
+#ifdef QUADSMC_HAVE_DDS
+  std::unique_ptr<quadsmc::recorder::RunRecorder> recorder;
+  if (!a.no_mcap) {  // run.mcap: every sample of the distributed run's data topics
+    quadsmc::record::WriterOptions options;
+    if (!quadsmc::record::ParseCompression(a.mcap_compression, &options.compression)) {
+      std::cerr << "quadsmc sim: --mcap-compression: '" << a.mcap_compression
+                << "' is not zstd or none\n";
+      return 2;
+    }
+    recorder = std::make_unique<quadsmc::recorder::RunRecorder>(a.out + "/run.mcap", sc, options);
+    observer = recorder.get();
+  }
+#endif
   {
     quadsmc::monitor::TelemetryWriter writer(csv);
+    // shadow.csv: each standby's offer against the applied command (docs/control-room.md).
+    std::unique_ptr<quadsmc::monitor::ShadowWriter> shadow;
+    const quadsmc::sim::ControllerLineup lineup = quadsmc::sim::LineupOf(sc);
+    if (lineup.variants.size() > 1) {
+      shadow = std::make_unique<quadsmc::monitor::ShadowWriter>(a.out + "/shadow.csv", lineup.names);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     auto last_print = t0;
-    res = quadsmc::app::RunInProcess(sc, &writer, [&](quadsmc::Tick k, quadsmc::Tick n) {
+    res = quadsmc::sim::RunInProcess(sc, &writer, [&](quadsmc::Tick k, quadsmc::Tick n) {
       const auto now = std::chrono::steady_clock::now();
       if (now - last_print > std::chrono::seconds(1)) {
         last_print = now;
         std::fprintf(stderr, "sim: step %lld/%lld (%.0f%%)\n", static_cast<long long>(k),
                      static_cast<long long>(n), 100.0 * static_cast<double>(k) / static_cast<double>(n));
       }
-    });
+    }, observer, shadow.get());
     writer.Flush();
+    if (shadow) shadow->Flush();
   }
-  const quadsmc::app::RunStats stats;
-  quadsmc::app::WriteSummary(a.out + "/summary.json", sc, res, stats);
+#ifdef QUADSMC_HAVE_DDS
+  if (recorder) recorder->Close();
+#endif
+  const quadsmc::sim::RunStats stats;
+  quadsmc::sim::WriteSummary(a.out + "/summary.json", sc, res, stats);
   std::vector<std::string> figs;
-  if (!a.no_figures) figs = quadsmc::app::RenderFigures(a.out);
-  quadsmc::app::PrintReport(sc, res, stats, a.out, figs);
+  if (!a.no_figures) figs = quadsmc::sim::RenderFigures(a.out);
+  quadsmc::sim::PrintReport(sc, res, stats, a.out, figs);
   return res.verdict.pass ? 0 : 1;
+}
+
+struct ParamArgs {
+  std::string action;  // list or get
+  std::string key;     // get
+  std::string config;
+  std::vector<std::string> sets;
+  long long at_step{0};
+};
+
+/// `quadsmc param list|get`: the controller.* parameters a scenario gives from a step on (its
+/// events' changes applied) and which a running controller can change (docs/control-room.md).
+int RunParam(const ParamArgs& a) {
+  const config::Scenario sc = config::LoadScenario(a.config, a.sets);
+  if (a.at_step < 0 || a.at_step > sc.last_tick()) {
+    std::cerr << "quadsmc param: --at-step " << a.at_step << ": must be a step of the run (0.."
+              << sc.last_tick() << ")\n";
+    return 2;
+  }
+  const std::vector<config::ParamRow> rows = config::ParamTable(sc, a.at_step);
+  if (a.action == "get") {
+    for (const config::ParamRow& r : rows) {
+      if (r.key == a.key) {
+        std::cout << r.value << '\n';
+        return 0;
+      }
+    }
+    std::cerr << "quadsmc param get: unknown key '" << a.key << "' (quadsmc param list "
+              << a.config << " lists them)\n";
+    return 2;
+  }
+  for (const config::ParamRow& r : rows) {
+    std::cout << r.key << " = " << r.value << "  "
+              << (r.why_not_live.empty() ? std::string("live") : "restart: " + r.why_not_live) << '\n';
+  }
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // batch, batch merge, batch plot: grids of in-process runs (batch_verbs.cpp, docs/batch.md).
+  if (argc > 1 && std::string(argv[1]) == "batch") return quadsmc::cli::BatchMain(argc - 1, argv + 1);
 #ifdef QUADSMC_HAVE_DDS
   // list, status, top, echo, hz, doctor: health monitoring (exit codes in health.hpp).
-  if (argc > 1 && quadsmc::app::IsHealthVerb(argv[1])) {
-    return quadsmc::app::HealthMain(argc - 1, argv + 1);
+  if (argc > 1 && quadsmc::cli::IsHealthVerb(argv[1])) {
+    return quadsmc::cli::HealthMain(argc - 1, argv + 1);
   }
 #endif
   CLI::App app{"quadsmc: adaptive multiple-surface SMC guidance of a quadrotor, simulated"};
@@ -81,13 +154,35 @@ int main(int argc, char** argv) {
   SimArgs sim;
   CLI::App* sim_cmd = app.add_subcommand("sim", "Run a scenario in one process");
   sim_cmd->add_option("config", sim.config, "scenario YAML")->required();
-  sim_cmd->add_option("--out", sim.out, "output directory (telemetry.csv, summary.json, figures)");
+  sim_cmd->add_option("--out", sim.out, "output directory (telemetry.csv, summary.json, run.mcap, figures)");
   sim_cmd->add_option("--set", sim.sets, "override a config value: key.path=value (repeatable)");
   sim_cmd->add_flag("--no-figures", sim.no_figures, "skip rendering fig2..fig5");
   sim_cmd->add_flag("--print-config", sim.print_config, "print the effective config and exit");
+  ParamArgs param;
+  CLI::App* param_cmd = app.add_subcommand(
+      "param", "The controller parameters of a scenario at a step, and which can change live");
+  param_cmd->add_option("action", param.action, "list (every controller.* key) or get KEY")
+      ->required()->check(CLI::IsMember({"list", "get"}));
+  param_cmd->add_option("key_or_config", param.key, "get: the key (controller.gamma); list: the config");
+  param_cmd->add_option("config", param.config, "scenario YAML (after the key for get)");
+  param_cmd->add_option("--set", param.sets, "override a config value: key.path=value (repeatable)");
+  param_cmd->add_option("--at-step", param.at_step,
+                        "the values from this step on (the events' set changes up to it applied)");
+  param_cmd->footer("Prints `KEY = VALUE  live` or `restart: why` per key (list), the value (get). "
+                    "Changing one during a run: an event {t_s, action: \"set KEY=VALUE\"} "
+                    "(docs/control-room.md). Exit codes: 0 ok, 2 bad input (config, key, step).");
+#ifdef QUADSMC_HAVE_DDS
+  sim_cmd->add_flag("--no-mcap", sim.no_mcap, "do not write run.mcap (docs/recording.md)");
+  sim_cmd->add_option("--mcap-compression", sim.mcap_compression,
+                      "run.mcap chunk compression: zstd (default) or none");
+#endif
+
+  // Listed for --help only: main() hands `batch` to BatchMain before parsing.
+  app.add_subcommand("batch", "Run a scenario over a grid of sweeps x seeds x variants in process, "
+                     "in parallel; batch merge / batch plot (`quadsmc batch --help`)");
 
 #ifdef QUADSMC_HAVE_DDS
-  quadsmc::app::LaunchArgs launch;
+  quadsmc::launch::LaunchArgs launch;
   CLI::App* launch_cmd =
       app.add_subcommand("launch", "Run a scenario distributed: one OS process per role over DDS");
   launch_cmd->add_option("config", launch.config, "scenario YAML")->required();
@@ -95,6 +190,13 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--set", launch.sets, "override a config value: key.path=value (repeatable)");
   launch_cmd->add_option("--tag", launch.tag, "discovery tag (default: a fresh one per launch; "
                          "with hosts: the agents' tag, \"quadsmc\")");
+  launch_cmd->add_flag("--record", launch.record,
+                       "record every topic, Status and swaps included, into OUT/run.mcap with "
+                       "quadsmc record (one more reliable reader per topic: costs the lockstep run "
+                       "more than the default run.mcap; docs/recording.md)");
+  launch_cmd->add_flag("--no-mcap", launch.no_mcap,
+                       "do not write OUT/run.mcap (by default each role appends its data-topic "
+                       "samples to a part and launch merges them: the bytes of sim's run.mcap)");
   launch_cmd->add_option("--host", launch.host, "with hosts: this machine's hosts[].name "
                          "(default: the host whose address is local)");
   launch_cmd->add_option("--print-dds-config", launch.print_dds_config,
@@ -102,7 +204,7 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--firewall", launch.firewall,
                          "with --print-dds-config HOST: print the firewall commands for HOST instead "
                          "(nft: nftables, bare Debian 12 included)");
-  quadsmc::app::AgentArgs agent;  // docs/multihost.md
+  quadsmc::launch::AgentArgs agent;  // docs/multihost.md
   CLI::App* agent_cmd = app.add_subcommand(
       "agent", "Multi-host runs: start and stop this host's processes for quadsmc launch");
   agent_cmd->add_option("config", agent.config, "scenario YAML with hosts: (same file on every host)")
@@ -114,7 +216,7 @@ int main(int argc, char** argv) {
                     "host on this domain and tag), 3 DDS error.");
   launch_cmd->footer("Exit codes: 0 pass, 1 verdict fails, 2 bad input, 3 a role died or stalled "
                      "(named on stderr), 130 interrupted.");
-  quadsmc::app::SwapArgs swap;
+  quadsmc::launch::SwapArgs swap;
   CLI::App* swap_cmd = app.add_subcommand(
       "swap", "Swap the active controller variant of a running launch at one definite step");
   swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
@@ -128,11 +230,89 @@ int main(int argc, char** argv) {
                        "config (as launch --print-dds-config HOST); --tag is then the run's tag");
   swap_cmd->add_option("--host", swap.host, "with --config: this machine's hosts[].name (default: by address)");
   swap_cmd->add_option("--set", swap.sets, "with --config: override a config value as the run does");
-  CLI::Option* swap_domain = swap_cmd->add_option("--domain", swap.domain, "DDS domain id");
+  CLI::Option* swap_domain = swap_cmd->add_option("--domain", swap.domain,
+                                                  "DDS domain id; alone (no --tag, --config, "
+                                                  "CYCLONEDDS_URI): the isolated loopback domain of a "
+                                                  "launch with dds.isolation: domain");
   swap_cmd->add_option("--vehicle", swap.vehicle, "vehicle id");
   swap_cmd->footer("Exit codes: 0 done, 1 refused (reason printed), 2 bad arguments, 3 no answer.");
-  quadsmc::app::SecurityCommand security;  // security init DIR (security_command.cpp)
-  quadsmc::app::AddSecurityCommand(&app, &security);
+  quadsmc::recorder::InspectArgs inspect;  // docs/recording.md
+  CLI::App* inspect_cmd = app.add_subcommand(
+      "inspect", "What an MCAP recording holds (topics, counts, time range, rates), after checking "
+                 "its structure and every CRC; or one topic as CSV");
+  inspect_cmd->add_option("file", inspect.file, "the .mcap file (run.mcap of sim, or of record)")
+      ->required();
+  inspect_cmd->add_option("--csv", inspect.csv_topic,
+                          "print the messages of TOPIC (PlantState, Reference, Disturbance, "
+                          "Command, Telemetry, Status) as CSV, decoded with idl/quadsmc/msg.idl");
+  inspect_cmd->footer("Exit codes: 0 ok, 2 bad input (unreadable, corrupt or truncated file: the "
+                      "byte offset is named; unknown topic).");
+  quadsmc::recorder::RecordArgs record;  // docs/recording.md
+  record.common.timeout_s = -1;
+  CLI::App* record_cmd = app.add_subcommand(
+      "record", "Record the DDS topics of a running launch into an MCAP file, as sent on the wire");
+  record_cmd->add_option("--tag", record.common.tag, "the launch's discovery tag (printed by launch)");
+  record_cmd->add_option("--domain", record.common.domain, "DDS domain id");
+  record_cmd->add_option("--security", record.common.security,
+                         "a secured run's PKI directory (security init): join as the tool identity");
+  std::string record_host;
+  record_cmd->add_option("--config", record.common.config,
+                         "a multi-host run's config (hosts:): join with this machine's generated "
+                         "DDS config, as the health tools do");
+  record_cmd->add_option("--set", record.common.sets, "override a config value as the run does");
+  record_cmd->add_flag("--launch-recorder", record.launch_recorder,
+                       "internal (launch --record): mark the readers so that the roles, started "
+                       "with --recorders 1, wait for them")
+      ->group("");
+  record_cmd->add_option("--host", record_host,
+                         "with --config: the host this machine is (default: found by address)");
+  record_cmd->add_option("--topics", record.topics,
+                         "topics to record (default: PlantState Reference Disturbance Command "
+                         "Telemetry Status; also SwapRequest, SwapResult)")->delimiter(',');
+  record_cmd->add_option("--out", record.out, "the .mcap file to write")->required();
+  record_cmd->add_option("--compression", record.compression, "chunk compression: zstd (default) or none");
+  record_cmd->add_option("--split-size", record.split_mb,
+                         "split into FILE_000.mcap, FILE_001.mcap, ...: a new part once one holds MB "
+                         "megabytes (0: no split)");
+  record_cmd->add_option("--split-duration", record.split_s,
+                         "split: a new part after S seconds of log time (0: no split)");
+  record_cmd->add_option("--timeout", record.common.timeout_s,
+                         "give up (exit 5) when no writer of the topics appears within S seconds "
+                         "(default: wait)");
+  record_cmd->footer("Stops on Ctrl-C or when the plant reports the run done. Exit codes: 0 recorded "
+                     "without a gap, 1 recorded with gaps or lost samples (counted in the summary), "
+                     "2 bad arguments, 3 DDS or I/O error, 5 no writer within --timeout.");
+  quadsmc::recorder::ReplayArgs replay;  // docs/recording.md
+  CLI::App* replay_cmd = app.add_subcommand(
+      "replay", "Drive a controller variant open-loop with a recording's PlantState and Reference, "
+                "step by step, and compare its Commands with the recorded ones");
+  replay_cmd->add_option("file", replay.file, "the .mcap recording (run.mcap of sim, or of record)")
+      ->required();
+  replay_cmd->add_option("config", replay.config, "the scenario YAML the recording was made with")
+      ->required();
+  replay_cmd->add_option("--variant", replay.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
+      ->required();
+  replay_cmd->add_option("--set", replay.sets, "override a config value as the run did (repeatable)");
+  replay_cmd->add_option("--csv", replay.csv, "write recorded and replayed commands per step here");
+  replay_cmd->add_option("--plot", replay.plot, "with --csv: draw them into this PNG (python3-matplotlib)");
+  replay_cmd->footer("Exit codes: 0 replayed (the table says whether anything differs), 2 bad input "
+                     "(arguments, config, an invalid recording), 3 the plot failed.");
+  quadsmc::recorder::PlayArgs play;  // docs/recording.md
+  CLI::App* play_cmd = app.add_subcommand(
+      "play", "Publish a recording's samples back into a fresh DDS domain, paced by the recorded times");
+  play_cmd->add_option("file", play.file, "the .mcap recording")->required();
+  play_cmd->add_option("--rate", play.rate, "speed factor (2: twice as fast; 0: as fast as possible)");
+  play_cmd->add_option("--topics", play.topics, "only these topics (default: every recorded one)")
+      ->delimiter(',');
+  play_cmd->add_option("--start", play.start_s, "skip the first S seconds of the recording");
+  play_cmd->add_flag("--loop", play.loop, "start over at the end, until Ctrl-C");
+  play_cmd->add_option("--tag", play.tag, "discovery tag of the domain (default: a fresh one, printed)");
+  play_cmd->add_option("--wait-readers", play.wait_readers_s,
+                       "wait up to S seconds for a reader before the first sample");
+  play_cmd->footer("Exit codes: 0 done, 2 bad input (arguments, an invalid recording), 3 DDS error, "
+                   "130 interrupted.");
+  quadsmc::cli::SecurityCommand security;  // security init DIR (security_command.cpp)
+  quadsmc::cli::AddSecurityCommand(&app, &security);
   // Listed here for --help only: main() hands these verbs to HealthMain before parsing.
   const char* health_group = "Health monitoring (any host of the domain; `quadsmc VERB --help`)";
   const std::pair<const char*, const char*> health_verbs[] = {
@@ -152,6 +332,14 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   try {
+    if (*param_cmd) {
+      if (param.action == "list" && param.config.empty()) std::swap(param.key, param.config);
+      if (param.config.empty() || (param.action == "list" && !param.key.empty())) {
+        std::cerr << "quadsmc param: usage: param list CONFIG | param get KEY CONFIG\n";
+        return 2;
+      }
+      return RunParam(param);
+    }
     if (*sim_cmd) {
       if (sim.out.empty() && !sim.print_config) {
         std::cerr << "quadsmc sim: --out DIR is required\n";
@@ -164,20 +352,32 @@ int main(int argc, char** argv) {
       std::cerr << "quadsmc launch: --firewall needs --print-dds-config HOST\n";
       return 2;
     }
-    if (*launch_cmd && !launch.print_dds_config.empty()) return quadsmc::app::PrintDdsConfig(launch);
+    if (*launch_cmd && !launch.print_dds_config.empty()) return quadsmc::launch::PrintDdsConfig(launch);
     if (*launch_cmd) {
       if (launch.out.empty()) {
         std::cerr << "quadsmc launch: --out DIR is required\n";
         return 2;
       }
-      return quadsmc::app::Launch(launch);
+      return quadsmc::launch::Launch(launch);
     }
-    if (*agent_cmd) return quadsmc::app::RunAgent(agent);
+    if (*agent_cmd) return quadsmc::launch::RunAgent(agent);
     if (*swap_cmd) {
       swap.domain_given = swap_domain->count() > 0;
-      return quadsmc::app::Swap(swap);
+      return quadsmc::launch::Swap(swap);
     }
-    if (*security.command) return quadsmc::app::RunSecurity(security);
+    if (*security.command) return quadsmc::cli::RunSecurity(security);
+    if (*inspect_cmd) return quadsmc::recorder::Inspect(inspect, std::cout, std::cerr);
+    if (*record_cmd) {
+      const std::string bad = quadsmc::cli::JoinMultiHost(
+          &record.common, record_host, record_cmd->get_option("--domain")->count() > 0);
+      if (!bad.empty()) {
+        std::cerr << "quadsmc record: " << bad << '\n';
+        return 2;
+      }
+      return quadsmc::recorder::Record(record, std::cout, std::cerr);
+    }
+    if (*replay_cmd) return quadsmc::recorder::Replay(replay, std::cout, std::cerr);
+    if (*play_cmd) return quadsmc::recorder::Play(play, std::cout, std::cerr);
 #endif
   } catch (const quadsmc::ConfigError& e) {
     std::cerr << e.what();

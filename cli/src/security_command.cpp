@@ -2,7 +2,7 @@
 
 #include <iostream>
 
-namespace quadsmc::app {
+namespace quadsmc::cli {
 namespace {
 constexpr int kBadInput = 2;
 constexpr int kRuntime = 3;
@@ -35,9 +35,9 @@ void AddSecurityCommand(CLI::App* app, SecurityCommand* cmd) {
 int RunSecurity(const SecurityCommand& cmd) {
   if (cmd.init == nullptr || !*cmd.init) return kBadInput;
   try {
-    InitSecurity(cmd.options, &std::cerr);
+    security::InitSecurity(cmd.options, &std::cerr);
     return 0;
-  } catch (const SecurityError& e) {
+  } catch (const security::SecurityError& e) {
     std::cerr << "quadsmc security init: error: " << e.what() << '\n';
     return e.exit_code();
   } catch (const std::exception& e) {
@@ -46,4 +46,4 @@ int RunSecurity(const SecurityCommand& cmd) {
   }
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::cli

@@ -5,13 +5,13 @@
 
 #include "quadsmc/security/security.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::cli {
 
 /// The `security` verb for main.cpp: `security init DIR [--force] [--years N] [--openssl P]`.
 struct SecurityCommand {
   CLI::App* command{nullptr};
   CLI::App* init{nullptr};
-  SecurityInitOptions options;
+  security::SecurityInitOptions options;
 };
 /// Registers `security` (and `security init`) on `app`; `cmd` must outlive parsing.
 void AddSecurityCommand(CLI::App* app, SecurityCommand* cmd);
@@ -19,4 +19,4 @@ void AddSecurityCommand(CLI::App* app, SecurityCommand* cmd);
 /// errors as "quadsmc security init: error: ..." on stderr.
 int RunSecurity(const SecurityCommand& cmd);
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::cli

@@ -1,11 +1,12 @@
-# RAII C++ layer over the Cyclone DDS C API plus the IDL <-> quadsmc::types codecs. The only
-# code in the project that includes dds/dds.h or the generated quadsmc/msg.h (built from idl/).
+# RAII C++ layer over the Cyclone DDS C API: participants, QoS, typed topics/readers/writers over
+# type-erased code, waitsets, builtin topics, security, the XCDR1 bytes of a sample. No message
+# type here (the message library, idl/, specialises the topic traits); no Cyclone header in the
+# public headers.
 find_package(Threads REQUIRED)
 
 add_library(quadsmc_dds STATIC
   src/builtin.cpp
-  src/codec.cpp
-  src/validate.cpp
+  src/cdr.cpp
   src/endpoint.cpp
   src/entity.cpp
   src/error.cpp
@@ -15,8 +16,6 @@ add_library(quadsmc_dds STATIC
   src/waitset.cpp)
 add_library(quadsmc::dds ALIAS quadsmc_dds)
 target_include_directories(quadsmc_dds PUBLIC include)
-# quadsmc::idl is PUBLIC because codec.hpp exposes the generated structs (and through them the
-# Cyclone include path for dds/ddsc/dds_public_impl.h); dds/dds.h itself stays in src/.
 target_link_libraries(quadsmc_dds
-  PUBLIC quadsmc::idl quadsmc::types
-  PRIVATE Threads::Threads quadsmc_warnings)
+  PUBLIC quadsmc::types
+  PRIVATE CycloneDDS::ddsc Threads::Threads quadsmc_warnings)

@@ -5,41 +5,54 @@
 // would give if it took over now (bumpless transfer); if the plant applies it, it continues
 // from that copy. VariantBank steps its members with the same call, so planned swaps stay
 // byte-identical to the in-process run.
+#include <cstdio>
 #include <vector>
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/liveness.hpp"
 #include "quadsmc/runtime/node.hpp"
+#include "quadsmc/runtime/pins.hpp"
 #include "quadsmc/runtime/tick_window.hpp"
+#include "quadsmc/sim/uncertainty.hpp"
+
+namespace {
+/// The Status detail of a restarted controller that withholds its commands (the plant's
+/// failover does not wait for it; quadsmc/runtime/node.hpp kRejoiningDetail).
+const char* const kRejoining = quadsmc::runtime::kRejoiningDetail;
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
-  return node::Main(argc, argv, node::kController,
+  return runtime::Main(argc, argv, runtime::kController,
                     "quadsmc controller node: one controller variant (AMSMC with SSOSM by default)",
-                    [](const app::Scenario& sc, const node::NodeArgs& args) {
-    node::Bus bus(sc, args, node::kController);
+                    [](const config::Scenario& sc, const runtime::NodeArgs& args) {
+    runtime::Bus bus(sc, args, runtime::kController);
     const auto kind = controller::VariantFromId(args.variant);
-    const controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
+    controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
+    std::size_t next_param = 0;  // the next of sc.param_changes (the events' "set", in order)
     const std::int32_t me = args.variant;
+    sim::Sensor sensor(sc.uncertainty.sensor, sc.scenario.random_seed);  // what this law measures
     dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic(),
-                                               node::Bus::DataQos());
+                                               runtime::Bus::DataQos());
+    // Transient-local: a controller restarted by its supervisor gets the References guidance
+    // already published ahead of the plant (docs/faults.md, supervision).
     dds::Reader<quadsmc_msg_Reference> refs(bus.participant, bus.reference_topic(),
-                                            node::Bus::DataQos());
+                                            runtime::Bus::ReferenceQos(sc.dds.window));
     dds::Writer<quadsmc_msg_Command> commands(bus.participant, bus.command_topic(),
-                                              node::Bus::DataQos());
+                                              runtime::Bus::DataQos());
     dds::Writer<quadsmc_msg_Telemetry> telemetry(bus.participant, bus.telemetry_topic(),
-                                                 node::Bus::DataQos());
+                                                 runtime::Bus::DataQos());
     bus.Watch(states);
     bus.Watch(refs);
     bus.Watch(commands);
     bus.Watch(telemetry);
-    bus.PublishStatus({node::kStarting, -1, "waiting for discovery"});
-    node::WaitUntil([&] {
+    bus.PublishStatus({runtime::kStarting, -1, "waiting for discovery"});
+    runtime::WaitUntil([&] {
       // Writers count role readers only (not a monitoring tool's, dds/builtin.hpp).
-      return dds::MatchedRoleReaders(commands) >= 1 && dds::MatchedRoleReaders(telemetry) >= 1 &&
+      return bus.ReadersMatched(commands, 1) && bus.ReadersMatched(telemetry, 1) &&
              states.MatchedCount() >= 1 && refs.MatchedCount() >= 1;
     }, sc.dds.discovery_timeout_s, "the plant, guidance and monitor endpoints");
-    bus.PublishStatus({node::kReady, -1});
+    bus.PublishStatus({runtime::kReady, -1});
 
     dds::WaitSet ws;
     ws.AttachReadCondition(states);
@@ -48,23 +61,30 @@ int main(int argc, char** argv) {
     std::vector<dds::Handle> fired;
     std::vector<quadsmc_msg_PlantState> state_buf;
     std::vector<quadsmc_msg_Reference> ref_buf;
+    std::vector<dds::SampleMeta> meta;
+    meta.reserve(256);
+    runtime::SourcePins pins(&bus, "quadsmc-controller");
     // PlantStates waiting for their Reference, in arrival order (a FIFO that keeps its capacity:
     // no allocation per step), and References that came ahead of their PlantState.
     std::vector<quadsmc_msg_PlantState> pending;
     std::size_t head = 0;
     pending.reserve(64);
-    node::TickWindow<Reference> references(sc.dds.window + 64);
+    runtime::TickWindow<Reference> references(sc.dds.window + 64);
     controller::HotState hot;
+    bool rejoining = false;  // restarted while its variant was the active one (see below)
     Tick done = -1;
-    node::Stopwatch heartbeat;
-    node::Stopwatch waiting;
+    runtime::Stopwatch heartbeat;
+    runtime::Stopwatch waiting;
     std::string why;
     while (!dds::ShutdownRequested()) {
       ws.Wait(std::chrono::milliseconds(50), &fired);
-      while (refs.Take(&ref_buf, 256) > 0) {
-        for (const quadsmc_msg_Reference& m : ref_buf) {
+      while (dds::TakeWithMeta(refs, &ref_buf, &meta, 256) > 0) {
+        for (std::size_t i = 0; i < ref_buf.size(); ++i) {
+          const quadsmc_msg_Reference& m = ref_buf[i];
+          // Pinned sources: only guidance's writer, only the plant's (docs/faults.md).
+          if (!meta[i].valid || !pins.Accept(refs, meta[i].publication, runtime::kGuidance, -1, "Reference")) continue;
           Reference r;
-          if (!dds::Decode(m, &r, &why)) throw std::runtime_error("invalid Reference: " + why);
+          if (!msg::Decode(m, &r, &why)) throw std::runtime_error("invalid Reference: " + why);
           if (r.tick > done && references.Find(r.tick) == nullptr) references.Put(r.tick, r);
         }
       }
@@ -72,24 +92,66 @@ int main(int argc, char** argv) {
         pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(head));
         head = 0;
       }
-      while (states.Take(&state_buf, 256) > 0) {
-        for (const quadsmc_msg_PlantState& m : state_buf) pending.push_back(m);
+      while (dds::TakeWithMeta(states, &state_buf, &meta, 256) > 0) {
+        for (std::size_t i = 0; i < state_buf.size(); ++i) {
+          if (meta[i].valid && pins.Accept(states, meta[i].publication, runtime::kPlant, -1, "PlantState")) {
+            pending.push_back(state_buf[i]);
+          }
+        }
       }
       while (head < pending.size()) {
         const quadsmc_msg_PlantState& m = pending[head];
         const Reference* ref = references.Find(m.tick);
         if (ref == nullptr) break;  // guidance is behind: wait for Reference(k)
         PlantState p;
-        if (!dds::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
+        if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
         const double t = sc.TimeOf(p.tick);
+        // The events' parameter changes take effect at their step, as in the in-process run.
+        if (const controller::AmsmcParams* c = sc.ParamsDueAt(p.tick, &next_param)) {
+          law.SetAmsmcParams(*c);
+        }
+        const PlantState& measured = sensor.Measure(p);  // uncertainty.sensor, as in `sim`
         // A standby offers the command it would give if it took over now (bumpless transfer);
         // VariantBank steps its members the same way.
-        const controller::AmsmcOutput out =
-            law.StepHot({p, *ref, t}, dds::AppliedOf(m), true, sc.dt(), &hot);
+        controller::AmsmcOutput out;
+        if (!hot.initialised && p.tick > 0) {
+          // Rejoining a running run (restarted by its supervisor): it takes over the trajectory
+          // the plant applies, aligned to the command applied at k-1 (from PlantState(k), with
+          // the plant state itself), so that whenever its commands are applied they continue
+          // the applied ones (bumpless); then it steps as any hot member.
+          const controller::AmsmcInput in{measured, *ref, t};
+          hot.own = law.MakeInitialState(in);
+          // Mid-run, x0 within eps0 of zero is not a start that violates A3 (whose preliminary
+          // phase drives x0 away from zero): the run has reached the terminal phase, which
+          // latches (or stays normal when the terminal phase is off).
+          if (hot.own.amsmc.phase == Phase::kPreliminary) {
+            hot.own.amsmc.phase = sc.controller.terminal.enabled ? Phase::kTerminal : Phase::kNormal;
+          }
+          hot.initialised = true;
+          out = law.StepTakingOver(in, msg::AppliedOf(m).command, sc.dt(), &hot.own);
+          // Its own variant still the active one (it died as the active): it withholds its
+          // commands, so the plant fails over to a standby whose state ran all along, and it says
+          // so (the plant does not wait for a rejoining process, runtime/pins.hpp).
+          rejoining = m.active_variant == me;
+          std::fprintf(stderr, "quadsmc-controller: rejoined at step %lld as a standby, aligned to "
+                       "the applied command%s\n", static_cast<long long>(p.tick),
+                       rejoining ? "; withholds its commands until another variant is applied" : "");
+          if (rejoining) bus.PublishStatus({runtime::kRunning, p.tick, kRejoining});
+        } else {
+          out = law.StepHot({measured, *ref, t}, msg::AppliedOf(m), true, sc.dt(), &hot);
+        }
+        if (rejoining && m.active_variant != me) rejoining = false;  // a standby now
         // Telemetry first: a command that reaches the plant then always has its telemetry at
         // the monitor, even if this process dies right after (failover keeps the log whole).
-        telemetry.Write(dds::Encode(out.surfaces, out.command, bus.vehicle, me, t));
-        commands.Write(dds::Encode(out.command, bus.vehicle, me, t));
+        if (!rejoining) {
+          const quadsmc_msg_Telemetry tel = msg::Encode(out.surfaces, out.command, bus.vehicle, me, t);
+          telemetry.Write(tel);
+          const quadsmc_msg_Command cmd = msg::Encode(out.command, bus.vehicle, me, t);
+          commands.Write(cmd);
+          bus.Record(p.tick, tel);
+          bus.Record(p.tick, cmd);
+        }
+        if (p.tick == sc.last_tick()) bus.CloseRecording();
         bus.set_active(m.active_variant == me);
         done = p.tick;
         references.DropBefore(done + 1);
@@ -103,19 +165,20 @@ int main(int argc, char** argv) {
       if (heartbeat.seconds() > liveness::kHeartbeatS ||
           (stalled && heartbeat.seconds() > liveness::kStalledHeartbeatS)) {
         heartbeat.Reset();
+        bus.set_rejected(pins.rejected());
         if (stalled) {
-          node::StatusReport r(node::kRunning, done, "waiting for Reference");
+          runtime::StatusReport r(runtime::kRunning, done, "waiting for Reference");
           r.waiting_tick = pending[head].tick;
-          r.waiting_role = node::kGuidance;
+          r.waiting_role = runtime::kGuidance;
           bus.PublishStatus(r);
         } else {
-          bus.PublishStatus({node::kRunning, done});
+          bus.PublishStatus({runtime::kRunning, done, rejoining ? kRejoining : ""});
         }
-        const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
-        if (plant != nullptr && plant->state >= node::kDone) break;
+        const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
+        if (plant != nullptr && plant->state >= runtime::kDone) break;
       }
     }
-    bus.PublishStatus({node::kDone, done});
+    bus.PublishStatus({runtime::kDone, done});
     return 0;
   });
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "quadsmc/controller/chained.hpp"
+#include "surface_record.hpp"
 
 namespace quadsmc::controller {
 namespace {
@@ -31,6 +32,7 @@ std::vector<FieldError> AmsmcParams::Validate() const {
   Require(&e, adaptation.gain2 >= 0, "adaptation.gain2", ">= 0", adaptation.gain2);
   Require(&e, adaptation.leakage >= 0, "adaptation.leakage", ">= 0", adaptation.leakage);
   Require(&e, terminal.eps0 >= 0, "terminal.eps0", ">= 0", terminal.eps0);
+  Require(&e, terminal.blend_s >= 0, "terminal.blend_s", ">= 0 [s] (0 = off)", terminal.blend_s);
   Require(&e, preliminary.u0 != 0, "preliminary.u0", "!= 0", preliminary.u0);
   Require(&e, preliminary.duration_s > 0, "preliminary.duration_s", "> 0",
           preliminary.duration_s);
@@ -42,6 +44,18 @@ std::vector<FieldError> AmsmcParams::Validate() const {
           options.detector_deadband);
   Require(&e, turning.k > 0, "turning.k", "> 0 [1/s]", turning.k);
   Require(&e, turning.rate_eps > 0, "turning.rate_eps", "> 0 [rad/s]", turning.rate_eps);
+  Require(&e, turning.rate_low >= 0, "turning.rate_low", ">= 0 [rad/s]", turning.rate_low);
+  Require(&e, turning.rate_high > turning.rate_low, "turning.rate_high",
+          "> turning.rate_low = " + Num(turning.rate_low) + " [rad/s]", turning.rate_high);
+  if (turning.automatic && turning.enabled) {
+    e.push_back({"turning.automatic", "true with turning.enabled: true; choose one (enabled: the "
+                                      "turning law always, automatic: switched by psi*')"});
+  }
+  if (turning.automatic && (options.dsc_tau_s > 0 || options.o2_delta1_dot_compensation)) {
+    e.push_back({"turning.automatic", "not with options.dsc_tau_s > 0 or "
+                                      "options.o2_delta1_dot_compensation (paper-law options the "
+                                      "turning law has no counterpart of)"});
+  }
   Require(&e, pitch.gain_over_iy > 0, "pitch.gain_over_iy", "> 0", pitch.gain_over_iy);
   Require(&e, pitch.zero_s >= 0, "pitch.zero_s", ">= 0", pitch.zero_s);
   Require(&e, pitch.pole_s > 0, "pitch.pole_s", "> 0", pitch.pole_s);
@@ -117,11 +131,29 @@ void AmsmcController::Basis(double t, BasisVec* b, BasisVec* b_dot) const {
   }
 }
 
+TurningBlend TurningWeight(const TurningParams& p, double psi_rate, double psi_accel) {
+  TurningBlend b;
+  const double width = p.rate_high - p.rate_low;
+  const double u = (std::fabs(psi_rate) - p.rate_low) / width;
+  if (!(u > 0.0)) return b;
+  if (u >= 1.0) {
+    b.lambda = 1.0;
+    return b;
+  }
+  b.lambda = u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+  const double du = (psi_rate >= 0.0 ? psi_accel : -psi_accel) / width;
+  b.lambda_dot = 30.0 * u * u * (1.0 - u) * (1.0 - u) * du;
+  return b;
+}
+
 namespace {
 Surfaces ComputeSurfaces(const AmsmcParams& p, Phase phase, double x0, double x1,
                          double delta1_hat) {
   Surfaces s;
   s.z1 = (x0 != 0.0) ? x1 / x0 : 0.0;
+  // Past the normal phase z1 is telemetry only; x0 = x0(0) e^(-k0 t) goes subnormal after
+  // ~140 s and x1 / x0 overflows (the monitor rejects a non-finite sample): log 0 then.
+  if (phase != Phase::kNormal && !std::isfinite(s.z1)) s.z1 = 0.0;
   if (phase == Phase::kNormal) {
     s.s1 = s.z1;
     const double k1_eff = p.options.o1_k0z1_compensation ? p.k1 + p.k0 : p.k1;
@@ -169,16 +201,23 @@ AmsmcState AmsmcController::MakeInitialState(const AmsmcInput& first) const {
   const int nb = 2 * params_.fourier.harmonics + 1;
   st.w1_hat = BasisVec::Zero(nb);
   st.w2_hat = BasisVec::Zero(nb);
-  if (!params_.turning.enabled && std::fabs(c.x0) <= params_.terminal.eps0) {
+  const TurningParams& tp = params_.turning;
+  const double lambda =
+      tp.automatic ? TurningWeight(tp, first.reference.psi_rate, first.reference.psi_accel).lambda
+                   : 0.0;
+  if (lambda > 0.0) st.phase = Phase::kTerminal;  // a turn from the start: no scaled phases
+  if (!tp.enabled && st.phase == Phase::kNormal && std::fabs(c.x0) <= params_.terminal.eps0) {
     st.phase = Phase::kPreliminary;  // A3 violated: move x0 away from zero first
     st.preliminary_end_t = first.t + params_.preliminary.duration_s;
   }
   Surfaces s = ComputeSurfaces(params_, st.phase, c.x0, c.x1, 0.0);
-  if (params_.turning.enabled) {
+  if (tp.enabled || lambda > 0.0) {
     double unused = 0.0;
     s = TurningSurfaces(params_, vehicle_, first, c, &unused);
+    s.alpha1 *= tp.enabled ? 1.0 : lambda;
   }
   st.alpha1_filtered = s.alpha1;
+  st.alpha1_used = s.alpha1;
   st.ssosm = MakeSsosmState(c.x2 - s.alpha1);
   st.x0_prev = c.x0;
   return st;
@@ -201,7 +240,24 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
       (std::fabs(c.x0) < p.terminal.eps0 || c.x0 * st->x0_prev <= 0.0)) {
     st->phase = Phase::kTerminal;  // latched for the rest of the run
     reinit_detector = true;
+    // Bumpless entry: s2 keeps the alpha1 of the last step (computed while |x0| was still above
+    // eps0 and of the same sign), which then decays; the paper's guard drops it at once.
+    st->alpha1_hold = p.terminal.blend_s > 0.0 ? st->alpha1_used : 0.0;
   }
+  // The automatic switch (TurningParams): a turn latches the paper's terminal phase.
+  const TurningBlend blend = p.turning.automatic
+                                 ? TurningWeight(p.turning, r.psi_rate, r.psi_accel)
+                                 : TurningBlend{};
+  if (blend.lambda > 0.0 && st->phase != Phase::kTerminal) {
+    if (st->phase == Phase::kPreliminary) {
+      st->ssosm.u_tilde = 0.0;
+      st->sta_v = 0.0;
+    }
+    st->phase = Phase::kTerminal;
+    reinit_detector = true;
+  }
+  const bool blended = blend.lambda > 0.0;
+  if (blended) st->alpha1_hold = 0.0;  // the turning law's alpha1 takes over
 
   BasisVec b;
   BasisVec b_dot;
@@ -209,8 +265,16 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   const double delta1_hat = st->w1_hat.dot(b);
   const double delta2_hat = st->w2_hat.dot(b);
   Surfaces sf = ComputeSurfaces(p, st->phase, c.x0, c.x1, delta1_hat);
+  if (st->phase == Phase::kTerminal && st->alpha1_hold != 0.0) sf.alpha1 = st->alpha1_hold;
   double alpha1_dot_turning = 0.0;
   if (p.turning.enabled) sf = TurningSurfaces(p, vehicle_, in, c, &alpha1_dot_turning);
+  if (blended) {
+    const Surfaces turn = TurningSurfaces(p, vehicle_, in, c, &alpha1_dot_turning);
+    sf.s1 = blend.lambda * turn.s1;
+    sf.alpha1 = blend.lambda * turn.alpha1;
+    alpha1_dot_turning =
+        blend.lambda * alpha1_dot_turning + blend.lambda_dot * turn.alpha1;
+  }
 
   // s2 = z2 - alpha1, or z2 - alpha1_filtered with the dynamic-surface option O3.
   double alpha_used = sf.alpha1;
@@ -229,6 +293,9 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   // (18); with O3 the known filter derivative replaces the analytic k1 z2 term of (16).
   double bracket = p.k2 * s2 + delta2_hat + (dsc ? -alpha_dot_known : p.k1 * c.x2);
   if (p.turning.enabled) bracket = p.k2 * s2 + delta2_hat - alpha1_dot_turning;
+  if (blended) {
+    bracket = p.k2 * s2 + delta2_hat + (1.0 - blend.lambda) * p.k1 * c.x2 - alpha1_dot_turning;
+  }
   BasisVec w1_dot = p.adaptation.gain1 * (b * sf.s1 - p.adaptation.leakage * st->w1_hat);
   if (p.options.o2_delta1_dot_compensation && st->phase == Phase::kNormal && !dsc &&
       !p.turning.enabled) {
@@ -240,7 +307,8 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   // All are 0 for the paper's constant reference (psi*' = 0, v*' = 0, D = 0); the u0 x1 part of
   // psi' x1 stays lumped in Delta2 as in the paper.
   // The turning law feeds forward all of psi' x1 (psi' = psi*' + u0 is known there).
-  const double yaw_rate_ff = p.turning.enabled ? YawRate(p, vehicle_, in, c.x0) : r.psi_rate;
+  double yaw_rate_ff = p.turning.enabled ? YawRate(p, vehicle_, in, c.x0) : r.psi_rate;
+  if (blended) yaw_rate_ff += blend.lambda * (YawRate(p, vehicle_, in, c.x0) - r.psi_rate);
   const double feed_forward =
       yaw_rate_ff * c.x1 + c.a_f * c.cx0 + c.a_l * c.sx0 + vehicle_.drag * c.x2;
   const double u1_bar = -bracket / c.d2 + feed_forward;
@@ -280,31 +348,17 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   if (st->phase == Phase::kNormal && !p.turning.enabled) st->w1_hat += dt * w1_dot;
   st->w2_hat += (dt * p.adaptation.gain2) * (b * s2 - p.adaptation.leakage * st->w2_hat);
   if (dsc) st->alpha1_filtered += dt * alpha_dot_known;
+  st->alpha1_used = alpha_used;
+  if (st->alpha1_hold != 0.0) st->alpha1_hold *= std::exp(-dt / p.terminal.blend_s);
 
   AmsmcOutput out;
   SlidingTelemetry& tel = out.surfaces;
-  tel.tick = in.measured.tick;
-  tel.x0 = c.x0;
-  tel.x1 = c.x1;
-  tel.x2 = c.x2;
-  tel.z1 = sf.z1;
-  tel.s1 = sf.s1;
-  tel.s2 = s2;
-  tel.s2dot = st->has_prev ? (s2 - st->s2_prev) / dt : 0.0;
-  tel.alpha1 = alpha_used;
-  tel.u0 = u0;
-  tel.u1 = u1;
-  tel.u1_bar = u1_bar;
-  tel.u1_tilde = so.u_tilde;
-  tel.nu = so.nu;
+  detail::RecordSurfaces(in.measured.tick, c,
+                         {sf.z1, sf.s1, s2, alpha_used, u0, u1, u1_bar, so.u_tilde, so.nu}, dt,
+                         st, &tel);
   tel.sigma_max = robust_.law == RobustLaw::kSsosm ? st->ssosm.sigma_max : 0.0;
   tel.delta1_hat = delta1_hat;
   tel.delta2_hat = delta2_hat;
-  tel.d2 = c.d2;
-  tel.phase = st->phase;
-  st->s2_prev = s2;
-  st->has_prev = true;
-  st->x0_prev = c.x0;
 
   Command& cmd = out.command;
   cmd.tick = in.measured.tick;

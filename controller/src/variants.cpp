@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "quadsmc/controller/chained.hpp"
+#include "surface_record.hpp"
 
 namespace quadsmc::controller {
 namespace {
@@ -97,6 +98,19 @@ VariantController::VariantController(VariantKind kind, AmsmcParams amsmc, Varian
       variants_(variants),
       amsmc_(Checked(amsmc, variants), vehicle, RobustFor(kind, variants)) {}
 
+void VariantController::SetAmsmcParams(const AmsmcParams& amsmc) {
+  if (amsmc.fourier.harmonics != amsmc_.params().fourier.harmonics) {
+    throw ConfigError("controller.fourier.harmonics sizes the adaptive state: it needs a restart");
+  }
+  amsmc_ = AmsmcController(Checked(amsmc, variants_), amsmc_.vehicle(), RobustFor(kind_, variants_));
+}
+
+void VariantBank::SetAmsmcParams(const AmsmcParams& amsmc) {
+  std::vector<VariantController> next = members_;
+  for (VariantController& m : next) m.SetAmsmcParams(amsmc);
+  members_ = std::move(next);
+}
+
 VariantState VariantController::MakeInitialState(const AmsmcInput& first) const {
   VariantState st;
   if (IsAmsmc(kind_)) {
@@ -121,7 +135,8 @@ AmsmcOutput VariantController::StepBaseline(const AmsmcInput& in, double dt,
       (std::fabs(c.x0) < p.terminal.eps0 || c.x0 * st->x0_prev <= 0.0)) {
     st->phase = Phase::kTerminal;
   }
-  const double z1 = (c.x0 != 0.0) ? c.x1 / c.x0 : 0.0;
+  double z1 = (c.x0 != 0.0) ? c.x1 / c.x0 : 0.0;
+  if (st->phase != Phase::kNormal && !std::isfinite(z1)) z1 = 0.0;  // x0 subnormal (AmsmcController)
   double s1 = 0.0;
   double alpha1 = 0.0;
   if (st->phase == Phase::kNormal) {
@@ -169,26 +184,8 @@ AmsmcOutput VariantController::StepBaseline(const AmsmcInput& in, double dt,
   }
 
   AmsmcOutput out;
-  SlidingTelemetry& tel = out.surfaces;
-  tel.tick = in.measured.tick;
-  tel.x0 = c.x0;
-  tel.x1 = c.x1;
-  tel.x2 = c.x2;
-  tel.z1 = z1;
-  tel.s1 = s1;
-  tel.s2 = s2;
-  tel.s2dot = st->has_prev ? (s2 - st->s2_prev) / dt : 0.0;
-  tel.alpha1 = alpha1;
-  tel.u0 = u0;
-  tel.u1 = u1;
-  tel.u1_bar = u1_bar;
-  tel.u1_tilde = u1_tilde;
-  tel.nu = nu;
-  tel.d2 = c.d2;
-  tel.phase = st->phase;
-  st->s2_prev = s2;
-  st->has_prev = true;
-  st->x0_prev = c.x0;
+  detail::RecordSurfaces(in.measured.tick, c, {z1, s1, s2, alpha1, u0, u1, u1_bar, u1_tilde, nu},
+                         dt, st, &out.surfaces);
 
   Command& cmd = out.command;
   cmd.tick = in.measured.tick;

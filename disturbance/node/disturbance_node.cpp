@@ -5,18 +5,18 @@
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
-  return node::Main(argc, argv, node::kDisturbance,
+  return runtime::Main(argc, argv, runtime::kDisturbance,
                     "quadsmc disturbance node: matched sinusoids and wind",
-                    [](const app::Scenario& sc, const node::NodeArgs& args) {
-    node::Bus bus(sc, args, node::kDisturbance);
+                    [](const config::Scenario& sc, const runtime::NodeArgs& args) {
+    runtime::Bus bus(sc, args, runtime::kDisturbance);
     const disturbance::Disturbance injector(sc.disturbance);
     disturbance::DisturbanceState state = injector.MakeInitialState();
     dds::Writer<quadsmc_msg_Disturbance> out(bus.participant, bus.disturbance_topic(),
-                                             node::Bus::DataQos());
-    return node::RunFeeder(&bus, node::kDisturbance, &out, /*readers=*/2,  // plant, monitor
+                                             runtime::Bus::DataQos());
+    return runtime::RunFeeder(&bus, runtime::kDisturbance, &out, /*readers=*/2,  // plant, monitor
                            [&](Tick k) {
                              const double t = sc.TimeOf(k);
-                             return dds::Encode(injector.Step({k, t}, sc.dt(), &state), bus.vehicle,
+                             return msg::Encode(injector.Step({k, t}, sc.dt(), &state), bus.vehicle,
                                                 t);
                            });
   });

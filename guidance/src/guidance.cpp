@@ -23,6 +23,8 @@ struct Kinematics {
 
 /// |a| below this [m/s^2] leaves psi* undefined (CheckFlyable refuses it before a run).
 constexpr double kUndefinedAccel = 1e-6;
+/// Below 1e-3 m/s^2 the heading swings by up to pi within a step: undefined, not flyable.
+constexpr double kFlyableAccel = 1e-3;
 
 Kinematics SineHeading(const SineHeadingLaw& q, double t) {
   // chi = psi0 + A sin(w t); v = V T, T = (c chi, s chi), N = (-s chi, c chi), T' = chi' N,
@@ -98,8 +100,28 @@ Kinematics Target(const PursuitLaw& q, double t) {
   return k;
 }
 
-Kinematics Evaluate(const GuidanceParams& p, double t) {
+Kinematics Waypoints(const WaypointPath& path, double speed, double t) {
+  // s = V t: v = V T, v' = V^2 kappa N, v'' = V^3 (kappa' N - kappa^2 T),
+  // v''' = V^4 ((kappa'' - kappa^3) N - 3 kappa kappa' T)   (waypoints.hpp).
+  const PathState st = path.At(speed * t);
+  const V2 tt{st.cos_chi, st.sin_chi};
+  const V2 nn{-tt.y, tt.x};
+  const double v2 = speed * speed;
+  const double k = st.kappa;
+  Kinematics q;
+  q.has_position = true;
+  q.p = {st.x, st.y};
+  q.v = speed * tt;
+  q.a = (v2 * k) * nn;
+  q.j = (v2 * speed * st.dkappa) * nn + (-v2 * speed * k * k) * tt;
+  q.s = (v2 * v2 * (st.ddkappa - k * k * k)) * nn + (-3.0 * v2 * v2 * k * st.dkappa) * tt;
+  return q;
+}
+
+Kinematics Evaluate(const GuidanceParams& p, const WaypointPath& path, double t) {
   switch (p.law) {
+    case GuidanceLaw::kWaypoints:
+      return Waypoints(path, p.waypoints.speed, t);
     case GuidanceLaw::kPursuit:
       return Target(p.pursuit, t);
     case GuidanceLaw::kSineHeading:
@@ -169,10 +191,14 @@ std::vector<FieldError> GuidanceParams::Validate() const {
   Require(&e, pursuit.gain > 0, "pursuit.gain", "> 0 [1/s]", pursuit.gain);
   Require(&e, pursuit.max_closing_speed > 0, "pursuit.max_closing_speed", "> 0 [m/s]",
           pursuit.max_closing_speed);
+  std::vector<FieldError> wp;
+  const WaypointPath path(waypoints, &wp);
+  AppendPrefixed(&e, "waypoints", wp);
   Require(&e, position_gain >= 0, "position_gain", ">= 0 [1/s]", position_gain);
-  if (position_gain > 0 && law != GuidanceLaw::kOrbit && law != GuidanceLaw::kLemniscate) {
-    e.push_back({"position_gain", "must be 0 for a law without a reference position (only orbit "
-                                  "and lemniscate feed back position; got " +
+  if (position_gain > 0 && law != GuidanceLaw::kOrbit && law != GuidanceLaw::kLemniscate &&
+      law != GuidanceLaw::kWaypoints) {
+    e.push_back({"position_gain", "must be 0 for a law without a reference position (only orbit, "
+                                  "lemniscate and waypoints feed back position; got " +
                                       Num(position_gain) + ")"});
   }
   return e;
@@ -182,12 +208,14 @@ Guidance::Guidance(GuidanceParams params, double drag) : params_(params), drag_(
   std::vector<FieldError> e = params_.Validate();
   Require(&e, drag_ >= 0, "drag", ">= 0 [1/s] (plant.drag)", drag_);
   ThrowIfAny(e, "guidance");
+  if (params_.law == GuidanceLaw::kWaypoints) path_ = WaypointPath(params_.waypoints, &e);
 }
 
 bool Guidance::FeedsBackPosition() const {
   if (params_.law == GuidanceLaw::kPursuit) return true;
   return params_.position_gain > 0 &&
-         (params_.law == GuidanceLaw::kOrbit || params_.law == GuidanceLaw::kLemniscate);
+         (params_.law == GuidanceLaw::kOrbit || params_.law == GuidanceLaw::kLemniscate ||
+          params_.law == GuidanceLaw::kWaypoints);
 }
 
 Reference Guidance::Step(const GuidanceInput& in, double dt, GuidanceState* state) const {
@@ -205,7 +233,7 @@ Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* 
     r.theta = params_.constant.theta;
     return r;
   }
-  Kinematics k = Evaluate(params_, in.t);
+  Kinematics k = Evaluate(params_, path_, in.t);
   if (params_.law == GuidanceLaw::kPursuit) {
     // v_c = v_T + sigma(K e), e = p_T - p (PursuitLaw). Without a measured state: on the target.
     const PursuitLaw& q = params_.pursuit;
@@ -263,9 +291,34 @@ Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* 
   return r;
 }
 
+Feasibility Guidance::CheckReference(const Reference& r) const {
+  Feasibility f;
+  if (params_.law == GuidanceLaw::kConstant) return f;
+  const FlyableLimits& lim = params_.limits;
+  const double ax = r.ax + drag_ * r.vx;
+  const double ay = r.ay + drag_ * r.vy;
+  const double acc = std::sqrt(ax * ax + ay * ay);
+  if (!(acc >= kFlyableAccel)) {  // NaN too
+    f = {"heading undefined: |v*' + D v*| below", acc,
+         kFlyableAccel};
+  } else if (!(std::fabs(r.psi_rate) <= lim.max_yaw_rate)) {
+    f = {"|psi*'| beyond limits.max_yaw_rate", std::fabs(r.psi_rate), lim.max_yaw_rate};
+  } else if (!(std::fabs(r.psi_accel) <= lim.max_yaw_accel)) {
+    f = {"|psi*''| beyond limits.max_yaw_accel", std::fabs(r.psi_accel), lim.max_yaw_accel};
+  } else if (!(acc <= lim.max_accel)) {
+    f = {"|v*' + D v*| beyond limits.max_accel", acc, lim.max_accel};
+  }
+  return f;
+}
+
 PathPoint Guidance::Path(double t) const {
   PathPoint pp;
-  const Kinematics k = Evaluate(params_, t);
+  if (params_.law == GuidanceLaw::kWaypoints) {  // the tangent is the path's own (speed > 0)
+    const PathState st = path_.At(params_.waypoints.speed * t);
+    pp = {true, st.x, st.y, st.cos_chi, st.sin_chi, st.kappa == 0.0};
+    return pp;
+  }
+  const Kinematics k = Evaluate(params_, path_, t);
   if (!k.has_position) return pp;
   const double speed = std::hypot(k.v.x, k.v.y);
   pp.valid = speed > 0.0;
@@ -300,6 +353,7 @@ std::vector<FieldError> Guidance::CheckFlyable(double duration_s, double dt) con
   const char* law = params_.law == GuidanceLaw::kOrbit        ? "orbit"
                     : params_.law == GuidanceLaw::kLemniscate ? "lemniscate"
                     : params_.law == GuidanceLaw::kPursuit    ? "pursuit"
+                    : params_.law == GuidanceLaw::kWaypoints  ? "waypoints"
                                                               : "sine_heading";
   const auto steps = static_cast<long long>(std::llround(duration_s / dt));
   bool undefined = false;
@@ -308,9 +362,8 @@ std::vector<FieldError> Guidance::CheckFlyable(double duration_s, double dt) con
   bool big = false;
   for (long long i = 0; i <= steps; ++i) {
     const double t = static_cast<double>(i) * dt;
-    const Heading h = FlyableHeading(Evaluate(params_, t), drag_);
-    // Below 1e-3 m/s^2 the heading swings by up to pi within a step: undefined, not flyable.
-    if (!undefined && h.acc < 1e-3) {
+    const Heading h = FlyableHeading(Evaluate(params_, path_, t), drag_);
+    if (!undefined && h.acc < kFlyableAccel) {
       undefined = true;
       e.push_back({law, "heading undefined at t = " + Num(t) +
                             " s: the required acceleration v*' + D v* vanishes (" + Num(h.acc) +

@@ -5,9 +5,9 @@
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
-  return node::Main(argc, argv, node::kMonitor,
+  return runtime::Main(argc, argv, runtime::kMonitor,
                     "quadsmc monitor node: sliding-variable log and convergence verdict",
-                    [](const app::Scenario& sc, const node::NodeArgs& args) {
+                    [](const config::Scenario& sc, const runtime::NodeArgs& args) {
                       return monitor_node::Run(sc, args);
                     });
 }

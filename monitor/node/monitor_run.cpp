@@ -7,7 +7,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <deque>
+#include <map>
 #include <limits>
+#include <memory>
 #include <thread>
 
 #include "quadsmc/controller/variants.hpp"
@@ -15,6 +18,9 @@
 #include "quadsmc/liveness.hpp"
 #include "quadsmc/monitor/assembler.hpp"
 #include "quadsmc/monitor/monitor.hpp"
+#include "quadsmc/monitor/shadow.hpp"
+#include "quadsmc/sim/lineup.hpp"
+#include "quadsmc/runtime/pins.hpp"
 #include "quadsmc/sim/runner.hpp"
 
 namespace quadsmc::monitor_node {
@@ -32,10 +38,12 @@ std::string RangesText(const std::vector<monitor::StepRange>& ranges) {
 
 /// The monitor's readers and their take buffers.
 struct Inputs {
-  explicit Inputs(node::Bus* bus)
-      : states(bus->participant, bus->plant_state_topic(), node::Bus::DataQos()),
-        tel(bus->participant, bus->telemetry_topic(), node::Bus::DataQos()),
-        dist(bus->participant, bus->disturbance_topic(), node::Bus::DataQos()) {
+  explicit Inputs(runtime::Bus* bus)
+      : states(bus->participant, bus->plant_state_topic(), runtime::Bus::DataQos()),
+        tel(bus->participant, bus->telemetry_topic(), runtime::Bus::DataQos()),
+        dist(bus->participant, bus->disturbance_topic(), runtime::Bus::DataQos()),
+        pins(bus, "quadsmc-monitor") {
+    meta.reserve(512);
     bus->Watch(states);
     bus->Watch(tel);
     bus->Watch(dist);
@@ -46,58 +54,82 @@ struct Inputs {
   std::vector<quadsmc_msg_PlantState> b1;
   std::vector<quadsmc_msg_Telemetry> b2;
   std::vector<quadsmc_msg_Disturbance> b3;
+  std::vector<dds::SampleMeta> meta;
+  // Each input only from the process that announced its role (the controller: its variant).
+  runtime::SourcePins pins;
 };
 
-/// Takes every sample that arrived into the row assembler.
-void Drain(Inputs* in, monitor::RowAssembler* rows_out) {
+/// Every variant's command of the steps whose shadow row is not written yet (the standbys'
+/// offers), and the newest step each variant sent.
+struct Offers {
+  std::map<std::pair<Tick, std::int32_t>, Command> command;
+  std::map<std::int32_t, Tick> latest;
+};
+
+/// Takes every sample that arrived into the row assembler (and the offers).
+void Drain(Inputs* in, monitor::RowAssembler* rows_out, Offers* offers) {
   std::vector<quadsmc_msg_PlantState>& b1 = in->b1;
   std::vector<quadsmc_msg_Telemetry>& b2 = in->b2;
   std::vector<quadsmc_msg_Disturbance>& b3 = in->b3;
   std::string why;
   monitor::RowAssembler& rows = *rows_out;
-  while (in->states.Take(&b1, 512) > 0) {
-    for (const auto& m : b1) {
+  std::vector<dds::SampleMeta>& meta = in->meta;
+  runtime::SourcePins& pins = in->pins;
+  while (dds::TakeWithMeta(in->states, &b1, &meta, 512) > 0) {
+    for (std::size_t i = 0; i < b1.size(); ++i) {
+      const auto& m = b1[i];
+      if (!meta[i].valid || !pins.Accept(in->states, meta[i].publication, runtime::kPlant, -1, "PlantState")) continue;
       monitor::StateSample p;
-      if (!dds::Decode(m, &p.state, &why)) throw std::runtime_error("invalid PlantState: " + why);
+      if (!msg::Decode(m, &p.state, &why)) throw std::runtime_error("invalid PlantState: " + why);
       p.active_variant = m.active_variant;
-      const AppliedCommand applied = dds::AppliedOf(m);
+      const AppliedCommand applied = msg::AppliedOf(m);
       p.applied_variant = applied.variant;
       p.applied = applied.command;
       rows.AddState(p);
     }
   }
-  while (in->tel.Take(&b2, 512) > 0) {
-    for (const auto& m : b2) {
+  while (dds::TakeWithMeta(in->tel, &b2, &meta, 512) > 0) {
+    for (std::size_t i = 0; i < b2.size(); ++i) {
+      const auto& m = b2[i];
+      if (!meta[i].valid ||
+          !pins.Accept(in->tel, meta[i].publication, runtime::kController, m.variant, "Telemetry")) {
+        continue;
+      }
       SlidingTelemetry s;
       Command c;
-      if (!dds::Decode(m, &s, &c, &why)) throw std::runtime_error("invalid Telemetry: " + why);
+      if (!msg::Decode(m, &s, &c, &why)) throw std::runtime_error("invalid Telemetry: " + why);
       rows.AddTelemetry(m.variant, s, c);
+      offers->command[{m.tick, m.variant}] = c;
+      Tick& latest = offers->latest[m.variant];
+      latest = std::max(latest, static_cast<Tick>(m.tick));
     }
   }
-  while (in->dist.Take(&b3, 512) > 0) {
-    for (const auto& m : b3) {
+  while (dds::TakeWithMeta(in->dist, &b3, &meta, 512) > 0) {
+    for (std::size_t i = 0; i < b3.size(); ++i) {
+      const auto& m = b3[i];
+      if (!meta[i].valid || !pins.Accept(in->dist, meta[i].publication, runtime::kDisturbance, -1, "Disturbance")) continue;
       DisturbanceSample d;
-      if (!dds::Decode(m, &d, &why)) throw std::runtime_error("invalid Disturbance: " + why);
+      if (!msg::Decode(m, &d, &why)) throw std::runtime_error("invalid Disturbance: " + why);
       rows.AddDisturbance(d.tick, d.start);
     }
   }
 }
 
 /// The end of the run: summary.json, the figures and the report, as `quadsmc sim` writes them.
-void WriteOutputs(node::Bus* bus_in, const app::Scenario& sc, const node::NodeArgs& args,
-                  const app::RunResult& res, const monitor::RowAssembler& rows) {
-  node::Bus& bus = *bus_in;
+void WriteOutputs(runtime::Bus* bus_in, const config::Scenario& sc, const runtime::NodeArgs& args,
+                  const sim::RunResult& res, const monitor::RowAssembler& rows) {
+  runtime::Bus& bus = *bus_in;
   const Tick last = sc.last_tick();
-  app::RunStats stats;
+  sim::RunStats stats;
   stats.kind = "distributed";
-  stats.realtime = sc.scenario.mode == app::RunMode::kRealtime;
+  stats.realtime = sc.scenario.mode == config::RunMode::kRealtime;
   // The plant reports its misses and achieved rate once it has published the last step.
   try {
-    node::WaitUntil([&] {
-      const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
+    runtime::WaitUntil([&] {
+      const quadsmc_msg_Status* p = bus.PeerOf(runtime::kPlant);
       return p != nullptr && p->tick >= last;
     }, liveness::kLostAfterS, "the plant's final status");
-    const quadsmc_msg_Status* p = bus.PeerOf(node::kPlant);
+    const quadsmc_msg_Status* p = bus.PeerOf(runtime::kPlant);
     stats.misses = p->misses;
     stats.achieved_rate_hz = p->wall_rate_hz;
   } catch (const std::exception&) {
@@ -107,9 +139,9 @@ void WriteOutputs(node::Bus* bus_in, const app::Scenario& sc, const node::NodeAr
   for (const monitor::StepRange& r : rows.ranges_without_telemetry()) {
     stats.steps_without_telemetry.emplace_back(r.first, r.last);
   }
-  app::WriteSummary(args.out + "/summary.json", sc, res, stats);
-  const std::vector<std::string> figs = app::RenderFigures(args.out);
-  app::PrintReport(sc, res, stats, args.out, figs);
+  sim::WriteSummary(args.out + "/summary.json", sc, res, stats);
+  const std::vector<std::string> figs = sim::RenderFigures(args.out);
+  sim::PrintReport(sc, res, stats, args.out, figs);
   if (rows.rows_without_telemetry() > 0) {
     std::printf("rows without telemetry: %lld (steps %s): logged from PlantState, Disturbance "
                 "and the applied command; sliding variables unknown (nan), skipped by the verdict\n",
@@ -121,28 +153,28 @@ void WriteOutputs(node::Bus* bus_in, const app::Scenario& sc, const node::NodeAr
 
 }  // namespace
 
-int Run(const app::Scenario& sc, const node::NodeArgs& args) {
-  node::Bus bus(sc, args, node::kMonitor);
+int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
+  runtime::Bus bus(sc, args, runtime::kMonitor);
   const monitor::Monitor judge(sc.monitor);
-  app::MakeDirs(args.out);
+  sim::MakeDirs(args.out);
   Inputs in(&bus);
-  bus.PublishStatus({node::kStarting, -1, "waiting for discovery"});
-  node::WaitUntil([&] {
+  bus.PublishStatus({runtime::kStarting, -1, "waiting for discovery"});
+  runtime::WaitUntil([&] {
     return in.states.MatchedCount() >= 1 && in.tel.MatchedCount() >= 1 && in.dist.MatchedCount() >= 1;
   }, sc.dds.discovery_timeout_s, "the plant, controller and disturbance writers");
-  bus.PublishStatus({node::kReady, -1});
+  bus.PublishStatus({runtime::kReady, -1});
 
   monitor::TelemetryWriter writer(args.out + "/telemetry.csv");
   writer.set_flush_every_row(true);  // a kill -9 of the monitor loses no logged row
-  app::RunResult res;
+  sim::RunResult res;
   // PlantState(k+1).applied_variant says whose Command(k) was applied: row k logs that
   // variant's Telemetry(k) (the standbys' are dropped). monitor/assembler.hpp.
   const Tick last = sc.last_tick();
   monitor::RowAssembler rows(last, sc.scenario.tick_ns);
-  node::Stopwatch wall;
-  node::Stopwatch heartbeat;
-  node::Stopwatch stuck;           // since the last logged row
-  node::Stopwatch since_complete;  // since the last row logged with its Telemetry
+  runtime::Stopwatch wall;
+  runtime::Stopwatch heartbeat;
+  runtime::Stopwatch stuck;           // since the last logged row
+  runtime::Stopwatch since_complete;  // since the last row logged with its Telemetry
   Tick logged = 0;
   auto variant_name = [](std::int32_t id) -> std::string {
     const auto k = controller::VariantFromId(id);
@@ -160,9 +192,9 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args) {
     bool past = false;
     double age = std::numeric_limits<double>::infinity();
     for (const auto& [key, st] : bus.Peers()) {
-      if (key.first != node::kController || st.variant != variant) continue;
+      if (key.first != runtime::kController || st.variant != variant) continue;
       age = std::min(age, bus.AgeOf(key));
-      if (bus.AgeOf(key) < kStatusSilentS && st.state != node::kFailed) {
+      if (bus.AgeOf(key) < kStatusSilentS && st.state != runtime::kFailed) {
         alive = true;
         past = past || st.tick > rows.next();
       }
@@ -178,14 +210,73 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args) {
     return "";
   };
   // Path laws: the vehicle against p*(t), a pure function of t (the same as the in-process run).
+  // The reference of the step, as the guidance computed it from the same PlantState (the same
+  // doubles), for its run-time feasibility.
   const guidance::Guidance guid(sc.guidance, sc.plant.drag);
+  guidance::GuidanceState gs;
+  // shadow.csv: each standby's offer of a logged row's step against the applied command. A
+  // row's shadow waits until every other hot variant's Telemetry of that step is in, or that
+  // variant sent a later step (one writer's samples arrive in order: it will not come), or
+  // kShadowBacklog rows wait (a variant that is gone): then its columns are nan
+  // (docs/control-room.md).
+  const sim::ControllerLineup lineup = sim::LineupOf(sc);
+  std::unique_ptr<monitor::ShadowWriter> shadow_writer;
+  if (lineup.variants.size() > 1) {
+    shadow_writer = std::make_unique<monitor::ShadowWriter>(args.out + "/shadow.csv", lineup.names);
+  }
+  monitor::ShadowTracker shadow(lineup.variants, monitor::ShadowWindowSteps(sc.scenario.tick_ns));
+  Offers offers;
+  struct Logged {
+    Tick k;
+    double t;
+    std::int32_t variant;
+    Command applied;
+  };
+  std::deque<Logged> unshadowed;
+  constexpr std::size_t kShadowBacklog = 32768;
+  auto write_shadow = [&](bool all) {
+    while (!unshadowed.empty()) {
+      const Logged& r = unshadowed.front();
+      bool ready = all || unshadowed.size() > kShadowBacklog;
+      if (!ready) {
+        ready = true;
+        for (const std::int32_t v : lineup.variants) {
+          const auto latest = offers.latest.find(v);
+          ready = ready && (v == r.variant || offers.command.count({r.k, v}) != 0 ||
+                            (latest != offers.latest.end() && latest->second > r.k));
+        }
+      }
+      if (!ready) break;
+      shadow.Begin(r.k, r.variant, r.applied);
+      for (auto it = offers.command.lower_bound({r.k, std::numeric_limits<std::int32_t>::min()});
+           it != offers.command.end() && it->first.first == r.k; ++it) {
+        shadow.Offer(it->first.second, it->second);
+      }
+      shadow.End();
+      shadow_writer->Write(r.t, shadow);
+      offers.command.erase(offers.command.begin(),
+                           offers.command.lower_bound({r.k + 1, std::numeric_limits<std::int32_t>::min()}));
+      unshadowed.pop_front();
+    }
+  };
   auto log_row = [&](monitor::TelemetryRow row) {
+    if (shadow_writer) {
+      unshadowed.push_back({row.state.tick, row.t, row.variant, row.command});
+      write_shadow(false);
+    }
     const guidance::PathPoint pp = guid.Path(row.t);
     if (pp.valid) {
       const guidance::PathError pe = guidance::ErrorFrom(pp, row.state.x, row.state.y);
-      row.path = {true, pp.x, pp.y, pe.cross, pe.along};
+      row.path = {true, pp.x, pp.y, pe.cross, pe.along, pp.straight};
     }
+    const Reference ref = guid.Step({row.state.tick, row.t}, sc.dt(), &gs, &row.state);
+    const guidance::Feasibility fe = guid.CheckReference(ref);
+    row.flyable = {fe.rule, fe.value, fe.limit};
     judge.Step(row, &res.monitor);
+    if (fe.rule != nullptr && res.monitor.m.infeasible_steps == 1) {
+      std::fprintf(stderr, "quadsmc-monitor: guidance: %s\n",
+                   monitor::InfeasibleLine(res.monitor.m).c_str());
+    }
     writer.Write(row);
   };
   while (rows.next() <= last) {
@@ -193,7 +284,7 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args) {
     if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(next));
     // Off the critical path: poll in batches instead of waking on every sample.
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    Drain(&in, &rows);
+    Drain(&in, &rows, &offers);
     monitor::TelemetryRow row;
     while (true) {
       if (rows.PopComplete(&row)) {
@@ -222,13 +313,14 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args) {
     }
     if (heartbeat.seconds() > liveness::kHeartbeatS) {
       heartbeat.Reset();
-      bus.PublishStatus({node::kRunning, rows.next() - 1});
-      const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+      bus.set_rejected(in.pins.rejected());
+      bus.PublishStatus({runtime::kRunning, rows.next() - 1});
+      const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
       // Give up on a row only when its data can no longer come: the producer is past it or
       // gone (in real-time mode a controller may lag the plant legitimately).
       bool producer_gone_or_past = true;
       for (const auto& [key, st] : bus.Peers()) {
-        if (key.first == node::kController && st.state < node::kDone && st.tick <= rows.next() &&
+        if (key.first == runtime::kController && st.state < runtime::kDone && st.tick <= rows.next() &&
             bus.AgeOf(key) < liveness::kSilentAfterS) {
           producer_gone_or_past = false;
         }
@@ -245,19 +337,30 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args) {
                                  what + " never arrived (the plant is at step " +
                                  std::to_string(plant->tick) + ")");
       }
-      if (plant != nullptr && plant->state == node::kFailed) {
+      if (plant != nullptr && plant->state == runtime::kFailed) {
         writer.Flush();
         throw std::runtime_error("the plant failed at step " + std::to_string(plant->tick) +
-                                 ": " + dds::GetText(plant->detail));
+                                 ": " + msg::GetText(plant->detail));
       }
     }
   }
   writer.Flush();
+  if (shadow_writer) {
+    // The standbys' Telemetry of the last steps may still be on its way (up to 1 s).
+    const runtime::Stopwatch tail;
+    while (!unshadowed.empty() && tail.seconds() < 1.0 && !dds::ShutdownRequested()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      Drain(&in, &rows, &offers);
+      write_shadow(false);
+    }
+    write_shadow(true);
+    shadow_writer->Flush();
+  }
   res.verdict = judge.Judge(res.monitor);
   res.wall_s = wall.seconds();
   WriteOutputs(&bus, sc, args, res, rows);
   // The verdict, and its first failure for a launcher on another host (Status.detail).
-  node::StatusReport done(node::kDone, last,
+  runtime::StatusReport done(runtime::kDone, last,
                           res.verdict.failures.empty() ? std::string()
                                                        : "failed: " + res.verdict.failures.front());
   done.verdict = res.verdict.pass ? 1 : 0;

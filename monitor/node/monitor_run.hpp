@@ -5,6 +5,6 @@
 namespace quadsmc::monitor_node {
 
 /// Runs the monitor; returns the exit code (the verdict: 0 pass, 1 fail).
-int Run(const app::Scenario& sc, const node::NodeArgs& args);
+int Run(const config::Scenario& sc, const runtime::NodeArgs& args);
 
 }  // namespace quadsmc::monitor_node

@@ -14,7 +14,8 @@ Writes OUT_DIR/fig2.png .. OUT_DIR/fig5.png and prints one line per figure
 
 Path runs (the columns x_ref, y_ref, cross_track present: guidance laws with a
 reference position, docs/guidance.md) also get
-  path.png         top view: the flown path (x, y) over the reference path p*(t)
+  path.png         top view: the flown path (x, y) over the reference path p*(t), and the
+                   waypoints when summary.json beside the figures names them
   cross_track.png  cross-track error and heading error x0 versus t
 
 Optional columns: `swap` (1 at a step where a controller swap took effect) draws
@@ -26,6 +27,7 @@ empty, unparsable, or lacking a needed column), 1 if a figure cannot be written.
 """
 
 import argparse
+import json
 import os
 import sys
 import warnings
@@ -358,6 +360,18 @@ def fig5(c, events, out_dir, written):
 
 # --------------------------------------------------------------------------- main
 
+def waypoints_of(out_dir):
+    """The waypoints of a `waypoints` run, from summary.json beside the figures (None if none)."""
+    try:
+        with open(os.path.join(out_dir, "summary.json")) as f:
+            wp = json.load(f).get("waypoints")
+    except (OSError, ValueError):
+        return None
+    if not isinstance(wp, dict) or not wp.get("points"):
+        return None
+    return wp
+
+
 def fig_path(c, events, out_dir, written):
     """Top view of a path run: flown path over the reference, start and end marked."""
     if "x_ref" not in c:
@@ -367,6 +381,12 @@ def fig_path(c, events, out_dir, written):
     ax.plot(c["x"], c["y"], color="C0", lw=1.0, label="flown path")
     ax.plot(c["x"][:1], c["y"][:1], "o", color="C2", label="start")
     ax.plot(c["x"][-1:], c["y"][-1:], "s", color="C3", label="end")
+    wp = waypoints_of(out_dir)
+    if wp:
+        xs = [p[0] for p in wp["points"]] + ([wp["points"][0][0]] if wp["closed"] else [])
+        ys = [p[1] for p in wp["points"]] + ([wp["points"][0][1]] if wp["closed"] else [])
+        ax.plot(xs, ys, "--", color="C1", lw=0.8, label="waypoint polygon")
+        ax.plot(xs, ys, "D", color="C1", ms=5, label="waypoints")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

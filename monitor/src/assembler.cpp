@@ -15,7 +15,7 @@ TelemetryRow RowWithoutTelemetry(double t, const PlantState& state, const Comman
                     &s.d2}) {
     *v = kNan;
   }
-  TelemetryRow row{t, state, s, applied, disturbance, variant, false, {}};
+  TelemetryRow row{t, state, s, applied, disturbance, variant, false, {}, {}};
   row.command.tick = state.tick;
   row.telemetry_missing = true;
   return row;
@@ -84,7 +84,7 @@ bool RowAssembler::PopComplete(TelemetryRow* row) {
   const auto s = telemetry_.find({next_, variant});
   if (s == telemetry_.end()) return false;
   *row = TelemetryRow{TimeOf(next_, tick_ns_), p->second.state, s->second.first, s->second.second,
-                      d->second, variant, false, {}};
+                      d->second, variant, false, {}, {}};
   Advance();
   return true;
 }

@@ -107,6 +107,15 @@ void Monitor::Step(const TelemetryRow& row, MonitorState* st) const {
     ++m.rows_without_telemetry;
   }
   if (row.path.valid) StepPath(row, st);
+  if (row.flyable.rule != nullptr) {
+    if (m.infeasible_steps++ == 0) {
+      m.first_infeasible_step = p.tick;
+      m.first_infeasible_t = t;
+      m.first_infeasible_rule = row.flyable.rule;
+      m.first_infeasible_value = row.flyable.value;
+      m.first_infeasible_limit = row.flyable.limit;
+    }
+  }
   m.x_end = p.x;
   m.y_end = p.y;
   m.z_end = p.z;
@@ -144,6 +153,12 @@ void Monitor::StepPath(const TelemetryRow& row, MonitorState* st) const {
   st->sum_ct_sq += ct * ct;
   m.cross_track_rms_after = std::sqrt(st->sum_ct_sq / static_cast<double>(st->n_path));
   m.cross_track_max_after = std::max(m.cross_track_max_after, ct);
+  if (row.path.straight) {
+    ++st->n_straight;
+    st->sum_ct_straight_sq += ct * ct;
+    m.cross_track_rms_straight =
+        std::sqrt(st->sum_ct_straight_sq / static_cast<double>(st->n_straight));
+  }
   if (known) {
     st->sum_x0_sq += row.surfaces.x0 * row.surfaces.x0;
     m.heading_error_rms_after = std::sqrt(st->sum_x0_sq / static_cast<double>(st->n_path));
@@ -242,6 +257,14 @@ void Monitor::JudgePath(const Metrics& m, std::vector<std::string>* failures) co
             Num(c.effort_u1_bound));
 }
 
+std::string InfeasibleLine(const Metrics& m) {
+  if (m.infeasible_steps == 0) return {};
+  return "reference not flyable from step " + std::to_string(m.first_infeasible_step) +
+         " (t = " + Num(m.first_infeasible_t) + " s): " + m.first_infeasible_rule + " " +
+         Num(m.first_infeasible_limit) + " (got " + Num(m.first_infeasible_value) + "); " +
+         std::to_string(m.infeasible_steps) + " step(s) flagged";
+}
+
 Verdict Monitor::Judge(const MonitorState& st) const {
   const Metrics& m = st.m;
   const MonitorParams& c = params_;
@@ -250,6 +273,7 @@ Verdict Monitor::Judge(const MonitorState& st) const {
     if (!ok) v.failures.push_back(what);
   };
   check(m.steps > 0, "no telemetry received");
+  if (m.infeasible_steps > 0) v.failures.push_back(InfeasibleLine(m));
   check(m.all_finite, "non-finite value at step " + std::to_string(m.first_nonfinite_step));
   check(m.reaching_time_s >= 0 && m.reaching_time_s <= c.max_reaching_time_s,
         "s2 reaching time " + Num(m.reaching_time_s) + " s (limit " + Num(c.max_reaching_time_s) +

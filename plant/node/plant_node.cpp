@@ -9,8 +9,8 @@
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
-  return node::Main(argc, argv, node::kPlant, "quadsmc plant node: the quadrotor model (3), RK4",
-                    [](const app::Scenario& sc, const node::NodeArgs& args) {
+  return runtime::Main(argc, argv, runtime::kPlant, "quadsmc plant node: the quadrotor model (3), RK4",
+                    [](const config::Scenario& sc, const runtime::NodeArgs& args) {
                       return plant_node::Run(sc, args);
                     });
 }

@@ -1,12 +1,17 @@
 #include "plant_run.hpp"
 
+#include <algorithm>
+#include <array>
+#include <cstring>
 #include <limits>
+#include <map>
 #include <thread>
 
 #include "quadsmc/controller/variants.hpp"
-#include "quadsmc/dds/validate.hpp"
+#include "quadsmc/msg/validate.hpp"
 #include "quadsmc/liveness.hpp"
 #include "quadsmc/plant/plant.hpp"
+#include "quadsmc/runtime/pins.hpp"
 #include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/sim/stepper.hpp"
 
@@ -23,7 +28,7 @@ quadsmc_msg_SwapResult Result(std::int32_t vehicle, const plant::SwapEvent& e, b
   r.to_variant = e.to;
   r.effective_step = ok ? e.step : -1;
   r.detection_s = e.detection_s;
-  dds::SetText(r.reason, reason);
+  msg::SetText(r.reason, reason);
   return r;
 }
 
@@ -32,14 +37,17 @@ quadsmc_msg_SwapResult Result(std::int32_t vehicle, const plant::SwapEvent& e, b
 /// counted and never integrated; the Status heartbeat while stepping and while waiting.
 class DdsTransport final : public sim::PlantTransport {
  public:
-  DdsTransport(node::Bus* bus, const std::vector<std::int32_t>& variants)
+  DdsTransport(runtime::Bus* bus, const std::vector<std::int32_t>& variants)
       : bus_(*bus),
         variants_(variants),
-        out_(bus->participant, bus->plant_state_topic(), node::Bus::DataQos()),
-        commands_(bus->participant, bus->command_topic(), node::Bus::DataQos()),
-        disturbances_(bus->participant, bus->disturbance_topic(), node::Bus::DataQos()),
-        requests_(bus->participant, bus->swap_request_topic(), node::Bus::DataQos()),
-        results_(bus->participant, bus->swap_result_topic(), node::Bus::DataQos()) {
+        out_(bus->participant, bus->plant_state_topic(), runtime::Bus::DataQos()),
+        commands_(bus->participant, bus->command_topic(), runtime::Bus::DataQos()),
+        disturbances_(bus->participant, bus->disturbance_topic(), runtime::Bus::DataQos()),
+        requests_(bus->participant, bus->swap_request_topic(), runtime::Bus::DataQos()),
+        // Transient-local: a `quadsmc swap` whose reader the plant's writer has not discovered
+        // yet when the result is written (discovery is per direction) still receives it.
+        results_(bus->participant, bus->swap_result_topic(), runtime::Bus::DataQos().TransientLocal(1)),
+        pins_(bus, "quadsmc-plant") {
     bus_.Watch(commands_);
     bus_.Watch(disturbances_);
     bus_.Watch(requests_);
@@ -50,28 +58,50 @@ class DdsTransport final : public sim::PlantTransport {
     ws_.AttachShutdown();
     cmd_buf_.reserve(64);
     dist_buf_.reserve(64);
+    meta_.reserve(64);
     req_buf_.reserve(16);
     fired_.reserve(4);
   }
 
   // Every reader has matched (controllers + monitor on PlantState, no tool), every writer too.
   bool Matched(std::uint32_t controllers) const {
-    return dds::MatchedRoleReaders(out_) >= controllers + 1 &&
+    return bus_.ReadersMatched(out_, controllers + 1) &&
            commands_.MatchedCount() >= controllers && disturbances_.MatchedCount() >= 1;
   }
   void StartClock() { clock_.Reset(); }
-  std::int64_t rejected() const { return rejected_; }
+  std::int64_t rejected() const { return rejected_ + pins_.rejected(); }
+  const runtime::SourcePins& pins() const { return pins_; }
+  /// "p50 X us, p99 Y us, p99.9 Z us; N of the misses in the first 1000 steps".
+  std::string StepTimes() const {
+    std::int64_t n = 0;
+    for (const std::int64_t c : step_us_) n += c;
+    auto pct = [&](double q) {
+      std::int64_t seen = 0;
+      for (std::size_t i = 0; i < kBins; ++i) {
+        seen += step_us_[i];
+        if (static_cast<double>(seen) >= q * static_cast<double>(n)) return 10 * static_cast<int>(i + 1);
+      }
+      return 10 * static_cast<int>(kBins);
+    };
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "publish to integrate p50 %d us, p99 %d us, p99.9 %d us; %lld of the misses in the first 1000 steps",
+                  pct(0.5), pct(0.99), pct(0.999), static_cast<long long>(early_misses_));
+    return buf;
+  }
 
   double Now() override { return clock_.seconds(); }
-  void SleepUntil(double t_s) override {
-    while (clock_.seconds() < t_s) std::this_thread::sleep_for(std::chrono::microseconds(50));
-  }
+  // One absolute sleep to the step's due time (the node set a 1 us timer slack, and SCHED_FIFO
+  // where permitted): polling with 50 us sleeps woke up to ~100 us late and cost a wake-up each.
+  void SleepUntil(double t_s) override { std::this_thread::sleep_until(clock_.At(t_s)); }
   void Publish(Tick k, const PlantState& ps, std::int32_t active,
                const AppliedCommand& applied_prev) override {
-    quadsmc_msg_PlantState msg = dds::Encode(ps, bus_.vehicle, bus_.sc.TimeOf(k));
+    Join(k);
+    quadsmc_msg_PlantState msg = msg::Encode(ps, bus_.vehicle, bus_.sc.TimeOf(k));
     msg.active_variant = active;
-    dds::SetApplied(applied_prev, &msg);
+    msg::SetApplied(applied_prev, &msg);
     out_.Write(msg);
+    published_s_ = clock_.seconds();
+    bus_.Record(k, msg);
   }
   void TakeSwapRequests(std::vector<sim::SwapRequestIn>* out) override {
     while (requests_.Take(&req_buf_, 16) > 0) {
@@ -91,12 +121,15 @@ class DdsTransport final : public sim::PlantTransport {
   }
   void Poll(sim::Inbox* inbox) override {
     const Tick k = inbox->first();
-    const dds::Expectation cmd_expect{bus_.vehicle, k, k + 2};  // lockstep: commands answer step k
-    while (commands_.Take(&cmd_buf_, 64) > 0) {
-      for (const quadsmc_msg_Command& m : cmd_buf_) {
-        if (m.tick < k) continue;  // a late answer to a step already integrated
+    const msg::Expectation cmd_expect{bus_.vehicle, k, k + 2};  // lockstep: commands answer step k
+    while (dds::TakeWithMeta(commands_, &cmd_buf_, &meta_, 64) > 0) {
+      for (std::size_t i = 0; i < cmd_buf_.size(); ++i) {
+        const quadsmc_msg_Command& m = cmd_buf_[i];
+        if (!meta_[i].valid || m.tick < k) continue;  // a late answer to a step already integrated
+        // Only the writer of the process that announced this variant (pinned sources).
+        if (!pins_.Accept(commands_, meta_[i].publication, runtime::kController, m.variant, "Command")) continue;
         Command c;
-        const std::string why = dds::ValidateCommand(m, cmd_expect, variants_, &c);
+        const std::string why = msg::ValidateCommand(m, cmd_expect, variants_, &c);
         if (!why.empty()) {
           Reject(why);
           // Held in place of a valid one (see the stepper) when it is the active's.
@@ -106,12 +139,14 @@ class DdsTransport final : public sim::PlantTransport {
         inbox->AddCommand(m.variant, c);
       }
     }
-    const dds::Expectation dist_expect{bus_.vehicle, k, k + inbox->horizon() - 1};
-    while (disturbances_.Take(&dist_buf_, 64) > 0) {
-      for (const quadsmc_msg_Disturbance& m : dist_buf_) {
-        if (m.tick < k) continue;
+    const msg::Expectation dist_expect{bus_.vehicle, k, k + inbox->horizon() - 1};
+    while (dds::TakeWithMeta(disturbances_, &dist_buf_, &meta_, 64) > 0) {
+      for (std::size_t i = 0; i < dist_buf_.size(); ++i) {
+        const quadsmc_msg_Disturbance& m = dist_buf_[i];
+        if (!meta_[i].valid || m.tick < k) continue;
+        if (!pins_.Accept(disturbances_, meta_[i].publication, runtime::kDisturbance, -1, "Disturbance")) continue;
         DisturbanceSample d;
-        const std::string why = dds::ValidateDisturbance(m, dist_expect, &d);
+        const std::string why = msg::ValidateDisturbance(m, dist_expect, &d);
         if (!why.empty()) {
           Reject(why);
           continue;
@@ -124,10 +159,19 @@ class DdsTransport final : public sim::PlantTransport {
     if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(k));
     ws_.Wait(std::chrono::microseconds(static_cast<std::int64_t>(max_s * 1e6)), &fired_);
   }
+  // Only the processes that can answer the step count: those whose PlantState reader was
+  // matched when PlantState(k) went out. A restarted controller that joined after that cannot
+  // answer step k, so its fresh heartbeat must not hide its dead predecessor (no failover, a
+  // stall); from the next step on it counts.
   double HeartbeatAge(std::int32_t variant) override {
     double age = std::numeric_limits<double>::infinity();
     for (const auto& [key, st] : bus_.Peers()) {
-      if (key.first == node::kController && st.variant == variant) age = std::min(age, bus_.AgeOf(key));
+      if (key.first != runtime::kController || st.variant != variant) continue;
+      if (std::strncmp(st.detail, runtime::kRejoiningDetail, sizeof st.detail) == 0) continue;
+      const auto j = joined_.find(key);
+      const bool can_answer = j != joined_.end() ? j->second <= published_
+                                                 : bus_.ParticipantOf(key) == nullptr;  // unknown: as before
+      if (can_answer) age = std::min(age, bus_.AgeOf(key));
     }
     return age;
   }
@@ -136,21 +180,27 @@ class DdsTransport final : public sim::PlantTransport {
   void Waiting(Tick k, bool need_disturbance, double waited_s, std::int64_t misses) override {
     if (waited_s <= 0.1 || heartbeat_.seconds() <= liveness::kHeartbeatS) return;
     heartbeat_.Reset();
-    node::StatusReport r(node::kRunning, k,
+    runtime::StatusReport r(runtime::kRunning, k,
                          std::string("waiting for ") + (need_disturbance ? "Disturbance(" : "Command(") +
                              std::to_string(k) + ")");
     r.waiting_tick = k;
-    r.waiting_role = need_disturbance ? node::kDisturbance : node::kController;
+    r.waiting_role = need_disturbance ? runtime::kDisturbance : runtime::kController;
     r.waiting_s = waited_s;
     r.misses = misses;
     r.rate_hz = static_cast<double>(k) / clock_.seconds();
     bus_.PublishStatus(r);
   }
   void Stepped(Tick k, std::int64_t misses) override {
-    if ((k + 1) % node::kProgressEvery != 0 && heartbeat_.seconds() <= liveness::kHeartbeatS) return;
+    // Wall time from PlantState(k) out to step k integrated: the round trip when its inputs came
+    // in time, the deadline when they did not (real time: a miss).
+    const double took_us = (clock_.seconds() - published_s_) * 1e6;
+    ++step_us_[static_cast<std::size_t>(std::min(took_us / 10.0, static_cast<double>(kBins - 1)))];
+    if (misses > last_misses_ && k < 1000) ++early_misses_;
+    last_misses_ = misses;
+    if ((k + 1) % runtime::kProgressEvery != 0 && heartbeat_.seconds() <= liveness::kHeartbeatS) return;
     heartbeat_.Reset();
-    bus_.set_rejected(rejected_);
-    node::StatusReport r(node::kRunning, k + 1);
+    bus_.set_rejected(rejected());
+    runtime::StatusReport r(runtime::kRunning, k + 1);
     r.misses = misses;
     r.rate_hz = static_cast<double>(k + 1) / clock_.seconds();
     bus_.PublishStatus(r);
@@ -159,8 +209,8 @@ class DdsTransport final : public sim::PlantTransport {
   std::string Culprit(Tick k, const sim::Inbox& inbox) override {
     if (!inbox.HasDisturbance(k)) return "disturbance (no Disturbance(" + std::to_string(k) + "))";
     if (inbox.Answered(k).size() == 0) {
-      const quadsmc_msg_Status* c = bus_.PeerOf(node::kController);
-      if (c != nullptr && c->waiting_role == node::kGuidance && c->waiting_tick == k) {
+      const quadsmc_msg_Status* c = bus_.PeerOf(runtime::kController);
+      if (c != nullptr && c->waiting_role == runtime::kGuidance && c->waiting_tick == k) {
         return "guidance (the controller waits for Reference(" + std::to_string(k) + "))";
       }
       return "controller (no Command(" + std::to_string(k) + ") from any controller: no controller left)";
@@ -168,17 +218,48 @@ class DdsTransport final : public sim::PlantTransport {
     return "controller (no Command(" + std::to_string(k) + ") from the active variant)";
   }
   std::string Failing(Tick k, const std::string& reason, bool stalled) override {
-    bus_.PublishStatus({node::kFailed, k, reason});
-    return stalled ? "; seen:" + node::DescribePeers(&bus_) : std::string();
+    bus_.PublishStatus({runtime::kFailed, k, reason});
+    return stalled ? "; seen:" + runtime::DescribePeers(&bus_) : std::string();
   }
 
  private:
+  // Records, for each controller process not seen yet, the first step whose PlantState it
+  // receives: the first one written while the writer has matched a reader of its participant.
+  // Steady state (every process joined) costs one map walk and no DDS call.
+  void Join(Tick k) {
+    published_ = k;
+    bool pending = false;
+    // New Status samples are taken on waits, on a sample of an unknown writer, and here every
+    // kProgressEvery steps; the rest of the time the cache is enough.
+    const auto& peers = k % runtime::kProgressEvery == 0 ? bus_.Peers() : bus_.cached_peers();
+    for (const auto& [key, st] : peers) {
+      if (key.first == runtime::kController && st.state < runtime::kDone && !bus_.Gone(key) &&
+          joined_.find(key) == joined_.end()) {
+        pending = true;
+      }
+    }
+    if (!pending) return;
+    const std::vector<dds::Guid> readers = dds::MatchedReaderParticipants(out_);
+    for (const auto& [key, st] : peers) {
+      if (key.first != runtime::kController || joined_.find(key) != joined_.end()) continue;
+      const dds::Guid* p = bus_.ParticipantOf(key);
+      if (p != nullptr && std::find(readers.begin(), readers.end(), *p) != readers.end()) {
+        joined_.emplace(key, k);
+        if (k > 0) {
+          std::fprintf(stderr, "quadsmc-plant: controller pid %d (variant %d) joined at step %lld\n",
+                       static_cast<int>(key.second), static_cast<int>(st.variant),
+                       static_cast<long long>(k));
+        }
+      }
+    }
+  }
+
   void Reject(const std::string& reason) {
     ++rejected_;
     if (rejected_ <= 5) std::fprintf(stderr, "quadsmc-plant: rejected %s\n", reason.c_str());
   }
 
-  node::Bus& bus_;
+  runtime::Bus& bus_;
   const std::vector<std::int32_t>& variants_;
   dds::Writer<quadsmc_msg_PlantState> out_;
   dds::Reader<quadsmc_msg_Command> commands_;
@@ -190,72 +271,105 @@ class DdsTransport final : public sim::PlantTransport {
   std::vector<quadsmc_msg_Command> cmd_buf_;
   std::vector<quadsmc_msg_Disturbance> dist_buf_;
   std::vector<quadsmc_msg_SwapRequest> req_buf_;
-  node::Stopwatch clock_;
-  node::Stopwatch heartbeat_;
+  std::vector<dds::SampleMeta> meta_;
+  runtime::SourcePins pins_;
+  std::map<std::pair<std::int32_t, std::int32_t>, Tick> joined_;  // controller -> first step it gets
+  Tick published_{-1};
+  runtime::Stopwatch clock_;
+  runtime::Stopwatch heartbeat_;
   std::int64_t rejected_{0};
+  static constexpr std::size_t kBins = 1000;  // 10 us each, the last one open
+  std::array<std::int64_t, kBins> step_us_{};
+  double published_s_{0};
+  std::int64_t last_misses_{0};
+  std::int64_t early_misses_{0};
 };
 
 }  // namespace
 
-int Run(const app::Scenario& sc, const node::NodeArgs& args, const Hooks& hooks) {
-  node::Bus bus(sc, args, node::kPlant);
+int Run(const config::Scenario& sc, const runtime::NodeArgs& args, const Hooks& hooks) {
+  runtime::Bus bus(sc, args, runtime::kPlant);
   const plant::Plant model(sc.plant);
-  const app::ControllerLineup lineup = app::LineupOf(sc);
+  const sim::ControllerLineup lineup = sim::LineupOf(sc);
   const auto n_controllers = static_cast<std::uint32_t>(lineup.variants.size());
   DdsTransport transport(&bus, lineup.variants);
-  sim::PlantStepper stepper(model, sim::StepperConfigOf(sc, sc.scenario.mode == app::RunMode::kRealtime));
+  sim::PlantStepper stepper(model, sim::StepperConfigOf(sc, sc.scenario.mode == config::RunMode::kRealtime));
   stepper.set_on_step(hooks.on_step);
   auto fail_start = [&](const std::exception& e) {
-    bus.PublishStatus({node::kFailed, -1, e.what()});
-    return std::runtime_error(std::string(e.what()) + "; seen:" + node::DescribePeers(&bus));
+    bus.PublishStatus({runtime::kFailed, -1, e.what()});
+    return std::runtime_error(std::string(e.what()) + "; seen:" + runtime::DescribePeers(&bus));
   };
-  bus.PublishStatus({node::kStarting, -1, "waiting for every role"});
+  bus.PublishStatus({runtime::kStarting, -1, "waiting for every role"});
   auto all_ready = [&] {
     std::uint32_t controllers = 0;
     bool others = true;
-    for (node::Role r : {node::kGuidance, node::kDisturbance, node::kMonitor}) {
+    for (runtime::Role r : {runtime::kGuidance, runtime::kDisturbance, runtime::kMonitor}) {
       const quadsmc_msg_Status* s = bus.PeerOf(r);
-      others = others && s != nullptr && s->state >= node::kReady;
+      others = others && s != nullptr && s->state >= runtime::kReady;
     }
     for (const auto& [key, s] : bus.Peers()) {
-      if (key.first == node::kController && s.state >= node::kReady) ++controllers;
+      if (key.first == runtime::kController && s.state >= runtime::kReady) ++controllers;
     }
     return others && controllers >= n_controllers && transport.Matched(n_controllers);
   };
   try {
-    node::WaitUntil(all_ready, sc.dds.discovery_timeout_s, "every role to be ready");
+    runtime::WaitUntil(all_ready, sc.dds.discovery_timeout_s, "every role to be ready");
   } catch (const std::exception& e) {
     throw fail_start(e);
   }
   // Ready tells the feeders to start: every reader has matched them (see RunFeeder).
-  bus.PublishStatus({node::kReady, -1, "waiting for the first inputs"});
+  bus.PublishStatus({runtime::kReady, -1, "waiting for the first inputs"});
   try {
-    node::WaitUntil([&] {
+    runtime::WaitUntil([&] {
       transport.Poll(stepper.inbox());
       return stepper.inbox()->HasDisturbance(0);
     }, sc.dds.discovery_timeout_s, "Disturbance(0) from the disturbance injector");
   } catch (const std::exception& e) {
     throw fail_start(e);
   }
+  if (sc.scenario.mode == config::RunMode::kRealtime) {
+    // Real time: the feeders' first window (dds.window samples each, written at once) is in
+    // before the clock starts; sent while stepping, it held up the first steps on 2 cores.
+    const Tick full = std::min<Tick>(sc.last_tick(), static_cast<Tick>(sc.dds.window) - 1);
+    try {
+      runtime::WaitUntil([&] {
+        transport.Poll(stepper.inbox());
+        const quadsmc_msg_Status* g = bus.PeerOf(runtime::kGuidance);
+        return stepper.inbox()->HasDisturbance(full) && g != nullptr && g->tick >= full;
+      }, sc.dds.discovery_timeout_s, "the first window of Disturbance and Reference");
+    } catch (const std::exception& e) {
+      throw fail_start(e);
+    }
+  }
   transport.StartClock();  // real time starts with the first step
-  bus.PublishStatus({node::kRunning, 0});
+  bus.PublishStatus({runtime::kRunning, 0});
   stepper.Run(sc.InitialPlantState(), &transport);
+  bus.CloseRecording();  // PlantState(last) is out: run.mcap can be merged while the monitor ends
   const Tick last = sc.last_tick();
   // The stepping rate: steps 0..last over the wall time from the first step to the last one
   // (what follows, waiting for the monitor's outputs, is not stepping).
   const double stepping_s = transport.Now();
   const double rate = static_cast<double>(last + 1) / stepping_s;
-  node::StatusReport finishing(node::kRunning, last, "waiting for the monitor");
-  finishing.waiting_role = node::kMonitor;
+  runtime::StatusReport finishing(runtime::kRunning, last, "waiting for the monitor");
+  finishing.waiting_role = runtime::kMonitor;
   finishing.misses = stepper.misses();
   finishing.rate_hz = rate;
   bus.PublishStatus(finishing);
   // The run ends when the monitor has logged the last step (it then writes its outputs).
-  node::WaitUntil([&] {
-    const quadsmc_msg_Status* m = bus.PeerOf(node::kMonitor);
-    return m != nullptr && m->state >= node::kDone;
+  runtime::WaitUntil([&] {
+    const quadsmc_msg_Status* m = bus.PeerOf(runtime::kMonitor);
+    return m != nullptr && m->state >= runtime::kDone;
   }, sc.dds.discovery_timeout_s + 60.0, "the monitor to finish");
-  node::StatusReport done(node::kDone, last);
+  bus.set_rejected(transport.rejected());
+  if (transport.pins().rejected() > 0) {
+    std::fprintf(stderr, "quadsmc-plant: %lld samples rejected from unpinned writers:",
+                 static_cast<long long>(transport.pins().rejected()));
+    for (const auto& [guid, f] : transport.pins().foreign()) {
+      std::fprintf(stderr, " %lld %s from %s;", static_cast<long long>(f.count), f.topic.c_str(), f.name.c_str());
+    }
+    std::fprintf(stderr, "\n");
+  }
+  runtime::StatusReport done(runtime::kDone, last);
   done.misses = stepper.misses();
   done.rate_hz = rate;
   bus.PublishStatus(done);
@@ -264,6 +378,7 @@ int Run(const app::Scenario& sc, const node::NodeArgs& args, const Hooks& hooks)
                "to last step), %lld misses; %.3f s wall until the monitor was done\n",
                static_cast<long long>(last + 1), stepping_s, rate,
                static_cast<long long>(stepper.misses()), transport.Now());
+  std::fprintf(stderr, "quadsmc-plant: %s\n", transport.StepTimes().c_str());
   return 0;
 }
 

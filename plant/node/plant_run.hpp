@@ -13,6 +13,6 @@ struct Hooks {
 };
 
 /// Runs the plant; returns the exit code (throws std::runtime_error on a stopped run).
-int Run(const app::Scenario& sc, const node::NodeArgs& args, const Hooks& hooks = {});
+int Run(const config::Scenario& sc, const runtime::NodeArgs& args, const Hooks& hooks = {});
 
 }  // namespace quadsmc::plant_node

@@ -2,8 +2,14 @@
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/security.hpp"
+#include "quadsmc/record/parts.hpp"
+#include "quadsmc/runtime/realtime.hpp"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -15,7 +21,7 @@
 #define QUADSMC_VERSION "0.0.0"
 #endif
 
-namespace quadsmc::node {
+namespace quadsmc::runtime {
 
 const char* RoleName(std::int32_t role) {
   switch (role) {
@@ -39,13 +45,13 @@ const char* StateName(std::int32_t state) {
 }
 
 namespace {
-std::string ParticipantXml(const app::Scenario& sc, const NodeArgs& a, Role role) {
-  if (a.tag.empty()) return {};
+std::string ParticipantXml(const config::Scenario& sc, const NodeArgs& a, Role role) {
+  if (a.tag.empty() && a.domain < 0) return {};
   dds::LoopbackOptions options;
   if (!sc.security.dir.empty()) {
     options.security_xml = dds::SecurityConfigXml(sc.security.dir, RoleName(role));
   }
-  return dds::LoopbackConfigXml(a.tag, options);
+  return dds::LoopbackConfigXml(a.tag, options);  // domain isolation: tag "", no <Tag>
 }
 std::string HostName() {
   char buf[64] = {};
@@ -58,14 +64,18 @@ dds::Qos Bus::DataQos() {
   return dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll();
 }
 
+dds::Qos Bus::ReferenceQos(std::int32_t window) {
+  return DataQos().TransientLocal(window + 1024);
+}
+
 dds::Qos Bus::StatusQos() {
   return dds::Qos().Reliable().TransientLocal(1).KeepLast(1);
 }
 
-Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
+Bus::Bus(const config::Scenario& scenario, const NodeArgs& args, Role role)
     : sc(scenario),
       vehicle(scenario.scenario.vehicle_id),
-      participant(static_cast<std::uint32_t>(scenario.dds.domain),
+      participant(static_cast<std::uint32_t>(args.domain >= 0 ? args.domain : scenario.dds.domain),
                   ParticipantXml(scenario, args, role)),
       status_topic_(participant),
       role_(role),
@@ -73,9 +83,112 @@ Bus::Bus(const app::Scenario& scenario, const NodeArgs& args, Role role)
       status_writer_(participant, status_topic_, StatusQos()),
       status_reader_(participant, status_topic_, StatusQos()) {
   buf_.reserve(64);
+  meta_.reserve(64);
+  if (const char* note = std::getenv("QUADSMC_RESTART_NOTE")) restart_note_ = note;
+  recorders_ = args.recorders;
+  if (!args.record_part.empty()) {
+    part_ = std::make_unique<record::PartWriter>();
+    part_->Open(args.record_part, RecordRank(scenario, role, variant_));
+  }
+  // Cyclone's receive and event threads exist now, with normal scheduling (they do not inherit
+  // the main thread's): a step's samples pass through them, so they get the role's priority.
+  if (scenario.scenario.mode == config::RunMode::kRealtime) {
+    PromoteAllThreads(RolePriority(role, scenario.scenario.realtime_priority));
+  }
+}
+
+Bus::~Bus() {
+  if (part_ != nullptr) {
+    try {
+      part_->Close();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "quadsmc-%s: %s\n", RoleName(role_), e.what());
+    }
+  }
+}
+
+void Bus::RecordBytes(Tick k, const char* topic) {
+  const auto t_ns = static_cast<std::uint64_t>(k) * static_cast<std::uint64_t>(sc.scenario.tick_ns);
+  part_->Append(topic, t_ns, record_buf_.data(), record_buf_.size());
+}
+
+bool Bus::ReadersMatched(const dds::WriterBase& writer, std::uint32_t role_readers) const {
+  return dds::MatchedRoleReaders(writer) >= role_readers &&
+         (recorders_ == 0 || dds::MatchedReadersWith(writer, dds::kRecorderUserData) >= recorders_);
+}
+
+void Bus::CloseRecording() {
+  if (part_ == nullptr) return;
+  std::unique_ptr<record::PartWriter> part = std::move(part_);  // Record() is a no-op from here
+  part->Close();
+}
+
+std::int32_t RecordRank(const config::Scenario& sc, Role role, std::int32_t variant) {
+  switch (role) {
+    case kPlant: return 0;
+    case kGuidance: return 1;
+    case kController: {
+      const std::vector<controller::VariantKind> hot = sc.HotVariants();
+      for (std::size_t i = 0; i < hot.size(); ++i) {
+        if (controller::VariantId(hot[i]) == variant) return 2 + static_cast<std::int32_t>(i);
+      }
+      return 1000;  // not in the lineup: after every hot variant, before the disturbance
+    }
+    case kDisturbance: return 2000;
+    default: return 3000;
+  }
+}
+
+void Bus::CheckClaim() {
+  // A role (a controller: its variant) is held by one process per vehicle. The holder is the
+  // process that started first among the live ones; a later one is refused before it takes part.
+  // Gone ones (exited, lease expired, or a pid of this host that no longer exists: a killed
+  // predecessor that its supervisor restarts) and finished ones hold nothing.
+  claim_checked_ = true;
+  if (role_ == kTool) return;
+  // The others' Status (transient-local) may still be on its way when this process's data
+  // endpoints have matched: wait until the Status writers matched and the cache stop growing
+  // (100 ms without change, at most 1 s).
+  {
+    const Stopwatch total;
+    Stopwatch quiet;
+    std::uint32_t writers = status_reader_.MatchedCount();
+    std::size_t known = Peers().size();
+    while (quiet.seconds() < 0.1 && total.seconds() < 1.0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      const std::uint32_t w = status_reader_.MatchedCount();
+      const std::size_t k = Peers().size();
+      if (w != writers || k != known) {
+        writers = w;
+        known = k;
+        quiet.Reset();
+      }
+    }
+  }
+  static const std::string self_host = HostName();
+  const auto self_pid = static_cast<std::int32_t>(::getpid());
+  const double my_age = uptime_.seconds();
+  for (const auto& [key, s] : Peers()) {
+    if (key.first != role_ || key.second == self_pid || Gone(key) || s.state >= kDone) continue;
+    if (role_ == kController && s.variant != variant_) continue;
+    const std::string host = msg::GetText(s.host);
+    if (host == self_host && ::kill(key.second, 0) != 0 && errno == ESRCH) continue;
+    const double their_age = s.uptime_s + AgeOf(key);
+    if (their_age < my_age || (their_age == my_age && key.second > self_pid)) continue;  // younger
+    const auto kind = controller::VariantFromId(s.variant);
+    const std::string what =
+        role_ == kController ? std::string("controller ") + (kind ? controller::VariantName(*kind) : "?")
+                             : std::string(RoleName(role_));
+    throw std::runtime_error("refused: " + what + " of vehicle " + std::to_string(vehicle) +
+                             " is already held by pid " + std::to_string(key.second) + " on host " +
+                             host + " (" + StateName(s.state) + " at step " + std::to_string(s.tick) +
+                             ", up " + std::to_string(static_cast<int>(their_age)) +
+                             " s); stop that process, or run on another tag / domain");
+  }
 }
 
 void Bus::PublishStatus(const StatusReport& report) {
+  if (report.state == kReady && !claim_checked_) CheckClaim();
   quadsmc_msg_Status s{};
   s.vehicle_id = vehicle;
   s.role = role_;
@@ -107,24 +220,59 @@ void Bus::PublishStatus(const StatusReport& report) {
   write_side(status_writer_);
   for (const dds::ReaderBase* r : watched_readers_) read_side(*r);
   for (const dds::WriterBase* w : watched_writers_) write_side(*w);
-  dds::SetText(s.config_hash, sc.config_hash);
+  msg::SetText(s.config_hash, sc.config_hash);
   static const std::string host = HostName();
-  dds::SetText(s.host, host);
-  dds::SetText(s.version, QUADSMC_VERSION);
-  dds::SetText(s.detail, report.detail);
+  msg::SetText(s.host, host);
+  msg::SetText(s.version, QUADSMC_VERSION);
+  if (!report.detail.empty()) {
+    msg::SetText(s.detail, report.detail);
+  } else if (!restart_note_.empty() || !note_.empty()) {
+    msg::SetText(s.detail, restart_note_.empty() ? note_
+                           : note_.empty()       ? restart_note_
+                                                 : restart_note_ + "; " + note_);
+  }
   status_writer_.Write(s);
 }
 
 const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Bus::Peers() {
-  while (status_reader_.Take(&buf_, 64) > 0) {
-    for (const quadsmc_msg_Status& s : buf_) {
-      if (s.vehicle_id == vehicle) {
-        peers_[{s.role, s.pid}] = s;
-        seen_[{s.role, s.pid}] = std::chrono::steady_clock::now();
+  while (dds::TakeWithMeta(status_reader_, &buf_, &meta_, 64) > 0) {
+    for (std::size_t i = 0; i < buf_.size(); ++i) {
+      const quadsmc_msg_Status& s = buf_[i];
+      if (s.vehicle_id != vehicle) continue;
+      const std::pair<std::int32_t, std::int32_t> key{s.role, s.pid};
+      if (!meta_[i].valid) {  // its writer is gone: exited, or the participant lease expired
+        if (meta_[i].state != dds::SampleMeta::State::kAlive) gone_.insert(key);
+        continue;
+      }
+      peers_[key] = s;
+      seen_[key] = std::chrono::steady_clock::now();
+      gone_.erase(key);
+      // Which participant announced it (new writers only: the lookup allocates).
+      auto w = status_writers_.find(meta_[i].publication);
+      if (w == status_writers_.end()) {
+        const std::optional<dds::EndpointInfo> e = dds::MatchedWriter(status_reader_, meta_[i].publication);
+        if (!e) continue;
+        w = status_writers_.emplace(meta_[i].publication, e->participant).first;
+      }
+      if (participant_of_.find(key) == participant_of_.end()) {
+        participant_of_.emplace(key, w->second);
+        key_of_[w->second] = key;
       }
     }
   }
   return peers_;
+}
+
+const dds::Guid* Bus::ParticipantOf(const std::pair<std::int32_t, std::int32_t>& key) const {
+  const auto it = participant_of_.find(key);
+  return it == participant_of_.end() ? nullptr : &it->second;
+}
+
+const quadsmc_msg_Status* Bus::StatusOfParticipant(const dds::Guid& guid) const {
+  const auto k = key_of_.find(guid);
+  if (k == key_of_.end()) return nullptr;
+  const auto s = peers_.find(k->second);
+  return s == peers_.end() ? nullptr : &s->second;
 }
 
 double Bus::AgeOf(const std::pair<std::int32_t, std::int32_t>& key) const {
@@ -163,7 +311,7 @@ void WaitUntil(const std::function<bool()>& ready, double timeout_s, const std::
 }
 
 int Main(int argc, char** argv, Role role, const char* description,
-         const std::function<int(const app::Scenario&, const NodeArgs&)>& body) {
+         const std::function<int(const config::Scenario&, const NodeArgs&)>& body) {
   const std::string name = std::string("quadsmc-") + RoleName(role);
   CLI::App app{description, name};
   NodeArgs a;
@@ -172,17 +320,32 @@ int Main(int argc, char** argv, Role role, const char* description,
   CLI::Option* tag_opt = app.add_option("--tag", a.tag,
                  "discovery tag: an isolated loopback-only domain (as quadsmc launch does); "
                  "without it CYCLONEDDS_URI configures DDS");
+  CLI::Option* domain_opt =
+      app.add_option("--domain", a.domain,
+                     "an isolated loopback-only domain of this DDS domain id, without a discovery "
+                     "tag (as quadsmc launch does with dds.isolation: domain); replaces dds.domain")
+          ->check(CLI::Range(0, 230))
+          ->excludes(tag_opt);
   // Multi-host runs (docs/multihost.md): the Cyclone XML `quadsmc launch --print-dds-config
   // HOST` prints; quadsmc agent passes it. Same as CYCLONEDDS_URI=file://FILE.
   app.add_option("--dds-config", "Cyclone DDS XML file for this host (excludes --tag)")
       ->check(CLI::ExistingFile)
       ->excludes(tag_opt)
+      ->excludes(domain_opt)
       ->each([](const std::string& file) {
         char* abs = ::realpath(file.c_str(), nullptr);  // CLI::ExistingFile checked it exists
         ::setenv("CYCLONEDDS_URI", ("file://" + std::string(abs ? abs : file.c_str())).c_str(), 1);
         std::free(abs);
       });
   if (role == kMonitor) app.add_option("--out", a.out, "output directory")->required();
+  if (role != kMonitor) {
+    app.add_option("--record-part", a.record_part,
+                   "append this role's data-topic samples to this part file (launch merges the "
+                   "parts into run.mcap; docs/recording.md)");
+    app.add_option("--recorders", a.recorders,
+                   "wait for this many readers of launch's recorder (launch --record) on each data "
+                   "writer before the first sample");
+  }
   std::string variant_name = "amsmc-ssosm";
   if (role == kController) {
     app.add_option("--variant", variant_name,
@@ -206,12 +369,19 @@ int Main(int argc, char** argv, Role role, const char* description,
     a.variant = controller::VariantId(*kind);
   }
   try {
-    const app::Scenario sc = app::LoadScenario(a.config, a.sets);
+    const config::Scenario sc = config::LoadScenario(a.config, a.sets);
     std::fprintf(stderr, "%s: role=%s pid=%d domain=%d tag=%s config=%s hash=%s mode=%s\n",
-                 name.c_str(), RoleName(role), static_cast<int>(::getpid()), sc.dds.domain,
-                 a.tag.empty() ? "(CYCLONEDDS_URI)" : a.tag.c_str(), a.config.c_str(),
+                 name.c_str(), RoleName(role), static_cast<int>(::getpid()),
+                 a.domain >= 0 ? a.domain : sc.dds.domain,
+                 a.domain >= 0 ? "(none: domain isolation)"
+                 : a.tag.empty() ? "(CYCLONEDDS_URI)" : a.tag.c_str(), a.config.c_str(),
                  sc.config_hash.c_str(),
-                 sc.scenario.mode == app::RunMode::kLockstep ? "lockstep" : "realtime");
+                 sc.scenario.mode == config::RunMode::kLockstep ? "lockstep" : "realtime");
+    if (sc.scenario.mode == config::RunMode::kRealtime) {
+      // Before the participant: Cyclone's threads inherit the policy.
+      const SchedulingResult rt = EnterRealtime(RolePriority(role, sc.scenario.realtime_priority));
+      std::fprintf(stderr, "%s: %s\n", name.c_str(), rt.message.c_str());
+    }
     dds::InstallSignalHandlers();
     return body(sc, a);
   } catch (const ConfigError& e) {
@@ -223,4 +393,4 @@ int Main(int argc, char** argv, Role role, const char* description,
   }
 }
 
-}  // namespace quadsmc::node
+}  // namespace quadsmc::runtime

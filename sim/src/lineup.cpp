@@ -1,18 +1,18 @@
 #include "quadsmc/sim/lineup.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::sim {
 
-ControllerLineup LineupOf(const Scenario& sc) {
+ControllerLineup LineupOf(const config::Scenario& sc) {
   ControllerLineup l;
   for (const controller::VariantKind k : sc.HotVariants()) {
     l.variants.push_back(controller::VariantId(k));
     l.names.emplace_back(controller::VariantName(k));
   }
-  for (const SwapAt& s : sc.SwapSchedule()) l.schedule.push_back({s.step, controller::VariantId(s.to)});
+  for (const config::SwapAt& s : sc.SwapSchedule()) l.schedule.push_back({s.step, controller::VariantId(s.to)});
   return l;
 }
 
-plant::ArbiterConfig ArbiterConfigOf(const Scenario& sc) {
+plant::ArbiterConfig ArbiterConfigOf(const config::Scenario& sc) {
   const ControllerLineup l = LineupOf(sc);
   plant::ArbiterConfig c;
   c.priority = l.variants;
@@ -21,4 +21,4 @@ plant::ArbiterConfig ArbiterConfigOf(const Scenario& sc) {
   return c;
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::sim

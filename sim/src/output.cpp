@@ -21,7 +21,7 @@
 #define QUADSMC_FIGURES_SCRIPT "monitor/scripts/figures.py"
 #endif
 
-namespace quadsmc::app {
+namespace quadsmc::sim {
 
 void MakeDirs(const std::string& dir) {
   std::string cur;
@@ -64,7 +64,47 @@ std::string OneLine(const nlohmann::ordered_json& v) {
 
 }  // namespace
 
-void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& r,
+std::vector<std::pair<std::string, double>> SummaryMetrics(const monitor::Metrics& m) {
+  return {{"t_end_s", m.t_end},
+          {"s2_0", m.s2_0},
+          {"u1_0", m.u1_0},
+          {"s2dot_1", m.s2dot_1},
+          {"x0_at_states_after", m.x0_at_states_after},
+          {"max_abs_x0_after", m.max_abs_x0_after},
+          {"max_abs_x1_after", m.max_abs_x1_after},
+          {"max_abs_x2_after", m.max_abs_x2_after},
+          {"max_abs_x2", m.max_abs_x2},
+          {"reaching_time_s", m.reaching_time_s},
+          {"max_abs_s2_after_reach", m.max_abs_s2_after_reach},
+          {"rms_s2_after", m.rms_s2_after},
+          {"max_du1_after_transient", m.max_du1_after_transient},
+          {"max_abs_u1", m.max_abs_u1},
+          {"terminal_time_s", m.terminal_time_s},
+          {"x_end", m.x_end},
+          {"y_end", m.y_end},
+          {"z_end", m.z_end},
+          {"z_min", m.z_min},
+          {"z_max", m.z_max},
+          {"psi_end", m.psi_end},
+          {"theta_end", m.theta_end}};
+}
+
+std::vector<std::pair<std::string, double>> PathMetrics(const monitor::Metrics& m) {
+  return {{"cross_track_rms_after", m.cross_track_rms_after},
+          {"cross_track_max_after", m.cross_track_max_after},
+          {"settling_time_s", m.settling_time_s},
+          {"heading_error_rms_after", m.heading_error_rms_after},
+          {"effort_u1_after", m.effort_u1_after},
+          {"effort_u0_after", m.effort_u0_after},
+          {"effort_u1_total", m.effort_u1_total},
+          {"capture_time_s", m.capture_time_s},
+          {"min_range", m.min_range},
+          {"range_end", m.range_end},
+          {"cross_track_rms_straight", m.cross_track_rms_straight},
+          {"infeasible_steps", static_cast<double>(m.infeasible_steps)}};
+}
+
+void WriteSummary(const std::string& path, const config::Scenario& sc, const RunResult& r,
                   const RunStats& stats) {
   const monitor::Metrics& m = r.monitor.m;
   nlohmann::ordered_json j;
@@ -91,42 +131,18 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
     }
   }
   j["verdict"] = {{"pass", r.verdict.pass}, {"failures", r.verdict.failures}};
-  j["metrics"] = {
-      {"t_end_s", m.t_end},
-      {"s2_0", m.s2_0},
-      {"u1_0", m.u1_0},
-      {"s2dot_1", m.s2dot_1},
-      {"x0_at_states_after", m.x0_at_states_after},
-      {"max_abs_x0_after", m.max_abs_x0_after},
-      {"max_abs_x1_after", m.max_abs_x1_after},
-      {"max_abs_x2_after", m.max_abs_x2_after},
-      {"max_abs_x2", m.max_abs_x2},
-      {"reaching_time_s", m.reaching_time_s},
-      {"max_abs_s2_after_reach", m.max_abs_s2_after_reach},
-      {"rms_s2_after", m.rms_s2_after},
-      {"max_du1_after_transient", m.max_du1_after_transient},
-      {"max_abs_u1", m.max_abs_u1},
-      {"terminal_time_s", m.terminal_time_s},
-      {"x_end", m.x_end},
-      {"y_end", m.y_end},
-      {"z_end", m.z_end},
-      {"z_min", m.z_min},
-      {"z_max", m.z_max},
-      {"psi_end", m.psi_end},
-      {"theta_end", m.theta_end},
-      {"all_finite", m.all_finite},
-  };
+  j["metrics"] = nlohmann::ordered_json::object();
+  for (const auto& [name, v] : SummaryMetrics(m)) j["metrics"][name] = v;
+  j["metrics"]["all_finite"] = m.all_finite;
   if (m.has_path) {  // path laws only (monitor.path): the paper's summary is unchanged
-    j["metrics"]["cross_track_rms_after"] = m.cross_track_rms_after;
-    j["metrics"]["cross_track_max_after"] = m.cross_track_max_after;
-    j["metrics"]["settling_time_s"] = m.settling_time_s;
-    j["metrics"]["heading_error_rms_after"] = m.heading_error_rms_after;
-    j["metrics"]["effort_u1_after"] = m.effort_u1_after;
-    j["metrics"]["effort_u0_after"] = m.effort_u0_after;
-    j["metrics"]["effort_u1_total"] = m.effort_u1_total;
-    j["metrics"]["capture_time_s"] = m.capture_time_s;
-    j["metrics"]["min_range"] = m.min_range;
-    j["metrics"]["range_end"] = m.range_end;
+    for (const auto& [name, v] : PathMetrics(m)) {
+      // cross_track_rms_straight: waypoints only (over the straight legs)
+      if (name != "cross_track_rms_straight" || m.cross_track_rms_straight > 0) {
+        j["metrics"][name] = v;
+      }
+    }
+    j["metrics"]["infeasible_steps"] = m.infeasible_steps;
+    j["metrics"]["first_infeasible_step"] = m.first_infeasible_step;
   }
   // Controller variants: the hot set and the transient measured at every swap (monitor).
   auto name_of = [](std::int32_t id) -> std::string {
@@ -136,7 +152,7 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
   nlohmann::ordered_json hot = nlohmann::ordered_json::array();
   for (controller::VariantKind k : sc.HotVariants()) hot.push_back(controller::VariantName(k));
   nlohmann::ordered_json schedule = nlohmann::ordered_json::array();
-  for (const ScheduleEntry& e : sc.variants.schedule) {
+  for (const config::ScheduleEntry& e : sc.variants.schedule) {
     schedule.push_back({{"t_s", e.t_s}, {"variant", e.variant}});
   }
   j["variants"] = {{"initial", controller::VariantName(sc.variants.initial)},
@@ -162,10 +178,22 @@ void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& 
                      {"resettle_time_s", w.resettle_time_s}});
   }
   j["swaps"] = swaps;
+  if (!sc.events.empty()) {  // the scenario's events (docs/control-room.md), as run
+    nlohmann::ordered_json events = nlohmann::ordered_json::array();
+    for (const config::EventEntry& e : sc.events) {
+      events.push_back({{"step", sc.StepOf(e.t_s)}, {"t_s", e.t_s}, {"action", e.action}});
+    }
+    j["events"] = events;
+  }
+  if (sc.guidance.law == guidance::GuidanceLaw::kWaypoints) {  // for the top view (figures.py)
+    nlohmann::ordered_json points = nlohmann::ordered_json::array();
+    for (const guidance::Waypoint& w : sc.guidance.waypoints.points) points.push_back({w.x, w.y});
+    j["waypoints"] = {{"points", points}, {"closed", sc.guidance.waypoints.closed}};
+  }
   WriteText(path, j.dump(2) + '\n');
 }
 
-void WriteCutShortSummary(const std::string& path, const Scenario& sc, const std::string& reason,
+void WriteCutShortSummary(const std::string& path, const config::Scenario& sc, const std::string& reason,
                           long long rows_logged) {
   std::string why;  // one line
   for (char ch : reason) {
@@ -189,7 +217,7 @@ void WriteCutShortSummary(const std::string& path, const Scenario& sc, const std
   WriteText(path, text + "\n}\n");
 }
 
-void PrintReport(const Scenario& sc, const RunResult& r, const RunStats& stats,
+void PrintReport(const config::Scenario& sc, const RunResult& r, const RunStats& stats,
                  const std::string& out_dir, const std::vector<std::string>& figures) {
   std::printf("verdict: %s (%s run of %s, %lld steps, %.3f s wall)\n",
               r.verdict.pass ? "PASS" : "FAIL", stats.kind.c_str(), sc.scenario.name.c_str(),
@@ -232,4 +260,4 @@ std::vector<std::string> RenderFigures(const std::string& out_dir) {
   return figs;
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::sim

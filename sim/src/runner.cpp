@@ -1,37 +1,64 @@
 #include "quadsmc/sim/runner.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <vector>
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/disturbance/disturbance.hpp"
 #include "quadsmc/guidance/guidance.hpp"
+#include "quadsmc/monitor/shadow.hpp"
 #include "quadsmc/plant/plant.hpp"
 #include "quadsmc/sim/stepper.hpp"
+#include "quadsmc/sim/uncertainty.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::sim {
 namespace {
+
+std::vector<std::int32_t> IdsOf(const controller::VariantBank& bank) {
+  std::vector<std::int32_t> ids;
+  for (const controller::VariantKind k : bank.hot()) ids.push_back(controller::VariantId(k));
+  return ids;
+}
 
 /// The other roles of a run, stepped in this process when PlantState(k) is published, in the
 /// order of a lockstep tick: guidance -> every hot controller -> disturbance -> monitor (logs
 /// step k). Their answers are in the inbox at the next Poll, so the stepper never waits.
 class InProcessTransport final : public sim::PlantTransport {
  public:
-  InProcessTransport(const Scenario& sc, monitor::TelemetryWriter* writer,
-                     const ProgressFn& progress, RunResult* result)
+  InProcessTransport(const config::Scenario& sc, monitor::TelemetryWriter* writer,
+                     const ProgressFn& progress, SampleObserver* observer, RunResult* result,
+                     monitor::ShadowWriter* shadow)
       : sc_(sc),
         guid_(sc.guidance, sc.plant.drag),
         bank_(sc.HotVariants(), sc.controller, sc.variants.params, sc.vehicle()),
         dist_(sc.disturbance),
         mon_(sc.monitor),
+        sensor_(sc.uncertainty.sensor, sc.scenario.random_seed),
         writer_(writer),
         progress_(progress),
+        observer_(observer),
         result_(result),
         ds_(dist_.MakeInitialState()),
         hot_(bank_.hot().size()),
         ids_(bank_.hot().size()),
-        outputs_(bank_.hot().size()) {
+        outputs_(bank_.hot().size()),
+        stepped_(bank_.hot().size(), true),
+        shadow_writer_(shadow),
+        shadow_(IdsOf(bank_), monitor::ShadowWindowSteps(sc.scenario.tick_ns)) {
     for (std::size_t i = 0; i < ids_.size(); ++i) ids_[i] = controller::VariantId(bank_.hot()[i]);
+    // In process every active variant answers at once, so nothing fails over: a standby that is
+    // neither initial nor scheduled is never applied. Without an observer (which records what
+    // each controller process would publish) or a shadow comparison (which needs every
+    // standby's offer) it is not stepped; the run is the same bits.
+    if (observer_ == nullptr && shadow_writer_ == nullptr) {
+      for (std::size_t i = 0; i < ids_.size(); ++i) {
+        const controller::VariantKind kind = bank_.hot()[i];
+        bool applied = kind == sc.variants.initial;
+        for (const config::SwapAt& s : sc.SwapSchedule()) applied = applied || s.to == kind;
+        stepped_[i] = applied;
+      }
+    }
   }
 
   double Now() override { return 0; }  // no clock: every input is there when it is looked for
@@ -42,26 +69,55 @@ class InProcessTransport final : public sim::PlantTransport {
     const double h = sc_.dt();
     const double t = sc_.TimeOf(k);
     const Reference ref = guid_.Step({k, t}, h, &gs_, &ps);  // ps: position feedback
-    const controller::AmsmcInput cin{ps, ref, t};
+    // The controllers see the measured state (uncertainty.sensor), the rest the true one.
+    const controller::AmsmcInput cin{sensor_.Measure(ps), ref, t};
+    if (observer_ != nullptr) {
+      observer_->PlantStateOut(k, ps, active, applied_prev);
+      observer_->ReferenceOut(k, ref);
+    }
     // Every hot variant steps as its controller process does; only the one taking over at this
-    // step needs its take-over output (every other is either applied or discarded).
+    // step needs its take-over output (every other is either applied or discarded), unless the
+    // observer sees what each controller process would publish: its offer, always. The offer
+    // is computed on a copy, so the run is the same either way.
+    // Parameter changes of the events take effect at their step, in every variant at once (as
+    // each controller process applies them, controller_node.cpp).
+    if (const controller::AmsmcParams* p = sc_.ParamsDueAt(k, &next_param_)) bank_.SetAmsmcParams(*p);
+    // The shadow comparison needs every standby's offer too.
+    const bool offer_all = observer_ != nullptr || shadow_writer_ != nullptr;
     std::size_t applied_index = 0;
     for (std::size_t i = 0; i < ids_.size(); ++i) {
+      if (!stepped_[i]) continue;
       const bool taking_over = ids_[i] == active && ids_[i] != applied_prev.variant;
-      outputs_[i] = bank_.member(i).StepHot(cin, applied_prev, taking_over, h, &hot_[i]);
+      outputs_[i] = bank_.member(i).StepHot(cin, applied_prev, taking_over || offer_all, h,
+                                            &hot_[i]);
+      if (observer_ != nullptr) observer_->ControllerOut(k, ids_[i], outputs_[i]);
       if (ids_[i] == active) applied_index = i;
     }
     disturbance_ = dist_.Step({k, t}, h, &ds_);
+    if (observer_ != nullptr) observer_->DisturbanceOut(k, disturbance_);
     pending_ = k;
     // Row k: the active variant's command is the one step k applies (it always answers here).
     const controller::AmsmcOutput& out = outputs_[applied_index];
-    monitor::TelemetryRow row{t, ps, out.surfaces, out.command, disturbance_.start, active, false, {}};
+    if (shadow_writer_ != nullptr) {
+      shadow_.Begin(k, active, out.command);
+      for (std::size_t i = 0; i < ids_.size(); ++i) shadow_.Offer(ids_[i], outputs_[i].command);
+      shadow_.End();
+      shadow_writer_->Write(t, shadow_);
+    }
+    monitor::TelemetryRow row{t,      ps,    out.surfaces, out.command, disturbance_.start,
+                              active, false, {},           {}};
     const guidance::PathPoint pp = guid_.Path(t);  // path laws: the vehicle against p*(t)
     if (pp.valid) {
       const guidance::PathError pe = guidance::ErrorFrom(pp, ps.x, ps.y);
-      row.path = {true, pp.x, pp.y, pe.cross, pe.along};
+      row.path = {true, pp.x, pp.y, pe.cross, pe.along, pp.straight};
     }
+    const guidance::Feasibility fe = guid_.CheckReference(ref);  // at run time (feedback)
+    row.flyable = {fe.rule, fe.value, fe.limit};
     mon_.Step(row, &result_->monitor);
+    if (fe.rule != nullptr && result_->monitor.m.infeasible_steps == 1) {
+      std::fprintf(stderr, "quadsmc: guidance: %s\n",
+                   monitor::InfeasibleLine(result_->monitor.m).c_str());
+    }
     if (writer_ != nullptr) writer_->Write(row);
     if (progress_ && (k & 1023) == 0) progress_(k, sc_.last_tick());
   }
@@ -71,7 +127,9 @@ class InProcessTransport final : public sim::PlantTransport {
 
   void Poll(sim::Inbox* inbox) override {
     if (pending_ < 0) return;
-    for (std::size_t i = 0; i < ids_.size(); ++i) inbox->AddCommand(ids_[i], outputs_[i].command);
+    for (std::size_t i = 0; i < ids_.size(); ++i) {
+      if (stepped_[i]) inbox->AddCommand(ids_[i], outputs_[i].command);
+    }
     inbox->AddDisturbance(disturbance_);
     pending_ = -1;
   }
@@ -87,31 +145,38 @@ class InProcessTransport final : public sim::PlantTransport {
   }
 
  private:
-  const Scenario& sc_;
+  const config::Scenario& sc_;
   const guidance::Guidance guid_;
-  const controller::VariantBank bank_;  // the hot variants, validated as a set
+  controller::VariantBank bank_;  // the hot variants, validated as a set
+  std::size_t next_param_{0};     // the next of sc_.param_changes
   const disturbance::Disturbance dist_;
   const monitor::Monitor mon_;
+  Sensor sensor_;
   monitor::TelemetryWriter* writer_;
   const ProgressFn& progress_;
+  SampleObserver* observer_;
   RunResult* result_;
   guidance::GuidanceState gs_;
   disturbance::DisturbanceState ds_;
   std::vector<controller::HotState> hot_;
   std::vector<std::int32_t> ids_;
   std::vector<controller::AmsmcOutput> outputs_;
+  std::vector<bool> stepped_;  // per hot variant: stepped in this run (see the constructor)
   DisturbanceSample disturbance_;
   Tick pending_{-1};
+  monitor::ShadowWriter* shadow_writer_;
+  monitor::ShadowTracker shadow_;
 };
 
 }  // namespace
 
-RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
-                       const ProgressFn& progress) {
+RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* writer,
+                       const ProgressFn& progress, SampleObserver* observer,
+                       monitor::ShadowWriter* shadow) {
   const auto wall0 = std::chrono::steady_clock::now();
   RunResult res;
   const plant::Plant plant(sc.plant);
-  InProcessTransport transport(sc, writer, progress, &res);
+  InProcessTransport transport(sc, writer, progress, observer, &res, shadow);
   sim::PlantStepper stepper(plant, sim::StepperConfigOf(sc, false));
   stepper.Run(sc.InitialPlantState(), &transport);
   res.verdict = monitor::Monitor(sc.monitor).Judge(res.monitor);
@@ -119,4 +184,4 @@ RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
   return res;
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::sim

@@ -119,8 +119,8 @@ const std::string& Inbox::WhyInvalid(Tick k, std::int32_t variant) const {
 
 // ---------------------------------------------------------------------------- the stepper
 
-StepperConfig StepperConfigOf(const app::Scenario& sc, bool realtime) {
-  const app::ControllerLineup lineup = app::LineupOf(sc);
+StepperConfig StepperConfigOf(const config::Scenario& sc, bool realtime) {
+  const sim::ControllerLineup lineup = sim::LineupOf(sc);
   StepperConfig c;
   c.protocol.realtime = realtime;
   c.protocol.wall_per_step_s = sc.dt() / sc.scenario.speed_factor;
@@ -131,13 +131,14 @@ StepperConfig StepperConfigOf(const app::Scenario& sc, bool realtime) {
       std::max(0.6, std::min(liveness::kSilentAfterS, 0.5 * sc.dds.watchdog_s));
   c.protocol.watchdog_s = sc.dds.watchdog_s;
   c.protocol.invalid_hold_steps = sc.dds.invalid_hold_steps;
-  c.arbiter = app::ArbiterConfigOf(sc);
+  c.arbiter = sim::ArbiterConfigOf(sc);
   c.variants = lineup.variants;
   c.names = lineup.names;
   c.last = sc.last_tick();
   c.dt = sc.dt();
   c.horizon = std::max<Tick>(3, static_cast<Tick>(sc.dds.window) + 2);
   c.time_of = [&sc](Tick k) { return quadsmc::Num(sc.TimeOf(k)); };
+  c.actuator = sc.uncertainty.actuator;
   return c;
 }
 
@@ -145,7 +146,8 @@ PlantStepper::PlantStepper(const plant::Plant& model, StepperConfig config)
     : model_(model),
       config_(std::move(config)),
       protocol_(config_.protocol, config_.arbiter),
-      inbox_(config_.variants, config_.horizon) {
+      inbox_(config_.variants, config_.horizon),
+      actuator_(config_.actuator, config_.dt) {
   requests_.reserve(16);
 }
 
@@ -223,7 +225,7 @@ void PlantStepper::Run(const PlantState& initial, PlantTransport* tr) {
         break;
     }
     if (dist != nullptr) held_disturbance = *dist;
-    model_.Step({applied.command, held_disturbance}, config_.dt, &state_);
+    model_.Step({actuator_.Apply(applied.command), held_disturbance}, config_.dt, &state_);
     tr->Stepped(k, protocol_.misses());
     if (on_step_) on_step_(k);
   }

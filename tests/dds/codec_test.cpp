@@ -1,5 +1,6 @@
 // Codecs: bit-exact round trips and rejection of non-finite values (no DDS calls).
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
+#include "quadsmc/msg/status.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,10 +12,10 @@
 
 #include "test_support.hpp"
 
-namespace quadsmc::dds {
+namespace quadsmc::msg {
 namespace {
 
-using test::Bits;
+using ::quadsmc::dds::test::Bits;
 
 // Values whose bits a lossy path would change: signed zero, subnormals, extremes, inexact
 // fractions, neighbours of 1.
@@ -342,5 +343,56 @@ TEST(CodecTest, SetTextTruncatesAndTerminates) {
   EXPECT_EQ(GetText(status.host), "");
 }
 
+TEST(CodecTest, StatusViewCopiesEveryFieldAndStopsTextsAtTheirField) {
+  quadsmc_msg_Status in{};
+  in.vehicle_id = 3;
+  in.role = 4;
+  in.pid = 4242;
+  in.state = 2;
+  in.tick = 12345;
+  in.waiting_tick = 12346;
+  in.waiting_role = 3;
+  in.verdict = 1;
+  in.misses = 7;
+  in.rejected = 8;
+  in.wall_rate_hz = 999.5;
+  in.variant = 2;
+  in.active = 1;
+  in.uptime_s = 1.25;
+  in.t = 12.345;
+  in.incompatible_qos = 9;
+  in.lost_samples = 10;
+  in.deadline_misses = 11;
+  in.waiting_s = 0.5;
+  SetText(in.host, "node-a");
+  SetText(in.config_hash, "0123456789abcdef");
+  std::memset(in.version, 'v', sizeof in.version);  // a foreign writer without a NUL
+  std::memset(in.detail, 'd', sizeof in.detail);
+  const Status v = ViewOf(in);
+  EXPECT_EQ(v.vehicle_id, 3);
+  EXPECT_EQ(v.role, 4);
+  EXPECT_EQ(v.pid, 4242);
+  EXPECT_EQ(v.state, 2);
+  EXPECT_EQ(v.tick, 12345);
+  EXPECT_EQ(v.waiting_tick, 12346);
+  EXPECT_EQ(v.waiting_role, 3);
+  EXPECT_EQ(v.verdict, 1);
+  EXPECT_EQ(v.misses, 7);
+  EXPECT_EQ(v.rejected, 8);
+  EXPECT_EQ(v.wall_rate_hz, 999.5);
+  EXPECT_EQ(v.variant, 2);
+  EXPECT_EQ(v.active, 1);
+  EXPECT_EQ(v.uptime_s, 1.25);
+  EXPECT_EQ(v.t, 12.345);
+  EXPECT_EQ(v.incompatible_qos, 9);
+  EXPECT_EQ(v.lost_samples, 10);
+  EXPECT_EQ(v.deadline_misses, 11);
+  EXPECT_EQ(v.waiting_s, 0.5);
+  EXPECT_EQ(v.host, "node-a");
+  EXPECT_EQ(v.config_hash, "0123456789abcdef");
+  EXPECT_EQ(v.version, std::string(sizeof in.version, 'v'));
+  EXPECT_EQ(v.detail, std::string(sizeof in.detail, 'd'));
+}
+
 }  // namespace
-}  // namespace quadsmc::dds
+}  // namespace quadsmc::msg

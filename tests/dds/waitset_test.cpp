@@ -6,12 +6,13 @@
 #include <thread>
 #include <vector>
 
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 #include "test_support.hpp"
 
 namespace quadsmc::dds {
 namespace {
+using namespace ::quadsmc::msg;  // the codecs of the wire types under test
 
 using test::kTestDomain;
 using test::kTimeout;

@@ -8,8 +8,10 @@ if ! command -v node > /dev/null 2>&1; then
   echo "SKIP: Node.js not installed (the external checks need node and npm)"
   exit 77
 fi
-if [ ! -d "$here/node_modules/@foxglove/omgidl-parser" ]; then
-  echo "SKIP: npm packages missing: (cd tests/external && npm ci) — ./quadsmc test does it"
-  exit 77
-fi
+for pkg in @foxglove/omgidl-parser @foxglove/omgidl-serialization @mcap/core @mcap/nodejs @mcap/support; do
+  if [ ! -d "$here/node_modules/$pkg" ]; then
+    echo "SKIP: npm package $pkg missing: (cd tests/external && npm ci) — ./quadsmc test does it"
+    exit 77
+  fi
+done
 exec node "$here/$1" "${@:2}"

@@ -6,23 +6,14 @@
 #include <fstream>
 #include <string>
 
+#include "../support/process.hpp"
+
 namespace {
 
-struct Result {
-  int code{-1};
-  std::string out;
-};
+using Result = quadsmc::testing::ShellResult;
 
 Result RunCli(const std::string& args) {
-  const std::string cmd = std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) r.out += buf;
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
+  return quadsmc::testing::Shell(std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc " + args);
 }
 
 const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";
@@ -77,6 +68,35 @@ TEST(Cli, FailingVerdictExitsOne) {
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("verdict: FAIL"), std::string::npos);
   EXPECT_NE(r.out.find("max |x1|"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// `quadsmc param list|get` (docs/control-room.md): the controller parameters of a scenario from
+// a step on, the events' changes applied, and which keys can change during a run.
+TEST(Cli, ParamListAndGetShowTheValuesFromAStepOnAndWhatIsLive) {
+  const std::string ev = " --set \"events=[{t_s: 1.0, action: 'set controller.gamma=200'}]\"";
+  const Result list = RunCli("param list " + kPaper + ev);
+  ASSERT_EQ(list.code, 0) << list.out;
+  EXPECT_NE(list.out.find("controller.gamma = 10  live\n"), std::string::npos) << list.out;
+  EXPECT_NE(list.out.find("controller.k1 = 100  live\n"), std::string::npos) << list.out;
+  EXPECT_NE(list.out.find("controller.fourier.harmonics = 5  restart: "), std::string::npos) << list.out;
+  const Result before = RunCli("param get controller.gamma " + kPaper + ev + " --at-step 999");
+  EXPECT_EQ(before.code, 0) << before.out;
+  EXPECT_EQ(before.out, "10\n");
+  const Result after = RunCli("param get controller.gamma " + kPaper + ev + " --at-step 1000");
+  EXPECT_EQ(after.out, "200\n");
+  EXPECT_EQ(RunCli("param get controller.warp " + kPaper).code, 2);
+  EXPECT_EQ(RunCli("param get controller.gamma " + kPaper + " --at-step 999999").code, 2);
+  EXPECT_EQ(RunCli("param set controller.gamma=1 " + kPaper).code, 2);  // not a verb of it
+  // A refused change in the events: exit 2 with the reason, nothing listed.
+  const Result bad = RunCli("param list " + kPaper +
+                            " --set \"events=[{t_s: 1.0, action: 'set controller.gamma=-1'}]\"");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("controller.gamma: must be > 0"), std::string::npos) << bad.out;
+  EXPECT_EQ(bad.out.find(" = "), std::string::npos) << bad.out;
 }
 
 }  // namespace

@@ -13,12 +13,12 @@ namespace {
 
 class PaperScenario : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { result_ = new app::RunResult(quadsmc::testing::RunPaper()); }
+  static void SetUpTestSuite() { result_ = new sim::RunResult(quadsmc::testing::RunPaper()); }
   static void TearDownTestSuite() { delete result_; }
   static const monitor::Metrics& M() { return result_->monitor.m; }
-  static app::RunResult* result_;
+  static sim::RunResult* result_;
 };
-app::RunResult* PaperScenario::result_ = nullptr;
+sim::RunResult* PaperScenario::result_ = nullptr;
 
 TEST_F(PaperScenario, VerdictPasses) {
   EXPECT_TRUE(result_->verdict.pass)
@@ -64,13 +64,13 @@ TEST_F(PaperScenario, U1IsContinuousAfterTheTransient) {
 }
 
 TEST(PaperDeterminism, TwoRunsGiveByteIdenticalTelemetry) {
-  const app::Scenario sc = quadsmc::testing::Paper({"scenario.duration_s=3.0"});
+  const config::Scenario sc = quadsmc::testing::Paper({"scenario.duration_s=3.0"});
   std::string text[2];
   for (int i = 0; i < 2; ++i) {
     const std::string path = ::testing::TempDir() + "/det" + std::to_string(i) + ".csv";
     {
       monitor::TelemetryWriter w(path);
-      app::RunInProcess(sc, &w);
+      sim::RunInProcess(sc, &w);
     }
     std::ifstream in(path);
     std::stringstream ss;
@@ -83,12 +83,12 @@ TEST(PaperDeterminism, TwoRunsGiveByteIdenticalTelemetry) {
 
 TEST(PaperPitchLoop, RThetaResponseWithoutPitchDisturbance) {
   // docs/reproduction.md E21: theta from pi/12 to 0.024 rad at 2 s, -0.020 rad at 5 s, -0.0014 rad at 30 s.
-  const app::Scenario sc = quadsmc::testing::Paper({"disturbance.tau_d3=[]"});
+  const config::Scenario sc = quadsmc::testing::Paper({"disturbance.tau_d3=[]"});
   const double want[][2] = {{2.0, 0.024}, {5.0, -0.0205}, {30.0, -0.0014}};
   for (const auto& w : want) {
-    app::Scenario s = sc;
+    config::Scenario s = sc;
     s.scenario.duration_s = w[0];
-    const app::RunResult r = app::RunInProcess(s, nullptr);
+    const sim::RunResult r = sim::RunInProcess(s, nullptr);
     EXPECT_NEAR(r.monitor.m.theta_end, w[1], 0.0015) << "t = " << w[0];
   }
 }

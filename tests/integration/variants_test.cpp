@@ -31,8 +31,8 @@ std::string SwapAt10(const char* variant) {
 }
 
 struct SwapRun {
-  app::RunResult with;     // bumpless transfer on (the default)
-  app::RunResult without;  // bumpless transfer off
+  sim::RunResult with;     // bumpless transfer on (the default)
+  sim::RunResult without;  // bumpless transfer off
 };
 
 /// One run per (variant, bumpless), shared by the tests below.
@@ -54,7 +54,7 @@ class SwapAtTenSeconds : public ::testing::TestWithParam<VariantKind> {
 std::map<VariantKind, SwapRun>* SwapAtTenSeconds::runs_ = nullptr;
 
 TEST_P(SwapAtTenSeconds, PassesTheVerdictWithOneMeasuredSwap) {
-  const app::RunResult& r = Run(GetParam()).with;
+  const sim::RunResult& r = Run(GetParam()).with;
   EXPECT_TRUE(r.verdict.pass) << (r.verdict.failures.empty() ? "" : r.verdict.failures[0]);
   ASSERT_EQ(r.monitor.m.swaps.size(), 1u);
   const monitor::SwapTransient& w = r.monitor.m.swaps[0];
@@ -105,14 +105,14 @@ INSTANTIATE_TEST_SUITE_P(EachVariant, SwapAtTenSeconds,
 
 TEST(Variants, DefaultRunAppliesThePapersLawUnchangedAlongsideTheHotStandby) {
   // GIVEN the paper scenario as shipped (hover hot standby, no schedule)
-  const app::Scenario sc = quadsmc::testing::Paper({"scenario.duration_s=5.0"});
+  const config::Scenario sc = quadsmc::testing::Paper({"scenario.duration_s=5.0"});
   ASSERT_EQ(sc.HotVariants(),
             (std::vector<VariantKind>{VariantKind::kAmsmcSsosm, VariantKind::kHover}));
   const std::string a = ::testing::TempDir() + "/variants_runner.csv";
   const std::string b = ::testing::TempDir() + "/variants_direct.csv";
   {
     monitor::TelemetryWriter w(a);
-    app::RunInProcess(sc, &w);
+    sim::RunInProcess(sc, &w);
   }
   // WHEN the same loop is written out by hand with AmsmcController alone
   {
@@ -132,7 +132,7 @@ TEST(Variants, DefaultRunAppliesThePapersLawUnchangedAlongsideTheHotStandby) {
       if (k == 0) cs = ctrl.MakeInitialState(cin);
       const controller::AmsmcOutput out = ctrl.Step(cin, sc.dt(), &cs);
       const DisturbanceSample dsm = dist.Step({k, t}, sc.dt(), &ds);
-      w.Write({t, ps, out.surfaces, out.command, dsm.start, 0, false, {}});
+      w.Write({t, ps, out.surfaces, out.command, dsm.start, 0, false, {}, {}});
       if (k < sc.last_tick()) plant.Step({out.command, dsm}, sc.dt(), &ps);
     }
   }
@@ -145,7 +145,7 @@ TEST(Variants, DefaultRunAppliesThePapersLawUnchangedAlongsideTheHotStandby) {
 }
 
 TEST(Variants, SwapRunIsDeterministicAndMarksTheSwapRow) {
-  const app::Scenario sc = quadsmc::testing::Paper(
+  const config::Scenario sc = quadsmc::testing::Paper(
       {"scenario.duration_s=3.0",
        "variants.schedule=[{t_s: 1.0, variant: pid}, {t_s: 2.0, variant: amsmc-sta}]"});
   std::string text[2];
@@ -153,7 +153,7 @@ TEST(Variants, SwapRunIsDeterministicAndMarksTheSwapRow) {
     const std::string path = ::testing::TempDir() + "/variants_det" + std::to_string(i) + ".csv";
     {
       monitor::TelemetryWriter w(path);
-      const app::RunResult r = app::RunInProcess(sc, &w);
+      const sim::RunResult r = sim::RunInProcess(sc, &w);
       ASSERT_EQ(r.monitor.m.swaps.size(), 2u);
       EXPECT_EQ(r.monitor.m.swaps[1].from, controller::VariantId(VariantKind::kPid));
       EXPECT_EQ(r.monitor.m.swaps[1].to, controller::VariantId(VariantKind::kAmsmcSta));
@@ -180,7 +180,7 @@ TEST(Variants, SwapRunIsDeterministicAndMarksTheSwapRow) {
 }
 
 TEST(Variants, PidFlownFromTheStartStaysBounded) {
-  const app::RunResult r = quadsmc::testing::RunPaper({"variants.initial=pid", "variants.standbys=[]"});
+  const sim::RunResult r = quadsmc::testing::RunPaper({"variants.initial=pid", "variants.standbys=[]"});
   const monitor::Metrics& m = r.monitor.m;
   EXPECT_TRUE(m.all_finite);
   EXPECT_TRUE(m.swaps.empty());
@@ -195,7 +195,7 @@ TEST(Variants, PidFlownFromTheStartStaysBounded) {
 }
 
 TEST(Variants, SwapChainThroughEveryVariantAndBackPasses) {
-  const app::RunResult r = quadsmc::testing::RunPaper(
+  const sim::RunResult r = quadsmc::testing::RunPaper(
       {"variants.schedule=[{t_s: 10.0, variant: pid}, {t_s: 15.0, variant: amsmc-ssosm}, "
        "{t_s: 20.0, variant: hover}, {t_s: 25.0, variant: amsmc-sta}, "
        "{t_s: 27.5, variant: amsmc-fosm}]"});

@@ -15,13 +15,17 @@ COMPONENTS = ["plant", "guidance", "disturbance", "controller", "monitor"]
 # Module of a source file, by the first matching folder prefix.
 FOLDERS = [
     ("common/dds/", "dds"),
+    ("idl/", "msg"),
     ("common/", "common"),
+    ("record/", "record"),
+    ("tools/record/", "recorder"),
     ("config/", "config"),
     ("sim/", "sim"),
     ("runtime/", "runtime"),
     ("tools/security/", "security"),
     ("tools/health/", "health"),
     ("tools/launch/", "launch"),
+    ("tools/batch/", "batch"),
     ("cli/", "cli"),
 ] + [(c + "/node/", "node") for c in COMPONENTS] + [(c + "/", c) for c in COMPONENTS]
 
@@ -29,36 +33,41 @@ FOLDERS = [
 HEADERS = [
     (r"quadsmc/(types|config|liveness)\.hpp$", "common"),
     (r"quadsmc/msg\.h$", "idl"),
-    (r"quadsmc/(%s)/" % "|".join(COMPONENTS + ["dds", "config", "sim", "runtime", "health",
-                                               "launch", "security"]), None),
+    (r"quadsmc/(%s)/" % "|".join(COMPONENTS + ["dds", "msg", "config", "sim", "runtime", "health",
+                                               "launch", "security", "record", "recorder", "batch"]), None),
     (r"^dds/", "cyclone"),
     (r"^yaml-cpp/", "yaml-cpp"),
     (r"^CLI/", "CLI11"),
     (r"^nlohmann/", "nlohmann-json"),
+    (r"^zstd\.h$", "zstd"),
 ]
 
 # What each module may include besides itself (docs/architecture.md, "Layers").
 BASE = {"common"}
 ALLOWED = {
     "common": set(),
+    "record": {"zstd"},
     "plant": BASE,
     "guidance": BASE,
     "disturbance": BASE,
     "controller": BASE,
     "monitor": BASE,
-    "dds": BASE | {"cyclone", "idl"},
+    "dds": BASE | {"cyclone"},
+    "msg": BASE | {"dds", "idl"},
     "config": BASE | set(COMPONENTS) | {"yaml-cpp"},
     "sim": BASE | set(COMPONENTS) | {"config", "nlohmann-json"},
-    "runtime": BASE | set(COMPONENTS) | {"config", "dds", "CLI11"},
-    "node": BASE | set(COMPONENTS) | {"config", "sim", "dds", "runtime"},
-    "security": BASE | {"dds"},
-    "health": BASE | {"config", "dds", "nlohmann-json"},
-    "launch": BASE | set(COMPONENTS) | {"config", "sim", "dds", "runtime"},
-    "cli": BASE | set(COMPONENTS) | {"config", "sim", "dds", "runtime", "security", "health",
-                                     "launch", "CLI11"},
+    "runtime": BASE | set(COMPONENTS) | {"config", "dds", "msg", "record", "CLI11"},
+    "node": BASE | set(COMPONENTS) | {"config", "sim", "dds", "msg", "runtime"},
+    "security": BASE | {"dds", "msg"},
+    "health": BASE | {"config", "dds", "msg", "nlohmann-json"},
+    "recorder": BASE | set(COMPONENTS) | {"config", "sim", "dds", "msg", "record", "health"},
+    "launch": BASE | set(COMPONENTS) | {"config", "sim", "dds", "msg", "runtime", "record", "recorder"},
+    "batch": BASE | set(COMPONENTS) | {"config", "sim", "nlohmann-json"},
+    "cli": BASE | set(COMPONENTS) | {"config", "sim", "dds", "msg", "runtime", "security", "health",
+                                     "launch", "record", "recorder", "batch", "CLI11"},
 }
 # Third-party headers that no public header (include/) may include: they would reach every user.
-SOURCE_ONLY = {"CLI11", "nlohmann-json", "yaml-cpp", "cyclone"}
+SOURCE_ONLY = {"CLI11", "nlohmann-json", "yaml-cpp", "cyclone", "zstd"}
 
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 

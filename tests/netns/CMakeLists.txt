@@ -3,7 +3,7 @@
 # Needs root and `ip netns` (CI runs as root); skipped with a message otherwise. RUN_SERIAL: the
 # namespaces have fixed names (prefix qsmh-) and every run uses both cores.
 add_executable(netns_tests netns_test.cpp)
-target_link_libraries(netns_tests PRIVATE quadsmc::launch quadsmc::config quadsmc::dds GTest::gtest_main
+target_link_libraries(netns_tests PRIVATE quadsmc::launch quadsmc::config quadsmc::msg GTest::gtest_main
                       quadsmc_warnings)
 target_compile_definitions(netns_tests PRIVATE
   QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")

@@ -110,11 +110,16 @@ void Replace(std::string* text, const std::string& block, const std::string& fro
 class Lab {
  public:
   /// `security_dir`: security.dir of the config (a `quadsmc security init` directory);
-  /// `discovery`: dds.discovery (unicast or multicast); "" keeps paper.yaml's.
+  /// `discovery`: dds.discovery (unicast or multicast); "" keeps paper.yaml's;
+  /// `domain` >= 0: dds.isolation: domain on that DDS domain id (no discovery tag).
   explicit Lab(const std::string& extra_placement = "", const std::string& security_dir = "",
-               const std::string& discovery = "") {
+               const std::string& discovery = "", int domain = -1) {
     MakeNamespaces();
     std::string y = Read(kPaper);
+    if (domain >= 0) {
+      Replace(&y, "\ndds:", "  isolation: tag", "  isolation: domain");
+      Replace(&y, "\ndds:", "  domain: 0", "  domain: " + std::to_string(domain));
+    }
     if (!security_dir.empty()) Replace(&y, "\nsecurity:", "  dir: \"\"", "  dir: " + security_dir);
     if (!discovery.empty()) Replace(&y, "\ndds:", "  discovery: unicast", "  discovery: " + discovery);
     const std::size_t p = y.find("\nhosts: []");
@@ -200,11 +205,11 @@ class Lab {
 
   /// `launch` in namespace c; returns its exit code, its stderr in *log.
   int Launch(const std::string& out, const std::vector<std::string>& sets, std::string* log,
-             int timeout_s = 90) const {
+             int timeout_s = 90, const std::string& extra = "") const {
     const std::string file = dir_ + "/launch.log";
     int rc = Sh("ip netns exec " + Ns("c") + " timeout " + std::to_string(timeout_s) + " " + kBin +
-                " launch " + config_ + " --out " + out + " --tag " + tag_ + SetArgs(sets) + " >" +
-                file + " 2>&1");
+                " launch " + config_ + " --out " + out + " --tag " + tag_ + SetArgs(sets) + extra +
+                " >" + file + " 2>&1");
     *log = Read(file);
     return rc;
   }
@@ -528,6 +533,38 @@ TEST(Netns, MulticastDiscoveryAcrossTheBridgeByteIdenticalToInProcess) {
               1e6 * p.wall_s / static_cast<double>(p.steps), p.steps, p.wall_s);
 }
 
+// dds.isolation: domain across hosts: the generated host configs carry no discovery tag, the run
+// meets on the configured domain id alone, and it is still byte-identical to the in-process run.
+TEST(Netns, DomainIsolationAcrossThreeHostsByteIdenticalToInProcess) {
+  REQUIRE_LAB(lab);
+  Lab lab("", "", "", 17);
+  ASSERT_TRUE(lab.ok());
+  const std::string xml = Out(kBin + " launch " + lab.config() + " --print-dds-config a 2>&1");
+  EXPECT_EQ(xml.find("<Tag>"), std::string::npos) << xml;
+  EXPECT_NE(xml.find("domain 17"), std::string::npos) << xml;
+  const std::vector<std::string> sets = {"scenario.duration_s=5"};
+  // `quadsmc record` on host c joins the run through the config, as the health tools do.
+  const std::string mcap = lab.dir() + "/dom.mcap";
+  const pid_t rec = lab.Start("c", {kBin, "record", "--config", lab.config(), "--host", "c",
+                                    "--set", "scenario.duration_s=5", "--out", mcap, "--timeout", "60"},
+                              mcap + ".log");
+  ASSERT_TRUE(WaitFor([&] { return Read(mcap + ".log").find("record: joined") != std::string::npos; }, 30))
+      << Read(mcap + ".log");
+  // And `launch --record` across hosts: a recorder of its own on the launcher's host (c).
+  std::string log;
+  ASSERT_EQ(lab.Launch(lab.dir() + "/dom", sets, &log, 90, " --record"), 0) << log << Read(lab.AgentLog("a"));
+  EXPECT_TRUE(Read(lab.dir() + "/dom/telemetry.csv") == Sim(lab.config(), lab.dir() + "/sim", sets))
+      << "telemetry in domain isolation differs from quadsmc sim";
+  EXPECT_NE(log.find("started quadsmc record pid"), std::string::npos) << log;
+  EXPECT_EQ(Reap(rec, 60), 0) << Read(mcap + ".log");
+  for (const std::string& file : {mcap, lab.dir() + "/dom/run.mcap"}) {
+    const std::string summary = Out(kBin + " inspect " + file + " 2>&1");
+    EXPECT_TRUE(std::regex_search(summary, std::regex("quadsmc_PlantState +quadsmc::msg::PlantState +5001 ")))
+        << file << ": " << summary << Read(mcap + ".log") << log;
+  }
+  EXPECT_EQ(lab.Leftovers(), 0);
+}
+
 TEST(Netns, FivePercentLossLockstepByteIdenticalRealtimeReportsMisses) {
   REQUIRE_LAB(lab);
   if (Sh("command -v nft >/dev/null") != 0) GTEST_SKIP() << "nft (Debian package nftables) is missing";
@@ -839,8 +876,8 @@ TEST(MultiHostConfig, ToolsAndAgentNameTheHostThatIsNotThisMachine) {
 }
 
 TEST(MultiHostConfig, OfTwoAgentsForOneHostTheYoungerGivesWay) {
-  using quadsmc::app::AgentGivesWay;
-  using quadsmc::app::AgentToken;
+  using quadsmc::launch::AgentGivesWay;
+  using quadsmc::launch::AgentToken;
   // While it listens before its first heartbeat, an agent gives way to any other.
   EXPECT_TRUE(AgentGivesWay(100, 7, AgentToken(200, 9), true));
   // Both beat: the later start gives way; at the same time the higher pid.
@@ -935,7 +972,8 @@ TEST(Netns, FollowsTheMultiHostDocWithTheShippedExample) {
   log = Read(launch_log);
   const std::string summary = Read(out + "/summary.json");
   ASSERT_TRUE(rc == 0 || rc == 1) << log << Read(lab.AgentLog("c"));
-  const bool pass = summary.find("\"verdict\": {\"pass\": true") != std::string::npos;
+  // summary.json is indented: "verdict": {\n    "pass": true (the realtime run may pass or fail)
+  const bool pass = std::regex_search(summary, std::regex("\"verdict\": \\{\\s*\"pass\": true"));
   EXPECT_EQ(rc, pass ? 0 : 1) << summary;
   EXPECT_NE(log.find(std::string("verdict: ") + (pass ? "PASS" : "FAIL") +
                      " (judged by quadsmc-monitor on host laptop, 10.231.77.3"),

@@ -5,7 +5,7 @@ set(QUADSMC_SECURITY_PKI ${CMAKE_CURRENT_BINARY_DIR}/pki)
 file(MAKE_DIRECTORY ${QUADSMC_SECURITY_PKI})
 
 add_executable(security_tests security_test.cpp)
-target_link_libraries(security_tests PRIVATE quadsmc::security quadsmc::dds GTest::gtest_main
+target_link_libraries(security_tests PRIVATE quadsmc::security quadsmc::msg GTest::gtest_main
                       quadsmc_warnings)
 target_compile_definitions(security_tests PRIVATE
   QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}" QUADSMC_SECURITY_PKI="${QUADSMC_SECURITY_PKI}")

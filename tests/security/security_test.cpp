@@ -29,12 +29,13 @@
 
 #include "../dds/test_support.hpp"
 #include "quadsmc/security/security.hpp"
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 #include "quadsmc/dds/security.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 
 namespace quadsmc::dds {
 namespace {
+using namespace ::quadsmc::msg;  // the codecs of the wire types under test
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -61,10 +62,10 @@ class PkiEnvironment : public testing::Environment {
     fs::create_directories(QUADSMC_SECURITY_PKI);
     for (const std::string& dir : {PkiA(), PkiB()}) {
       if (fs::exists(dir + "/quadsmc-security.txt")) continue;
-      app::SecurityInitOptions o;
+      security::SecurityInitOptions o;
       o.dir = dir;
       o.force = true;
-      app::InitSecurity(o, nullptr);
+      security::InitSecurity(o, nullptr);
     }
   }
 };
@@ -195,7 +196,7 @@ TEST(SecurityInit, WritesTheLayoutWithPrivateKeysAndSignedDocuments) {
 TEST(SecurityInit, GrantsAreLeastPrivilegeAndValidForTenYearsFromNow) {
   const std::regex validity("<not_before>([0-9]{4})-([0-9-]{5})T([0-9:]{8})</not_before>"
                             "<not_after>([0-9]{4})-([0-9-]{5})T([0-9:]{8})</not_after>");
-  for (const app::SecurityGrant& g : app::SecurityGrants()) {
+  for (const security::SecurityGrant& g : security::SecurityGrants()) {
     const std::string xml = ReadFile(PkiA() + "/" + g.identity + "/permissions.xml");
     std::smatch m;
     ASSERT_TRUE(std::regex_search(xml, m, validity)) << xml;
@@ -214,7 +215,7 @@ TEST(SecurityInit, GrantsAreLeastPrivilegeAndValidForTenYearsFromNow) {
   // The policy itself: one publisher identity for each data topic.
   std::set<std::string> command_publishers;
   std::set<std::string> state_publishers;
-  for (const app::SecurityGrant& g : app::SecurityGrants()) {
+  for (const security::SecurityGrant& g : security::SecurityGrants()) {
     for (const std::string& t : g.publish) {
       if (t == "quadsmc_Command") command_publishers.insert(g.identity);
       if (t == "quadsmc_PlantState") state_publishers.insert(g.identity);
@@ -386,7 +387,7 @@ TEST(SecureDds, IdentitiesWithoutAGrantCannotCreateTheEndpoint) {
 }
 
 TEST(SecureDds, EveryIdentityGetsExactlyItsGrant) {
-  for (const app::SecurityGrant& g : app::SecurityGrants()) {
+  for (const security::SecurityGrant& g : security::SecurityGrants()) {
     const auto p = MakeParticipant(UniqueTag("sec-matrix-" + g.identity), PkiA(), g.identity);
     auto check = [&](const char* topic, ReturnCode as_writer, ReturnCode as_reader) {
       const bool may_publish =

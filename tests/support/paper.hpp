@@ -8,8 +8,8 @@
 
 namespace quadsmc::testing {
 
-inline app::RunResult RunPaper(const std::vector<std::string>& sets = {}) {
-  return app::RunInProcess(Paper(sets), nullptr);
+inline sim::RunResult RunPaper(const std::vector<std::string>& sets = {}) {
+  return sim::RunInProcess(Paper(sets), nullptr);
 }
 
 }  // namespace quadsmc::testing

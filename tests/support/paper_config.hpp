@@ -10,8 +10,8 @@ namespace quadsmc::testing {
 
 inline std::string PaperConfig() { return std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml"; }
 
-inline app::Scenario Paper(const std::vector<std::string>& sets = {}) {
-  return app::LoadScenario(PaperConfig(), sets);
+inline config::Scenario Paper(const std::vector<std::string>& sets = {}) {
+  return config::LoadScenario(PaperConfig(), sets);
 }
 
 }  // namespace quadsmc::testing

@@ -710,7 +710,7 @@ TEST(HealthQos, RequestedVersusOfferedRules) {
 }
 
 TEST(HealthFields, TablesCoverEveryByteOfTheWireStructs) {
-  using namespace quadsmc::app::health;
+  using namespace quadsmc::health;
   const std::map<TopicId, std::size_t> sizes = {
       {TopicId::kPlantState, sizeof(quadsmc_msg_PlantState)}, {TopicId::kReference, sizeof(quadsmc_msg_Reference)},
       {TopicId::kDisturbance, sizeof(quadsmc_msg_Disturbance)}, {TopicId::kCommand, sizeof(quadsmc_msg_Command)},
@@ -747,13 +747,13 @@ TEST(HealthFields, TablesCoverEveryByteOfTheWireStructs) {
 
 /// A synthetic snapshot: the assessment rules without DDS.
 struct Synthetic {
-  quadsmc::app::health::Snapshot s;
+  quadsmc::health::Snapshot s;
   std::int64_t now = 1'000'000'000'000LL;
   Synthetic() {
     s.now_ns = now;
     s.local_host = "here";
   }
-  quadsmc::app::health::ProcessTrack& Add(int role, int pid, double age_s, std::int64_t tick, const char* host = "remote") {
+  quadsmc::health::ProcessTrack& Add(int role, int pid, double age_s, std::int64_t tick, const char* host = "remote") {
     auto& p = s.processes[{1, role, pid}];
     p.last.vehicle_id = 1;
     p.last.role = role;
@@ -765,9 +765,9 @@ struct Synthetic {
     p.last.waiting_tick = -1;
     p.last.variant = role == 3 ? 0 : -1;
     p.last.wall_rate_hz = 1000;
-    quadsmc::dds::SetText(p.last.host, host);
-    quadsmc::dds::SetText(p.last.version, "1");
-    quadsmc::dds::SetText(p.last.config_hash, "h");
+    p.last.host = host;
+    p.last.version = "1";
+    p.last.config_hash = "h";
     p.last_src_ns = now - static_cast<std::int64_t>(age_s * 1e9);
     p.last_recv_ns = p.last_src_ns;
     p.samples = 1;
@@ -777,7 +777,7 @@ struct Synthetic {
 };
 
 TEST(HealthAssess, AStoppedControllerHoldsTheLockstep) {
-  using namespace quadsmc::app::health;
+  using namespace quadsmc::health;
   Synthetic x;
   x.Add(0, 10, 1.2, 5000);  // plant: no progress for 1.2 s
   x.Add(1, 11, 0.1, 6000);
@@ -802,7 +802,7 @@ TEST(HealthAssess, AStoppedControllerHoldsTheLockstep) {
 }
 
 TEST(HealthAssess, APlantThatHeartbeatsWhileBlockedIsStalledOnlyPastTheBound) {
-  using namespace quadsmc::app::health;
+  using namespace quadsmc::health;
   for (const double waited : {0.2, 1.3}) {
     Synthetic x;
     auto& plant = x.Add(0, 10, 0.05, 5000);  // fresh Status: it heartbeats while it waits
@@ -830,7 +830,7 @@ TEST(HealthAssess, APlantThatHeartbeatsWhileBlockedIsStalledOnlyPastTheBound) {
 }
 
 TEST(HealthAssess, MissingRoleAndFrozenDisturbance) {
-  using namespace quadsmc::app::health;
+  using namespace quadsmc::health;
   Synthetic x;
   x.Add(0, 10, 0.9, 5000);
   x.Add(2, 12, 2.0, 5000);  // disturbance silent
@@ -844,7 +844,7 @@ TEST(HealthAssess, MissingRoleAndFrozenDisturbance) {
 }
 
 TEST(HealthAssess, ClockSkewAndQosMismatchAreFindings) {
-  using namespace quadsmc::app::health;
+  using namespace quadsmc::health;
   Synthetic x;
   for (int role = 0; role < 5; ++role) {
     auto& p = x.Add(role, 10 + role, 0.05, role == 1 || role == 2 ? 6000 : 5000, role == 3 ? "far" : "remote");
@@ -892,7 +892,7 @@ TEST(HealthAssess, ClockSkewAndQosMismatchAreFindings) {
 }
 
 TEST(HealthAssess, HealthyRemoteRunIsOk) {
-  using namespace quadsmc::app::health;
+  using namespace quadsmc::health;
   Synthetic x;
   for (int role = 0; role < 5; ++role) x.Add(role, 10 + role, 0.05, role == 1 || role == 2 ? 6000 : 5000);
   const Report r = Assess(x.s, false);

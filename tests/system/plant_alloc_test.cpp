@@ -68,7 +68,7 @@ TEST(PlantNodeAllocation, SteadyStateLockstepStepOverDdsAllocatesNothing) {
   const std::string dir = ::testing::TempDir() + tag;
   ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
   const std::vector<std::string> sets = {"scenario.duration_s=8"};
-  const app::Scenario sc = app::LoadScenario(kPaper, sets);
+  const config::Scenario sc = config::LoadScenario(kPaper, sets);
   std::vector<pid_t> kids;
   auto start = [&](const std::string& role, std::vector<std::string> extra) {
     std::vector<std::string> argv = {kBinDir + "quadsmc-" + role, kPaper, "--tag", tag};
@@ -82,7 +82,7 @@ TEST(PlantNodeAllocation, SteadyStateLockstepStepOverDdsAllocatesNothing) {
     kids.push_back(p);
   };
   start("monitor", {"--out", dir + "/out"});
-  for (const std::string& v : app::LineupOf(sc).names) start("controller", {"--variant", v});
+  for (const std::string& v : sim::LineupOf(sc).names) start("controller", {"--variant", v});
   start("guidance", {});
   start("disturbance", {});
   // WHEN the plant's node loop runs here, every allocation counted from step 2000 to 7000
@@ -93,7 +93,7 @@ TEST(PlantNodeAllocation, SteadyStateLockstepStepOverDdsAllocatesNothing) {
     if (g_counting) ++counted_steps;
     if (k == 7000) g_counting = false;
   };
-  node::NodeArgs args;
+  runtime::NodeArgs args;
   args.config = kPaper;
   args.sets = sets;
   args.tag = tag;

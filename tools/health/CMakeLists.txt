@@ -9,5 +9,5 @@ add_library(quadsmc_health STATIC
   src/health_top.cpp)
 add_library(quadsmc::health ALIAS quadsmc_health)
 target_include_directories(quadsmc_health PUBLIC include)
-target_link_libraries(quadsmc_health PUBLIC quadsmc::dds
+target_link_libraries(quadsmc_health PUBLIC quadsmc::msg
                       PRIVATE quadsmc::config quadsmc_warnings nlohmann_json::nlohmann_json)

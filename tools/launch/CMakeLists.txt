@@ -5,8 +5,9 @@ add_library(quadsmc_launch STATIC
   src/multihost.cpp
   src/agent.cpp
   src/subprocess.cpp
+  src/supervisor.cpp
   src/swap.cpp)
 add_library(quadsmc::launch ALIAS quadsmc_launch)
 target_include_directories(quadsmc_launch PUBLIC include)
-target_link_libraries(quadsmc_launch PUBLIC quadsmc::config quadsmc::dds
-                      PRIVATE quadsmc::runtime quadsmc::sim quadsmc_warnings)
+target_link_libraries(quadsmc_launch PUBLIC quadsmc::config quadsmc::msg
+                      PRIVATE quadsmc::runtime quadsmc::sim quadsmc::recorder quadsmc_warnings)

@@ -2,4 +2,4 @@
 add_library(quadsmc_security STATIC src/security.cpp)
 add_library(quadsmc::security ALIAS quadsmc_security)
 target_include_directories(quadsmc_security PUBLIC include)
-target_link_libraries(quadsmc_security PUBLIC quadsmc::dds PRIVATE quadsmc_warnings)
+target_link_libraries(quadsmc_security PUBLIC quadsmc::msg PRIVATE quadsmc_warnings)

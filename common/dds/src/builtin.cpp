@@ -471,27 +471,58 @@ std::size_t TakeWithMetaRaw(const ReaderBase& reader, void* samples, std::size_t
   return got;
 }
 
-std::uint32_t MatchedRoleReaders(const WriterBase& writer) {
+namespace {
+std::vector<dds_instance_handle_t> MatchedSubscriptions(const WriterBase& writer) {
   std::vector<dds_instance_handle_t> handles(16);
   for (;;) {
     const dds_return_t n = dds_get_matched_subscriptions(writer.handle(), handles.data(), handles.size());
     if (n < 0) throw Error("dds_get_matched_subscriptions", n);
     if (static_cast<std::size_t>(n) <= handles.size()) {
       handles.resize(static_cast<std::size_t>(n));
-      break;
+      return handles;
     }
     handles.resize(static_cast<std::size_t>(n));  // more matched than room: ask again
   }
-  std::uint32_t roles = 0;
-  for (const dds_instance_handle_t h : handles) {
+}
+
+/// The USER_DATA of every reader matched with `writer` now.
+std::vector<std::string> MatchedReaderUserData(const WriterBase& writer) {
+  std::vector<std::string> out;
+  for (const dds_instance_handle_t h : MatchedSubscriptions(writer)) {
     dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(writer.handle(), h);
     if (e == nullptr) continue;  // unmatched meanwhile
     QosView v;
     Fill(e->qos, &v);
     dds_builtintopic_free_endpoint(e);
-    if (v.user_data != kToolUserData) ++roles;
+    out.push_back(v.user_data);
+  }
+  return out;
+}
+}  // namespace
+
+std::vector<Guid> MatchedReaderParticipants(const WriterBase& writer) {
+  std::vector<Guid> out;
+  for (const dds_instance_handle_t h : MatchedSubscriptions(writer)) {
+    dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(writer.handle(), h);
+    if (e == nullptr) continue;  // unmatched meanwhile
+    out.push_back(ToGuid(e->participant_key));
+    dds_builtintopic_free_endpoint(e);
+  }
+  return out;
+}
+
+std::uint32_t MatchedRoleReaders(const WriterBase& writer) {
+  std::uint32_t roles = 0;
+  for (const std::string& u : MatchedReaderUserData(writer)) {
+    if (u != kToolUserData && u != kRecorderUserData) ++roles;
   }
   return roles;
+}
+
+std::uint32_t MatchedReadersWith(const WriterBase& writer, const char* user_data) {
+  std::uint32_t n = 0;
+  for (const std::string& u : MatchedReaderUserData(writer)) n += u == user_data ? 1 : 0;
+  return n;
 }
 
 std::optional<EndpointInfo> MatchedWriter(const ReaderBase& reader, InstanceHandle publication) {

@@ -2,6 +2,7 @@
 #include "quadsmc/dds/topic.hpp"
 
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include <algorithm>
 #include <array>
@@ -11,7 +12,6 @@
 #include <thread>
 #include <type_traits>
 
-#include "quadsmc/msg.h"
 
 namespace quadsmc::dds {
 
@@ -29,20 +29,6 @@ static_assert(status::kLivelinessChanged == DDS_LIVELINESS_CHANGED_STATUS);
 static_assert(status::kPublicationMatched == DDS_PUBLICATION_MATCHED_STATUS);
 static_assert(status::kSubscriptionMatched == DDS_SUBSCRIPTION_MATCHED_STATUS);
 
-#define QUADSMC_DDS_DESCRIPTOR(Type)                 \
-  static_assert(std::is_trivially_copyable_v<Type>); \
-  const dds_topic_descriptor* TopicTraits<Type>::Descriptor() noexcept { return &Type##_desc; }
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_PlantState)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Reference)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Disturbance)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Command)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Telemetry)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_Status)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapRequest)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapResult)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentRequest)
-QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentReport)
-#undef QUADSMC_DDS_DESCRIPTOR
 
 namespace {
 
@@ -179,6 +165,36 @@ std::size_t ReaderBase::TakeRaw(void* samples, std::size_t size, std::size_t max
     if (n < want) {
       break;  // reader drained
     }
+  }
+  return valid;
+}
+
+std::size_t ReaderBase::TakeSerialized(SerializedBatch* out, std::size_t max) {
+  if (out->offsets.empty()) out->offsets.push_back(out->bytes.size());
+  std::array<ddsi_serdata*, kTakeChunk> sds{};
+  std::array<dds_sample_info_t, kTakeChunk> infos{};
+  std::size_t valid = 0;
+  while (valid < max) {
+    const std::size_t want = std::min(kTakeChunk, max - valid);
+    const auto n = static_cast<std::size_t>(
+        Check(dds_takecdr(entity_.handle(), sds.data(), static_cast<std::uint32_t>(want),
+                          infos.data(), DDS_ANY_STATE),
+              "dds_takecdr"));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (infos[i].valid_data) {
+        const std::size_t at = out->bytes.size();
+        const std::uint32_t size = ddsi_serdata_size(sds[i]);
+        out->bytes.resize(at + size);
+        ddsi_serdata_to_ser(sds[i], 0, size, out->bytes.data() + at);
+        out->offsets.push_back(out->bytes.size());
+        out->source_timestamps.push_back(infos[i].source_timestamp);
+        ++valid;
+      } else {
+        ++invalid_samples_;
+      }
+      ddsi_serdata_unref(sds[i]);
+    }
+    if (n < want) break;  // reader drained
   }
   return valid;
 }

@@ -7,8 +7,6 @@
 
 namespace quadsmc::dds {
 
-namespace {
-
 std::string XmlEscape(const std::string& text) {
   std::string out;
   out.reserve(text.size());
@@ -36,8 +34,6 @@ std::string XmlEscape(const std::string& text) {
   return out;
 }
 
-}  // namespace
-
 std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& options) {
   // Element names as in docs/manual/options.md of Cyclone DDS 0.10.2. ParticipantIndex must be
   // explicit: without multicast, unicast discovery needs predictable ports (the 0.10.2 default
@@ -50,7 +46,7 @@ std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& opt
   xml += "<MaxAutoParticipantIndex>" + std::to_string(options.max_auto_participant_index) +
          "</MaxAutoParticipantIndex>";
   xml += "<Peers><Peer Address=\"127.0.0.1\"/></Peers>";
-  xml += "<Tag>" + XmlEscape(tag) + "</Tag>";
+  if (!tag.empty()) xml += "<Tag>" + XmlEscape(tag) + "</Tag>";
   xml += "<LeaseDuration>" + std::to_string(options.lease.count()) + " ms</LeaseDuration>";
   if (options.external_domain_id >= 0) {
     xml +=
@@ -90,7 +86,7 @@ std::string UnicastConfigXml(const UnicastOptions& o) {
     for (const std::string& p : o.peers) xml += "<Peer Address=\"" + XmlEscape(p) + "\"/>";
     xml += "</Peers>";
   }
-  xml += "<Tag>" + XmlEscape(o.tag) + "</Tag>";
+  if (!o.tag.empty()) xml += "<Tag>" + XmlEscape(o.tag) + "</Tag>";
   xml += "<LeaseDuration>" + std::to_string(o.lease.count()) + " ms</LeaseDuration></Discovery>";
   xml += o.security_xml;
   if (o.fast_repair) {

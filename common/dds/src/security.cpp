@@ -1,5 +1,7 @@
 #include "quadsmc/dds/security.hpp"
 
+#include "quadsmc/dds/participant.hpp"  // XmlEscape
+
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -9,20 +11,6 @@
 namespace quadsmc::dds {
 
 namespace {
-
-std::string XmlText(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 bool PlainName(const std::string& name) {
   if (name.empty()) return false;
@@ -77,18 +65,18 @@ std::string SecurityConfigXml(const std::string& dir, const std::string& identit
   xml += "<Security><Authentication>";
   xml += "<Library initFunction=\"init_authentication\" finalizeFunction=\"finalize_authentication\""
          " path=\"dds_security_auth\"/>";
-  xml += "<IdentityCA>file:" + XmlText(f.identity_ca) + "</IdentityCA>";
-  xml += "<IdentityCertificate>file:" + XmlText(f.certificate) + "</IdentityCertificate>";
-  xml += "<PrivateKey>file:" + XmlText(f.private_key) + "</PrivateKey>";
+  xml += "<IdentityCA>file:" + XmlEscape(f.identity_ca) + "</IdentityCA>";
+  xml += "<IdentityCertificate>file:" + XmlEscape(f.certificate) + "</IdentityCertificate>";
+  xml += "<PrivateKey>file:" + XmlEscape(f.private_key) + "</PrivateKey>";
   xml += "</Authentication><Cryptographic>";
   xml += "<Library initFunction=\"init_crypto\" finalizeFunction=\"finalize_crypto\""
          " path=\"dds_security_crypto\"/>";
   xml += "</Cryptographic><AccessControl>";
   xml += "<Library initFunction=\"init_access_control\" finalizeFunction=\"finalize_access_control\""
          " path=\"dds_security_ac\"/>";
-  xml += "<PermissionsCA>file:" + XmlText(f.permissions_ca) + "</PermissionsCA>";
-  xml += "<Governance>file:" + XmlText(f.governance) + "</Governance>";
-  xml += "<Permissions>file:" + XmlText(f.permissions) + "</Permissions>";
+  xml += "<PermissionsCA>file:" + XmlEscape(f.permissions_ca) + "</PermissionsCA>";
+  xml += "<Governance>file:" + XmlEscape(f.governance) + "</Governance>";
+  xml += "<Permissions>file:" + XmlEscape(f.permissions) + "</Permissions>";
   xml += "</AccessControl></Security>";
   return xml;
 }

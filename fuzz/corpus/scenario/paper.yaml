@@ -6,6 +6,7 @@ scenario:
   vehicle_id: 1
   mode: lockstep
   speed_factor: 1.0
+  realtime_priority: 20
 plant:
   model: level_k
   mass: 0.5
@@ -59,6 +60,13 @@ guidance:
     target_speed: 1.0
     gain: 1.0
     max_closing_speed: 2.0
+  waypoints:                # a polygon with curvature-continuous turns (docs/guidance.md)
+    points: [{x: 0.0, y: 0.0}, {x: 20.0, y: 0.0}, {x: 20.0, y: 20.0}, {x: 0.0, y: 20.0}]
+    closed: true             # back to points[0], round and round
+    speed: 2.0               # V [m/s]
+    turn_radius: 4.0         # R [m]: smallest turn radius (0: use switching_radius)
+    switching_radius: 0.0    # r [m]: turns start r before a corner (0: use turn_radius)
+    transition_length: 2.0   # L_r [m]: each curvature ramp (turn_radius)
   limits:
     max_yaw_rate: 3.0
     max_yaw_accel: 20.0
@@ -92,6 +100,7 @@ controller:
   terminal:
     enabled: true
     eps0: 1.0e-6
+    blend_s: 0.0
   preliminary:
     u0: 0.5
     duration_s: 0.2
@@ -106,6 +115,9 @@ controller:
     enabled: false
     k: 2.0
     rate_eps: 0.05
+    automatic: false         # true: paper's law where psi*' = 0, turning law where not, blended (docs/guidance.md)
+    rate_low: 0.02           # [rad/s] |psi*'| at or below: the paper's law
+    rate_high: 0.2           # [rad/s] |psi*'| at or above: the turning law
   pitch:
     gain_over_iy: 0.09
     zero_s: 10.0
@@ -168,6 +180,31 @@ variants:
     yaw_rate_limit: 1.0
     speed_gain: 25.0
     accel_limit: 2.0
+uncertainty:                 # realism options, all off here (docs/robustness.md); seeded by scenario.random_seed
+  model:                     # the controllers' model of the vehicle = the plant's value x factor
+    mass_factor: 1.0
+    iy_factor: 1.0
+    iz_factor: 1.0
+  sensor:                    # the controllers measure the state delay_steps ago plus white noise (std per state)
+    delay_steps: 0
+    noise:
+      position: 0.0          # [m]
+      velocity: 0.0          # [m/s]
+      theta: 0.0             # [rad]
+      theta_rate: 0.0        # [rad/s]
+      psi: 0.0               # [rad]
+      psi_rate: 0.0          # [rad/s]
+  actuator:                  # the plant limits the applied u1 and yaw rate (0: none), then lags them (tau 0: none)
+    u1_limit: 0.0            # [m/s^2]
+    u1_tau_s: 0.0            # [s]
+    yaw_rate_limit: 0.0      # [rad/s]
+    yaw_rate_tau_s: 0.0      # [s]
+  disturbance:               # once per run: each amplitude x U[min, max], each phase + U[-spread, spread]
+    amplitude_min: 1.0
+    amplitude_max: 1.0
+    phase_spread: 0.0        # [rad]
+
+events: []
 dds:
   domain: 0
   window: 1024
@@ -176,8 +213,19 @@ dds:
   failover_timeout_s: 0.05
   invalid_hold_steps: 10
   discovery: unicast
+  isolation: tag
 security:
   dir: ""
+supervision:
+  plant: never
+  guidance: never
+  disturbance: never
+  monitor: never
+  controller: on-failure
+  restart_limit: 10
+  backoff_s: 0.2
+  backoff_max_s: 2.0
+  stop_grace_s: 0.5
 hosts: []
 placement:
   plant: ""

@@ -29,7 +29,7 @@ namespace {
 
 TEST(StepAllocation, SteadyStateLockstepStepAllocatesNothing) {
   // GIVEN the paper scenario's components, in the order of one lockstep tick
-  const app::Scenario sc = testing::Paper();
+  const config::Scenario sc = testing::Paper();
   const guidance::Guidance guid(sc.guidance);
   const controller::VariantBank bank(sc.HotVariants(), sc.controller, sc.variants.params,
                                      sc.vehicle());
@@ -50,7 +50,7 @@ TEST(StepAllocation, SteadyStateLockstepStepAllocatesNothing) {
     const controller::AmsmcOutput cout = bank.Step(cin, h, std::nullopt, &cs);
     const DisturbanceSample dsm = dist.Step({k, t}, h, &ds);
     const monitor::TelemetryRow row{t, ps, cout.surfaces, cout.command, dsm.start,
-                                    controller::VariantId(bank.Active(cs)), false, {}};
+                                    controller::VariantId(bank.Active(cs)), false, {}, {}};
     mon.Step(row, &ms);
     plant.Step({cout.command, dsm}, h, &ps);
   };
@@ -69,9 +69,9 @@ TEST(StepAllocation, InProcessRunThroughThePlantStepperAllocatesNothingPerStep) 
   // GIVEN the paper scenario run by `quadsmc sim`'s own function (the PlantStepper with the
   // in-process transport), counting from step 2048 to step 6144 (its progress callback is
   // called every 1024 steps)
-  const app::Scenario sc = testing::Paper();
+  const config::Scenario sc = testing::Paper();
   long counted = 0;
-  const app::RunResult r = app::RunInProcess(sc, nullptr, [&counted](Tick k, Tick /*last*/) {
+  const sim::RunResult r = sim::RunInProcess(sc, nullptr, [&counted](Tick k, Tick /*last*/) {
     if (k == 2048) {
       g_allocations = 0;
       g_counting = true;

@@ -3,13 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <regex>
 #include <sstream>
 
 #include "../../support/paper_config.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::config {
 namespace {
 
 std::string ReadPaper() {
@@ -343,9 +344,9 @@ TEST(ScenarioHosts, PlacementWithoutHostsAndHostKeysAreStrict) {
 }
 
 }  // namespace
-}  // namespace quadsmc::app
+}  // namespace quadsmc::config
 
-namespace quadsmc::app {
+namespace quadsmc::config {
 namespace {
 TEST(ScenarioFuzzRegression, SetIntoAScalarIsAConfigError) {
   // fuzz/regressions/scenario/set-into-a-scalar: yaml-cpp threw through LoadScenario.
@@ -360,4 +361,94 @@ TEST(ScenarioFuzzRegression, SetIntoAScalarIsAConfigError) {
       << err;
 }
 }  // namespace
-}  // namespace quadsmc::app
+}  // namespace quadsmc::config
+
+namespace quadsmc::config {
+namespace {
+
+// supervision: (docs/faults.md): only a controller can rejoin a running run.
+TEST(Scenario, SupervisionRestartsOnlyControllersAndChecksItsNumbers) {
+  const Scenario ok = LoadScenario(quadsmc::testing::PaperConfig());
+  EXPECT_TRUE(ok.supervision.RestartsControllers());
+  EXPECT_EQ(ok.supervision.plant, "never");
+  EXPECT_FALSE(LoadScenario(quadsmc::testing::PaperConfig(), {"supervision.controller=never"})
+                   .supervision.RestartsControllers());
+  const std::string err = ErrorsOf(quadsmc::testing::PaperConfig(),
+                                   {"supervision.plant=on-failure", "supervision.controller=always",
+                                    "supervision.backoff_max_s=0.1", "supervision.stop_grace_s=0"});
+  EXPECT_NE(err.find("supervision.plant: must be never: only a controller can rejoin a running run"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("supervision.controller: must be never or on-failure (got 'always')"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("supervision.backoff_max_s"), std::string::npos) << err;
+  EXPECT_NE(err.find("supervision.stop_grace_s"), std::string::npos) << err;
+}
+
+// ------------------------------------------------------------------ events (docs/control-room.md)
+
+TEST(ScenarioEvents, SwapsJoinTheScheduleAndTheHotSetAndSetsAreValidatedLikeTheFile) {
+  const Scenario s = LoadScenario(
+      quadsmc::testing::PaperConfig(),
+      {"events=[{t_s: 2.0, action: 'swap pid'}, {t_s: 2.5, action: 'set controller.gamma=200'}, "
+       "{t_s: 3.0, action: 'set controller.k2=150'}]"});
+  const std::vector<SwapAt> swaps = s.SwapSchedule();
+  ASSERT_EQ(swaps.size(), 1u);
+  EXPECT_EQ(swaps[0].step, 2000);
+  EXPECT_EQ(swaps[0].to, controller::VariantKind::kPid);
+  const std::vector<controller::VariantKind> hot = s.HotVariants();
+  EXPECT_NE(std::find(hot.begin(), hot.end(), controller::VariantKind::kPid), hot.end());
+  ASSERT_EQ(s.param_changes.size(), 2u);
+  EXPECT_EQ(s.param_changes[0].step, 2500);
+  EXPECT_EQ(s.param_changes[0].controller.gamma, 200.0);
+  EXPECT_EQ(s.param_changes[0].controller.k2, s.controller.k2);  // one change at a time
+  EXPECT_EQ(s.param_changes[1].step, 3000);
+  EXPECT_EQ(s.param_changes[1].controller.gamma, 200.0);         // the earlier one holds
+  EXPECT_EQ(s.param_changes[1].controller.k2, 150.0);
+  EXPECT_EQ(s.controller.gamma, 10.0);                           // until its step
+  std::size_t next = 0;
+  EXPECT_EQ(s.ParamsDueAt(2499, &next), nullptr);
+  const controller::AmsmcParams* due = s.ParamsDueAt(2500, &next);
+  ASSERT_NE(due, nullptr);
+  EXPECT_EQ(due->gamma, 200.0);
+  EXPECT_EQ(s.ParamsDueAt(2999, &next), nullptr);
+  EXPECT_EQ(s.ParamsDueAt(5000, &next)->k2, 150.0);
+}
+
+TEST(ScenarioEvents, RefusedValuesAndBadActionsNameTheEventAndTheRule) {
+  const std::string err = ErrorsOf(
+      quadsmc::testing::PaperConfig(),
+      {"events=[{t_s: 1.0, action: 'set controller.gamma=-1'}, "
+       "{t_s: 1.5, action: 'set controller.k1=1'}, {t_s: 1.7, action: 'set controller.gamma=200'}]"});
+  EXPECT_TRUE(std::regex_search(err, std::regex("events\\.0\\.action: 'set controller\\.gamma=-1' is refused: "
+                                                "[^\\n]*controller\\.gamma: must be > 0"))) << err;
+  EXPECT_TRUE(std::regex_search(err, std::regex("events\\.1\\.action: 'set controller\\.k1=1' is refused: "
+                                                "[^\\n]*controller\\.k1: must be > k0 = 5"))) << err;
+  EXPECT_EQ(err.find("events.2"), std::string::npos) << err;  // a valid change after refused ones
+}
+
+TEST(ScenarioEvents, BadTimesActionsAndKeysNameTheEvent) {
+  const std::string err = ErrorsOf(
+      quadsmc::testing::PaperConfig(),
+      {"events=[{t_s: 1.0, action: 'set controller.gamma=20'}, "
+       "{t_s: 1.5, action: 'set controller.gamma=30'}, {t_s: 2.0, action: 'set controller.fourier.harmonics=3'}, "
+       "{t_s: 2.5, action: 'set plant.mass=1'}, {t_s: 3.0, action: 'warp 9'}, "
+       "{t_s: 2.0, action: 'swap amsmc-ssosm'}, {t_s: 3.5, action: 'swap warp-drive'}, "
+       "{t_s: 3.5001, action: 'set controller.k2=1'}]"});
+  EXPECT_NE(err.find("events.2.action: 'set controller.fourier.harmonics=3': controller.fourier.harmonics "
+                     "sizes the adaptive state (the Fourier basis): it needs a restart"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("events.3.action: 'set plant.mass=1': only controller.* keys are live-settable"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("events.4.action: must be 'swap VARIANT' or 'set KEY=VALUE' (got 'warp 9')"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("events.5.t_s: must not be before the previous event's t_s = 3 (got 2)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("events.5.action: amsmc-ssosm is already active then (variants.initial)"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("events.6.action: must be one of"), std::string::npos) << err;
+  EXPECT_NE(err.find("events.7.t_s: must be a whole number of tick_ns steps (got 3.5001)"),
+            std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace quadsmc::config

@@ -17,7 +17,7 @@ namespace {
 
 class VariantsTest : public ::testing::Test {
  protected:
-  app::Scenario sc_ = quadsmc::testing::Paper();
+  config::Scenario sc_ = quadsmc::testing::Paper();
   double h_ = sc_.dt();
 
   VariantController Make(VariantKind k, const VariantsParams* vp = nullptr) const {

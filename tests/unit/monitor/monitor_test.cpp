@@ -292,5 +292,31 @@ TEST(TelemetryWriterTest, PathColumnsOnlyForPathRuns) {
   EXPECT_EQ(row.substr(row.size() - 17), ",1.5,-2,0.25,-0.5");
 }
 
+// The run-time feasibility flag (ReferenceFlag, filled by the drivers from
+// guidance::Guidance::CheckReference): the first flagged step, its rule and value are kept, every
+// flagged step counted, and the verdict fails naming them; an unflagged run has none.
+TEST(Monitor, InfeasibleReferenceIsNamedWithItsFirstStep) {
+  const Monitor mon(Criteria());
+  MonitorState st;
+  for (int k = 0; k <= 3000; ++k) {
+    TelemetryRow r;
+    r.t = k * 1e-3;
+    r.state.tick = k;
+    r.surfaces.s2 = 10.0 * std::exp(-20 * r.t);
+    if (k >= 1234 && k < 1240) r.flyable = {"|psi*'| beyond limits.max_yaw_rate", 3.5 + k, 3.0};
+    mon.Step(r, &st);
+  }
+  EXPECT_EQ(st.m.first_infeasible_step, 1234);
+  EXPECT_EQ(st.m.infeasible_steps, 6);
+  EXPECT_EQ(st.m.first_infeasible_value, 3.5 + 1234);
+  const Verdict v = mon.Judge(st);
+  ASSERT_FALSE(v.pass);
+  EXPECT_EQ(v.failures[0],
+            "reference not flyable from step 1234 (t = 1.234 s): |psi*'| beyond "
+            "limits.max_yaw_rate 3 (got 1237.5); 6 step(s) flagged");
+  EXPECT_EQ(InfeasibleLine(st.m), v.failures[0]);
+  EXPECT_EQ(InfeasibleLine(Feed(mon, [](double) { return 1.0; }).m), "");
+}
+
 }  // namespace
 }  // namespace quadsmc::monitor

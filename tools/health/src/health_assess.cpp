@@ -12,11 +12,12 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "quadsmc/health/health_model.hpp"
 #include "quadsmc/config.hpp"
 
-namespace quadsmc::app::health {
+namespace quadsmc::health {
 namespace {
 
 constexpr std::int32_t kPlant = 0, kGuidance = 1, kDisturbance = 2, kController = 3, kMonitor = 4;
@@ -39,7 +40,7 @@ struct Ctx {
 std::map<std::string, double> ClockOffsets(const Snapshot& s, std::map<std::string, double>* local_delay) {
   std::map<std::string, double> out;
   for (const auto& [key, p] : s.processes) {
-    const std::string host = dds::GetText(p.last.host);
+    const std::string host = p.last.host;
     const std::size_t skip = static_cast<std::size_t>(p.samples) == p.history.size() ? 1 : 0;
     for (std::size_t i = skip; i < p.history.size(); ++i) {
       const double d = Sec(p.history[i].recv_ns - p.history[i].src_ns);
@@ -52,7 +53,7 @@ std::map<std::string, double> ClockOffsets(const Snapshot& s, std::map<std::stri
 }
 
 double AgeOf(const Ctx& c, const ProcessTrack& p) {
-  const std::string host = dds::GetText(p.last.host);
+  const std::string host = p.last.host;
   double offset = 0;
   if (host != c.s.local_host) {
     const auto it = c.offset.find(host);
@@ -116,7 +117,7 @@ PlantModel ModelOf(const Ctx& c, const ProcessTrack* plant) {
   return m;
 }
 
-bool IsLocal(const Snapshot& s, const ProcessTrack& p) { return dds::GetText(p.last.host) == s.local_host; }
+bool IsLocal(const Snapshot& s, const ProcessTrack& p) { return p.last.host == s.local_host; }
 
 const ProcInfo* LocalInfo(const Snapshot& s, const ProcessTrack& p) {
   if (!IsLocal(s, p)) return nullptr;
@@ -195,12 +196,17 @@ std::string DescribeParticipant(const Snapshot& s, const dds::Guid& g) {
   if (g == s.self) return "this tool";
   for (const auto& [k, p] : s.processes) {
     if (p.participant && *p.participant == g) {
-      return Who(k) + " (" + dds::GetText(p.last.host) + ")";
+      return Who(k) + " (" + p.last.host + ")";
     }
   }
   const auto it = s.participants.find(g);
   if (it == s.participants.end()) return "participant " + g.ToString();
   const dds::ParticipantInfo& p = it->second;
+  const auto [vendor_id, vendor] = VendorOfGuid(g);
+  if (vendor_id != "01.10") {  // another DDS implementation: no Cyclone process properties
+    return "participant " + g.ToString() + " of " + (vendor.empty() ? "vendor " + vendor_id
+                                                                    : vendor + " (vendor " + vendor_id + ")");
+  }
   std::string what = p.process.empty() ? "participant" : p.process;
   if (p.host == s.local_host) {
     const auto l = s.local.find(p.pid);
@@ -277,7 +283,7 @@ Stall AnalyzeStall(const Ctx& c, std::int32_t vehicle, const ProcessTrack& plant
     if (ct != nullptr && ct->last.waiting_role >= 0) {
       st.culprit = RoleLabel(ct->last.waiting_role) + ": the controller (pid " +
                    std::to_string(std::get<2>(controller->key)) + ") waits for its input of step " +
-                   std::to_string(ct->last.waiting_tick) + " (" + dds::GetText(ct->last.detail) + ")";
+                   std::to_string(ct->last.waiting_tick) + " (" + ct->last.detail + ")";
     } else if (disturbance->tick < st.step) {
       st.culprit = name(disturbance) + ": it has published only up to Disturbance(" +
                    std::to_string(disturbance->tick) + ")";
@@ -340,6 +346,18 @@ constexpr std::int32_t kNeeded[] = {kPlant, kGuidance, kDisturbance, kController
 
 }  // namespace
 
+std::pair<std::string, std::string> VendorOfGuid(const dds::Guid& guid) {
+  char id[8];
+  std::snprintf(id, sizeof id, "%02x.%02x", guid.v[0], guid.v[1]);
+  // The OMG's list of DDS vendor ids (those whose GUID prefix is known to start with them).
+  static const std::map<std::string, std::string> kVendors = {
+      {"01.01", "RTI Connext DDS"}, {"01.02", "ADLINK OpenSplice"}, {"01.03", "OCI OpenDDS"},
+      {"01.06", "Twin Oaks CoreDX"}, {"01.0f", "eProsima Fast DDS"},
+      {"01.10", "Eclipse Cyclone DDS"}, {"01.11", "GurumNetworks GurumDDS"}};
+  const auto it = kVendors.find(id);
+  return {id, it == kVendors.end() ? std::string() : it->second};
+}
+
 Report Assess(const Snapshot& s, bool deep) {
   Report rep;
   std::map<std::string, double> local_delay;
@@ -359,10 +377,10 @@ Report Assess(const Snapshot& s, bool deep) {
     ProcessReport r;
     r.key = k;
     r.role = RoleLabel(std::get<1>(k));
-    r.host = dds::GetText(p.last.host);
-    r.version = dds::GetText(p.last.version);
-    r.config_hash = dds::GetText(p.last.config_hash);
-    r.detail = dds::GetText(p.last.detail);
+    r.host = p.last.host;
+    r.version = p.last.version;
+    r.config_hash = p.last.config_hash;
+    r.detail = p.last.detail;
     r.state = p.last.state;
     r.variant = p.last.variant;
     r.active = p.last.active != 0;
@@ -481,13 +499,13 @@ Report Assess(const Snapshot& s, bool deep) {
         Add(&r, Level::kWarn, "reports " + std::to_string(p.last.deadline_misses) + " missed deadlines");
       }
       if (plant != nullptr && role != kPlant) {
-        if (dds::GetText(plant->last.version) != r.version) {
+        if (plant->last.version != r.version) {
           Add(&r, Level::kWarn, "version " + r.version + " differs from the plant's " +
-                                    dds::GetText(plant->last.version));
+                                    plant->last.version);
         }
-        if (dds::GetText(plant->last.config_hash) != r.config_hash) {
+        if (plant->last.config_hash != r.config_hash) {
           Add(&r, Level::kWarn, "config hash " + r.config_hash + " differs from the plant's " +
-                                    dds::GetText(plant->last.config_hash));
+                                    plant->last.config_hash);
         }
       }
       if (p.participant) {
@@ -501,6 +519,16 @@ Report Assess(const Snapshot& s, bool deep) {
           }
         }
       }
+    }
+    // Pinned sources and supervision (docs/faults.md): the writers whose samples it rejected,
+    // and a restart by the launcher or an agent, as the process says in its detail.
+    if (!p.gone && p.last.rejected > 0) {
+      const std::size_t at = r.detail.find("rejected ");
+      Add(&r, Level::kWarn, "rejected " + std::to_string(p.last.rejected) + " samples" +
+                                (at != std::string::npos ? " (" + r.detail.substr(at) + ")" : ""));
+    }
+    if (!p.gone && r.detail.rfind("restarted ", 0) == 0) {
+      Add(&r, Level::kOk, r.detail.substr(0, r.detail.find("; rejected")));
     }
     if (r.reasons.empty()) r.reasons.push_back(StateLabel(r.state));
     reports[k] = std::move(r);
@@ -619,6 +647,11 @@ Report Assess(const Snapshot& s, bool deep) {
       }
     }
     vr.convergence = ConvergenceOf(s, v, vr.active_variant);
+    if (const auto sh = s.shadow.find(v); sh != s.shadow.end()) {
+      for (const auto& [variant, track] : sh->second) {
+        if (variant != vr.active_variant) vr.shadow[variant] = track;
+      }
+    }
     if (vr.convergence.state == "diverging") {
       const bool finite = std::isfinite(vr.convergence.s1) && std::isfinite(vr.convergence.s2);
       Add(&vr, finite ? Level::kWarn : Level::kError,
@@ -646,6 +679,13 @@ Report Assess(const Snapshot& s, bool deep) {
     o.host = p.host;
     o.pid = p.pid;
     o.kind = "foreign";
+    std::tie(o.vendor_id, o.vendor) = VendorOfGuid(g);
+    for (const auto* side : {&s.writers, &s.readers}) {
+      for (const auto& [eg, e] : *side) {
+        if (e.participant.Participant() != g) continue;
+        o.endpoints.push_back(std::string(e.writer ? "writer " : "reader ") + e.topic + " (" + e.type + ")");
+      }
+    }
     const auto agent = s.agents.find(p.pid);
     bool agent_writer = false;  // only agents write quadsmc_AgentReport
     for (const auto& [wg, w] : s.writers) {
@@ -733,6 +773,11 @@ Report Assess(const Snapshot& s, bool deep) {
                "; a process beyond that cannot create its participant",
            "stop unused tools");
     }
+  } else if (s.join_option.rfind("--domain ", 0) == 0) {
+    // --domain N alone: the generated loopback config without a tag (dds.isolation: domain).
+    find(Level::kOk, "discovery", "loopback DDS config without a discovery tag (" + s.join_option +
+                                      ": a launch with dds.isolation: domain); other DDS "
+                                      "implementations on this domain are seen too");
   } else if (s.multihost) {
     // Generated from --config: checked by the config loader; nothing to analyse.
     find(Level::kOk, "discovery", "DDS config generated from " + s.join_option +
@@ -966,4 +1011,4 @@ int ExitCodeOf(const Report& r) {
   return 0;
 }
 
-}  // namespace quadsmc::app::health
+}  // namespace quadsmc::health

@@ -14,7 +14,7 @@
 
 #include "quadsmc/health/health_model.hpp"
 
-namespace quadsmc::app::health {
+namespace quadsmc::health {
 
 // ------------------------------------------------------------------------------ --qos
 
@@ -480,4 +480,4 @@ int HzMain(const CommonArgs& a, const HzArgs& h) {
   return 2;
 }
 
-}  // namespace quadsmc::app::health
+}  // namespace quadsmc::health

@@ -6,7 +6,7 @@
 
 #include "quadsmc/health/health_model.hpp"
 
-namespace quadsmc::app::health {
+namespace quadsmc::health {
 
 std::string Num17(double v) {
   char buf[64];
@@ -122,4 +122,4 @@ std::string FormatField(const void* base, const Field& f) {
   return "";
 }
 
-}  // namespace quadsmc::app::health
+}  // namespace quadsmc::health

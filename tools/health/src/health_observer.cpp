@@ -16,7 +16,7 @@
 #include "quadsmc/config.hpp"
 #include "quadsmc/dds/security.hpp"
 
-namespace quadsmc::app::health {
+namespace quadsmc::health {
 
 // ------------------------------------------------------------------------------ names
 
@@ -116,6 +116,9 @@ std::string DescribeConnection(const CommonArgs& a) {
   if (!a.tag.empty()) {
     return "tag " + a.tag + " (isolated loopback domain), domain " + std::to_string(a.domain);
   }
+  if (a.domain_isolated) {
+    return "domain " + std::to_string(a.domain) + " (isolated loopback domain, no discovery tag)";
+  }
   const char* uri = std::getenv("CYCLONEDDS_URI");
   return std::string("domain ") + std::to_string(a.domain) + ", " +
          (uri != nullptr && *uri != '\0' ? std::string("CYCLONEDDS_URI=") + uri
@@ -125,6 +128,7 @@ std::string DescribeConnection(const CommonArgs& a) {
 std::string JoinOption(const CommonArgs& a) {
   if (!a.dds_xml.empty()) return a.join_option;
   if (!a.tag.empty()) return "--tag " + a.tag;
+  if (a.domain_isolated) return "--domain " + std::to_string(a.domain);
   return "";
 }
 
@@ -153,7 +157,7 @@ std::unique_ptr<dds::Participant> Join(const CommonArgs& a) {
     if (!a.dds_xml.empty()) {
       return std::make_unique<dds::Participant>(static_cast<std::uint32_t>(a.domain), a.dds_xml);
     }
-    if (!a.tag.empty()) {
+    if (!a.tag.empty() || a.domain_isolated) {  // domain isolation: tag "", no <Tag>
       dds::LoopbackOptions o;
       o.verbosity = "severe";  // the tool must not spray Cyclone warnings over its output
       // A secured run (security.dir in its config): authenticate as the `tool` identity, whose
@@ -163,7 +167,7 @@ std::unique_ptr<dds::Participant> Join(const CommonArgs& a) {
                                                 dds::LoopbackConfigXml(a.tag, o));
     }
     if (!a.security.empty()) {
-      throw std::invalid_argument("--security needs --tag (without a tag, put the <Security> element "
+      throw std::invalid_argument("--security needs --tag or --domain (without either, put the <Security> element "
                                   "in the CYCLONEDDS_URI configuration; a secured multi-host run: "
                                   "--config FILE, without --security)");
     }
@@ -376,12 +380,12 @@ struct Observer::Taps {
 namespace {
 
 /// What the assessment needs of a run's scenario; `source` says where the scenario came from.
-RunConfig RunConfigOf(const Scenario& sc, const std::string& source) {
+RunConfig RunConfigOf(const config::Scenario& sc, const std::string& source) {
   RunConfig rc;
   rc.known = true;
   rc.source = source;
   rc.hash = sc.config_hash;
-  rc.lockstep = sc.scenario.mode == RunMode::kLockstep;
+  rc.lockstep = sc.scenario.mode == config::RunMode::kLockstep;
   rc.dt = sc.dt();
   rc.speed_factor = sc.scenario.speed_factor;
   rc.reach_threshold = sc.monitor.reach_threshold;
@@ -398,7 +402,7 @@ Observer::Observer(const CommonArgs& args, const Options& options)
     : args_(args), options_(options), start_ns_(dds::WallClockNs()) {
   if (!args_.config.empty()) {
     // Validated here so that a bad --config is reported before anything else.
-    const Scenario sc = LoadScenario(args_.config, args_.sets);
+    const config::Scenario sc = config::LoadScenario(args_.config, args_.sets);
     const RunConfig rc = RunConfigOf(sc, "--config " + args_.config);
     config_cache_ = rc;
     config_cache_key_ = "--config";
@@ -458,7 +462,7 @@ bool WaitUntilSafeToSubscribe(const dds::Participant& participant, double timeou
         if (meta[i].valid) {
           const ProcessKey k{buf[i].vehicle_id, buf[i].role, buf[i].pid};
           keys[meta[i].instance] = k;
-          procs[k].last = buf[i];
+          procs[k].last = msg::ViewOf(buf[i]);
           procs[k].gone = false;
         } else if (keys.count(meta[i].instance) != 0) {
           procs[keys[meta[i].instance]].gone = true;
@@ -509,7 +513,7 @@ void Observer::ApplyTaps() {
   }
   if (options_.all_topics || options_.telemetry) {
     taps_->telemetry = std::make_unique<Tap<quadsmc_msg_Telemetry>>(
-        *participant_, TopicId::kTelemetry, TapQos(options_.all_topics ? depth : 1));
+        *participant_, TopicId::kTelemetry, TapQos(options_.all_topics ? depth : 64));
   }
 }
 
@@ -538,7 +542,7 @@ void Observer::PollStatus(std::int64_t now) {
       ProcessTrack& p = processes_[key];
       if (p.samples == 0) p.first_recv_ns = m.received_ns;
       ++p.samples;
-      p.last = s;
+      p.last = msg::ViewOf(s);
       p.last_src_ns = m.source_ns;
       p.last_recv_ns = m.received_ns;
       p.gone = false;
@@ -568,7 +572,7 @@ void Observer::Poll() {
   for (const quadsmc_msg_AgentReport& r : agent_buf_) {
     if (r.kind != 0) continue;
     AgentTrack& t = agents_[r.pid];
-    t.host = dds::GetText(r.host);
+    t.host = msg::GetText(r.host);
     t.pid = r.pid;
     t.running = r.running;
     t.last_recv_ns = now;
@@ -586,6 +590,10 @@ void Observer::PollTaps(std::int64_t now) {
   if (taps_->telemetry) {
     taps_->telemetry->Poll(&topics_[TopicId::kTelemetry], now,
                            [&](const quadsmc_msg_Telemetry& t, const dds::SampleMeta& m) {
+      // The shadow comparison: every variant's command of the step.
+      auto& ticks = offers_[t.vehicle_id];
+      ticks[t.tick][t.variant] = {t.t, t.yaw_rate, t.forward_accel};
+      while (ticks.size() > 512) ticks.erase(ticks.begin());
       std::deque<TelemetryPoint>& q = telemetry_[t.vehicle_id];
       // Decimate to one point per 5 ms of source time: the trend is what matters.
       if (!q.empty() && m.source_ns - q.back().src_ns < 5'000'000 && t.tick > q.back().tick) {
@@ -595,6 +603,49 @@ void Observer::PollTaps(std::int64_t now) {
       q.push_back({m.received_ns, m.source_ns, t.tick, t.t, t.s1, t.s2, t.phase, t.variant});
       while (q.size() > 1200) q.pop_front();
     });
+    CompareOffers();
+  }
+}
+
+void Observer::CompareOffers() {
+  for (auto& [vehicle, ticks] : offers_) {
+    std::int32_t active = -1;  // the controller whose Status says its commands are applied
+    for (const auto& [key, p] : processes_) {
+      if (std::get<0>(key) == vehicle && std::get<1>(key) == 3 && !p.gone && p.last.active == 1) {
+        active = p.last.variant;
+      }
+    }
+    if (active < 0) continue;
+    for (auto it = ticks.begin(); it != ticks.end();) {
+      const auto applied = it->second.find(active);
+      if (applied == it->second.end()) {
+        ++it;
+        continue;
+      }
+      for (const auto& [variant, offer] : it->second) {
+        if (variant == active) continue;
+        ShadowTrack& tr = shadow_[vehicle][variant];
+        if (it->first <= tr.tick) continue;
+        tr.tick = it->first;
+        tr.t = offer.t;
+        tr.du1 = std::abs(offer.forward_accel - applied->second.forward_accel);
+        tr.dyaw = std::abs(offer.yaw_rate - applied->second.yaw_rate);
+        ++tr.samples;
+        tr.window.push_back({offer.t, tr.du1, tr.dyaw});
+        while (!tr.window.empty() && tr.window.front().t < offer.t - kShadowWindowS) {
+          tr.window.pop_front();
+        }
+        tr.du1_max = 0;
+        tr.dyaw_max = 0;
+        for (const ShadowPoint& p : tr.window) {
+          tr.du1_max = std::max(tr.du1_max, p.du1);
+          tr.dyaw_max = std::max(tr.dyaw_max, p.dyaw);
+        }
+      }
+      it = ticks.erase(it);
+    }
+    // Steps the active variant never sent to this tap are dropped once later ones are compared.
+    while (!ticks.empty() && ticks.size() > 256) ticks.erase(ticks.begin());
   }
 }
 
@@ -661,11 +712,11 @@ void Observer::ResolveConfig(const Snapshot& s, RunConfig* out) {
   }
   // The plant's own command line, when it runs here: the config it actually uses.
   for (const auto& [key, p] : s.processes) {
-    if (std::get<1>(key) != 0 || p.gone || dds::GetText(p.last.host) != s.local_host) continue;
+    if (std::get<1>(key) != 0 || p.gone || p.last.host != s.local_host) continue;
     const auto l = s.local.find(std::get<2>(key));
     const ProcInfo info = l != s.local.end() ? l->second : ReadProc(std::get<2>(key));
     if (!info.exists) continue;
-    const std::string cache_key = std::to_string(std::get<2>(key)) + dds::GetText(p.last.config_hash);
+    const std::string cache_key = std::to_string(std::get<2>(key)) + p.last.config_hash;
     if (cache_key == config_cache_key_) {
       if (config_cache_) *out = *config_cache_;
       return;
@@ -681,8 +732,8 @@ void Observer::ResolveConfig(const Snapshot& s, RunConfig* out) {
     }
     if (!path.empty() && path[0] != '/' && !info.cwd.empty()) path = info.cwd + "/" + path;
     try {
-      const Scenario sc = LoadScenario(path, sets);
-      if (sc.config_hash != dds::GetText(p.last.config_hash)) return;  // not the same config
+      const config::Scenario sc = config::LoadScenario(path, sets);
+      if (sc.config_hash != p.last.config_hash) return;  // not the same config
       const RunConfig rc = RunConfigOf(
           sc, "the plant's command line (pid " + std::to_string(std::get<2>(key)) + "): " + path);
       config_cache_ = rc;
@@ -704,6 +755,7 @@ Snapshot Observer::Snap() {
   s.readers = discovery_->readers();
   s.processes = processes_;
   s.telemetry = telemetry_;
+  s.shadow = shadow_;
   s.topics = topics_;
   s.connection = DescribeConnection(args_);
   s.agents = agents_;
@@ -713,7 +765,7 @@ Snapshot Observer::Snap() {
   s.observed_s = static_cast<double>(s.now_ns - start_ns_) * 1e-9;
   if (args_.use_proc) {
     for (const auto& [key, p] : s.processes) {
-      if (dds::GetText(p.last.host) == s.local_host) s.local[std::get<2>(key)] = ReadProc(std::get<2>(key));
+      if (p.last.host == s.local_host) s.local[std::get<2>(key)] = ReadProc(std::get<2>(key));
     }
     for (const auto& [g, p] : s.participants) {
       if (p.host == s.local_host && p.pid > 0 && s.local.count(p.pid) == 0) s.local[p.pid] = ReadProc(p.pid);
@@ -751,4 +803,4 @@ Snapshot Observer::Snap() {
   return s;
 }
 
-}  // namespace quadsmc::app::health
+}  // namespace quadsmc::health

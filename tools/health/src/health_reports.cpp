@@ -11,9 +11,7 @@
 #include "quadsmc/config.hpp"
 #include "quadsmc/config/scenario.hpp"
 
-namespace quadsmc::app {
-
-namespace health {
+namespace quadsmc::health {
 
 double SinceStart() {
   static const auto t0 = std::chrono::steady_clock::now();
@@ -83,7 +81,7 @@ json ProcessJson(const ProcessReport& r) {
             {"state", StateLabel(r.state)},  {"tick", r.tick},       {"t", r.t},
             {"uptime_s", r.uptime_s},        {"age_s", r.age_s},     {"level", LevelName(r.level)},
             {"reasons", r.reasons},          {"variant", r.variant}, {"active", r.active},
-            {"variant_name", std::get<1>(r.key) == 3 ? json(VariantNameOfId(r.variant)) : json(nullptr)},
+            {"variant_name", std::get<1>(r.key) == 3 ? json(config::VariantNameOfId(r.variant)) : json(nullptr)},
             {"gone", r.gone}};
   j["status_interval_s"] = r.interval_s >= 0 ? json(r.interval_s) : json(nullptr);
   j["lag_steps"] = r.lag_steps ? json(*r.lag_steps) : json(nullptr);
@@ -106,14 +104,24 @@ json VehicleJson(const VehicleReport& v) {
                       {"tick", v.convergence.tick},
                       {"samples", v.convergence.samples}};
   if (!v.stall.empty()) j["stall"] = v.stall;
+  json shadow = json::array();  // per standby: its offer against the applied command
+  for (const auto& [variant, t] : v.shadow) {
+    shadow.push_back({{"variant", variant}, {"name", config::VariantNameOfId(variant)},
+                      {"tick", t.tick}, {"du1", t.du1}, {"dyaw", t.dyaw},
+                      {"du1_max", t.du1_max}, {"dyaw_max", t.dyaw_max},
+                      {"window_s", kShadowWindowS}, {"samples", t.samples}});
+  }
+  j["shadow"] = shadow;
   return j;
 }
+
 
 json OthersJson(const Report& r) {
   json a = json::array();
   for (const OtherParticipant& o : r.others) {
     json j = {{"kind", o.kind}, {"process", o.process}, {"pid", o.pid}, {"host", o.host},
-              {"guid", o.guid.ToString()}};
+              {"guid", o.guid.ToString()}, {"vendor_id", o.vendor_id}, {"vendor", o.vendor},
+              {"endpoints", o.endpoints}};
     if (!o.state.empty()) j["state"] = o.state;
     a.push_back(j);
   }
@@ -128,7 +136,7 @@ std::string VehicleLine(const VehicleReport& v) {
   }
   if (v.rtf >= 0) line += "  RTF " + Fmt("%.3g", v.rtf) + " (" + Fmt("%.0f", v.rate_hz) + " steps/s)";
   if (v.active_pid >= 0) {
-    line += "  controller" + (v.active_variant >= 0 ? " " + VariantNameOfId(v.active_variant) : std::string()) +
+    line += "  controller" + (v.active_variant >= 0 ? " " + config::VariantNameOfId(v.active_variant) : std::string()) +
             " (pid " + std::to_string(v.active_pid) + ")";
   } else {
     line += "  no active controller";
@@ -143,6 +151,13 @@ std::string ConvergenceLine(const Convergence& c) {
 }
 
 }  // namespace
+
+std::string ShadowLine(std::int32_t variant, const ShadowTrack& t) {
+  return "shadow " + config::VariantNameOfId(variant) + ": |du1| " + Fmt("%.3g", t.du1) +
+         " (max " + Fmt("%.3g", t.du1_max) + ")  |dyaw| " + Fmt("%.3g", t.dyaw) + " (max " +
+         Fmt("%.3g", t.dyaw_max) + ") over " + Fmt("%g", kShadowWindowS) + " s, step " +
+         std::to_string(t.tick);
+}
 
 std::string ReportJson(const Snapshot& s, const Report& r, double answered_s) {
   json procs = json::array();
@@ -173,7 +188,7 @@ int ListMain(const CommonArgs& a) {
     for (const ProcessReport& p : r.processes) {
       if (p.gone) continue;
       procs.push_back({{"role", p.role}, {"variant", p.variant},
-                       {"variant_name", std::get<1>(p.key) == 3 ? json(VariantNameOfId(p.variant)) : json(nullptr)},
+                       {"variant_name", std::get<1>(p.key) == 3 ? json(config::VariantNameOfId(p.variant)) : json(nullptr)},
                        {"vehicle", std::get<0>(p.key)},
                        {"host", p.host}, {"pid", std::get<2>(p.key)}, {"version", p.version},
                        {"uptime_s", p.uptime_s}, {"state", StateLabel(p.state)}, {"active", p.active}});
@@ -186,15 +201,19 @@ int ListMain(const CommonArgs& a) {
   for (const ProcessReport& p : r.processes) {
     if (p.gone) continue;
     const std::string variant =
-        std::get<1>(p.key) == 3 ? VariantNameOfId(p.variant) + (p.active ? "*" : "") : "-";
+        std::get<1>(p.key) == 3 ? config::VariantNameOfId(p.variant) + (p.active ? "*" : "") : "-";
     std::printf("%-12s %-13s %-7d %-16s %-8d %-8s %-9s %s\n", p.role.c_str(), variant.c_str(),
                 std::get<0>(p.key), p.host.c_str(), std::get<2>(p.key), p.version.c_str(),
                 Seconds(p.uptime_s).c_str(), StateLabel(p.state).c_str());
   }
   for (const OtherParticipant& o : r.others) {
     // Agents by their heartbeat: the host they serve and what they do; the rest publish no Status.
-    const std::string what = o.kind == "agent" ? o.process + ", " + o.state
-                                               : o.process + " (no quadsmc Status)";
+    std::string what = o.kind == "agent" ? o.process + ", " + o.state
+                                         : o.process + " (no quadsmc Status)";
+    if (o.vendor_id != "01.10") {  // not Cyclone: say whose, and what it reads and writes
+      what += "; vendor " + o.vendor_id + (o.vendor.empty() ? "" : " " + o.vendor);
+      for (const std::string& e : o.endpoints) what += "; " + e;
+    }
     std::printf("%-12s %-13s %-7s %-16s %-8d %-8s %-9s %s\n", o.kind.c_str(), "-", "-", o.host.c_str(), o.pid,
                 "-", "-", what.c_str());
   }
@@ -239,7 +258,7 @@ int StatusMain(const CommonArgs& a, double window_s) {
   for (const ProcessReport& p : r.processes) {
     const std::string lag = p.lag_steps ? std::to_string(*p.lag_steps) : "-";
     const std::string role = std::get<1>(p.key) == 3
-                                 ? p.role + "[" + VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
+                                 ? p.role + "[" + config::VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
                                  : p.role;
     std::printf("%-6s %-25s %-8d %-10s %-9s %-9lld %-7s %-8s %-8s %s\n", LevelName(p.level), role.c_str(),
                 std::get<2>(p.key), p.host.c_str(), StateLabel(p.state).c_str(),
@@ -248,6 +267,7 @@ int StatusMain(const CommonArgs& a, double window_s) {
   }
   for (const VehicleReport& v : r.vehicles) {
     std::printf("%s\n  %s\n", VehicleLine(v).c_str(), ConvergenceLine(v.convergence).c_str());
+    for (const auto& [variant, t] : v.shadow) std::printf("  %s\n", ShadowLine(variant, t).c_str());
     for (const std::string& why : v.reasons) std::printf("  %s\n", why.c_str());
   }
   if (!r.others.empty()) {
@@ -319,5 +339,4 @@ int DoctorMain(const CommonArgs& a, double window_s) {
   return code;
 }
 
-}  // namespace health
-}  // namespace quadsmc::app
+}  // namespace quadsmc::health

@@ -18,7 +18,7 @@
 #include "quadsmc/health/health_model.hpp"
 #include "quadsmc/config/scenario.hpp"
 
-namespace quadsmc::app::health {
+namespace quadsmc::health {
 namespace {
 
 class Terminal {
@@ -143,11 +143,12 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
     if (v.tick >= 0) out += Fmt("  t %.3f s", v.t);
     if (v.rtf >= 0) out += Fmt("  RTF %.3g (%.0f steps/s)", v.rtf, v.rate_hz);
     if (v.active_pid >= 0) {
-      out += "  controller " + VariantNameOfId(v.active_variant) + " pid " + std::to_string(v.active_pid);
+      out += "  controller " + config::VariantNameOfId(v.active_variant) + " pid " + std::to_string(v.active_pid);
     }
     const Convergence& c = v.convergence;
     if (c.samples > 0) out += Fmt("  s: %s |s1| %.3g |s2| %.3g", c.state.c_str(), c.s1, c.s2);
     out += "\n";
+    for (const auto& [variant, t] : v.shadow) out += "  " + ShadowLine(variant, t) + "\n";
     for (const std::string& why : v.reasons) out += "  ! " + why + "\n";
   }
 
@@ -202,7 +203,7 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
     if (reason.size() > 90) reason = reason.substr(0, 87) + "...";
     const std::string lag = p.lag_steps ? std::to_string(*p.lag_steps) : "-";
     const std::string role = std::get<1>(p.key) == 3
-                                 ? p.role + "[" + VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
+                                 ? p.role + "[" + config::VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
                                  : p.role;
     out += Fmt("%-6s %-25s %-8d %-10s %-8s %9lld %7s %8s  %s\n", LevelName(p.level), role.c_str(),
                std::get<2>(p.key), p.host.substr(0, 10).c_str(), StateLabel(p.state).c_str(),
@@ -292,4 +293,4 @@ int TopMain(const CommonArgs& a, int iterations, double period_s, double slice_s
   return 0;
 }
 
-}  // namespace quadsmc::app::health
+}  // namespace quadsmc::health

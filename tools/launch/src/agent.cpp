@@ -19,14 +19,15 @@
 
 #include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/launch/subprocess.hpp"
+#include "quadsmc/launch/supervisor.hpp"
 #include "quadsmc/controller/variants.hpp"
-#include "quadsmc/dds/codec.hpp"
-#include "quadsmc/dds/topic.hpp"
+#include "quadsmc/msg/codec.hpp"
+#include "quadsmc/msg/topics.hpp"
 #include "quadsmc/dds/waitset.hpp"
 #include "quadsmc/liveness.hpp"
 #include "quadsmc/runtime/node.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -68,6 +69,12 @@ struct Proc {
   std::string name;
   Subprocess child;
   Clock::time_point kill_at{Clock::time_point::max()};  // SIGKILL after a SIGTERM's grace
+  std::int32_t role{-1};
+  std::string exe;                 // supervision: how to start it again
+  std::vector<std::string> argv;
+  int restarts{0};
+  Clock::time_point restart_at{Clock::time_point::max()};  // a pending restart
+  std::string cause;
 };
 
 constexpr double kLauncherSilentS = 3.0;  // a run's launcher keep-alives are 4 Hz
@@ -93,7 +100,7 @@ bool AgentGivesWay(long long started_ns, int pid, const std::string& theirs, boo
 }
 
 int RunAgent(const AgentArgs& a) {
-  const Scenario sc = LoadScenario(a.config);
+  const config::Scenario sc = config::LoadScenario(a.config);
   if (sc.hosts.empty()) {
     std::fprintf(stderr, "agent: error: %s has hosts: [] (a single-machine config): use quadsmc launch\n",
                  a.config.c_str());
@@ -111,11 +118,11 @@ int RunAgent(const AgentArgs& a) {
   // for every role, or, with security.dir, one per role carrying that role's identity.
   std::vector<TempFile> files;
   std::map<std::int32_t, std::string> dds_file;  // role -> file
-  for (const std::int32_t role : {node::kPlant, node::kGuidance, node::kDisturbance,
-                                  node::kController, node::kMonitor}) {
+  for (const std::int32_t role : {runtime::kPlant, runtime::kGuidance, runtime::kDisturbance,
+                                  runtime::kController, runtime::kMonitor}) {
     if (!sc.security.dir.empty()) {
-      files.emplace_back(HostDdsConfigXml(sc, a.host, tag, node::RoleName(role)),
-                         std::string("-") + node::RoleName(role));
+      files.emplace_back(HostDdsConfigXml(sc, a.host, tag, runtime::RoleName(role)),
+                         std::string("-") + runtime::RoleName(role));
     } else if (files.empty()) {
       files.emplace_back(HostDdsConfigXml(sc, a.host, tag), "");
     }
@@ -127,12 +134,12 @@ int RunAgent(const AgentArgs& a) {
   dds::Participant participant(static_cast<std::uint32_t>(sc.dds.domain), xml);
   dds::Topic<quadsmc_msg_AgentRequest> req_topic(participant);
   dds::Topic<quadsmc_msg_AgentReport> rep_topic(participant);
-  dds::Reader<quadsmc_msg_AgentRequest> requests(participant, req_topic, node::Bus::DataQos());
-  dds::Writer<quadsmc_msg_AgentReport> reports(participant, rep_topic, node::Bus::DataQos());
+  dds::Reader<quadsmc_msg_AgentRequest> requests(participant, req_topic, runtime::Bus::DataQos());
+  dds::Writer<quadsmc_msg_AgentReport> reports(participant, rep_topic, runtime::Bus::DataQos());
   // The other agents' heartbeats: one agent per host and tag. A new agent listens for a
   // heartbeat of its host before it announces itself; two that started together both hear the
   // other afterwards, and the younger one (later start, then higher pid) gives way.
-  dds::Reader<quadsmc_msg_AgentReport> others(participant, rep_topic, node::Bus::DataQos());
+  dds::Reader<quadsmc_msg_AgentReport> others(participant, rep_topic, runtime::Bus::DataQos());
   const long long started_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                                    std::chrono::system_clock::now().time_since_epoch()).count();
   const std::string token = AgentToken(started_ns, static_cast<int>(::getpid()));
@@ -143,8 +150,8 @@ int RunAgent(const AgentArgs& a) {
     other_buf.clear();
     others.Take(&other_buf, 64);
     for (const quadsmc_msg_AgentReport& r : other_buf) {
-      if (r.kind != 0 || dds::GetText(r.host) != a.host) continue;
-      const std::string theirs = dds::GetText(r.detail);
+      if (r.kind != 0 || msg::GetText(r.host) != a.host) continue;
+      const std::string theirs = msg::GetText(r.detail);
       if (theirs == token) continue;  // this agent's own heartbeat
       if (!AgentGivesWay(started_ns, static_cast<int>(::getpid()), theirs, probing)) {
         if (yielding.insert(theirs).second) {
@@ -191,9 +198,9 @@ int RunAgent(const AgentArgs& a) {
     int running = 0;
     for (const Proc& p : procs) running += p.child.alive() ? 1 : 0;
     r.running = running;
-    dds::SetText(r.host, a.host);
-    dds::SetText(r.config_hash, sc.config_hash);
-    dds::SetText(r.detail, kind == 0 ? token : detail);
+    msg::SetText(r.host, a.host);
+    msg::SetText(r.config_hash, sc.config_hash);
+    msg::SetText(r.detail, kind == 0 ? token : detail);
     try {
       reports.Write(r);
     } catch (const std::exception& e) {
@@ -213,14 +220,14 @@ int RunAgent(const AgentArgs& a) {
                             static_cast<unsigned long long>(run), why);
   };
   auto start = [&](const quadsmc_msg_AgentRequest& r) {
-    const std::string exe = std::string("quadsmc-") + node::RoleName(r.role);
+    const std::string exe = std::string("quadsmc-") + runtime::RoleName(r.role);
     if (dds_file.count(r.role) == 0) {
       report(r.run_id, 3, r.proc, -1, 0, "unknown role " + std::to_string(r.role));
       return;
     }
     std::vector<std::string> argv = {exe, a.config, "--dds-config", dds_file.at(r.role)};
     std::string name = exe;
-    if (r.role == node::kController) {
+    if (r.role == runtime::kController) {
       const auto kind = controller::VariantFromId(r.variant);
       if (!kind) {
         report(r.run_id, 3, r.proc, -1, 0, "unknown variant id " + std::to_string(r.variant));
@@ -230,24 +237,30 @@ int RunAgent(const AgentArgs& a) {
       argv.push_back(controller::VariantName(*kind));
       name += std::string("[") + controller::VariantName(*kind) + "]";
     }
-    std::istringstream sets(dds::GetText(r.sets));
+    std::istringstream sets(msg::GetText(r.sets));
     for (std::string s; std::getline(sets, s);) {
       if (s.empty()) continue;
+      if (s.rfind("@recorders ", 0) == 0) {  // launch --record: a node option, not an override
+        argv.push_back("--recorders");
+        argv.push_back(s.substr(11));
+        continue;
+      }
       argv.push_back("--set");
       argv.push_back(s);
     }
-    if (r.role == node::kMonitor) {
+    if (r.role == runtime::kMonitor) {
       argv.push_back("--out");
-      argv.push_back(dds::GetText(r.out_dir));
+      argv.push_back(msg::GetText(r.out_dir));
     }
-    if (r.role < node::kPlant || r.role > node::kMonitor) {
+    if (r.role < runtime::kPlant || r.role > runtime::kMonitor) {
       report(r.run_id, 3, r.proc, -1, 0, "unknown role " + std::to_string(r.role));
       return;
     }
     try {
       const Subprocess child = Subprocess::Start(bin + "/" + exe, argv);
       const pid_t pid = child.pid();
-      procs.push_back({r.run_id, r.proc, name, child});
+      procs.push_back({r.run_id, r.proc, name, child, Clock::time_point::max(), r.role, bin + "/" + exe,
+                       argv, 0, Clock::time_point::max(), ""});
       std::fprintf(stderr, "agent: started %s pid %d (run %llx)\n", name.c_str(),
                    static_cast<int>(pid), static_cast<unsigned long long>(r.run_id));
       report(r.run_id, 1, r.proc, static_cast<int>(pid), 0, name);
@@ -261,7 +274,7 @@ int RunAgent(const AgentArgs& a) {
   while (!dds::ShutdownRequested()) {
     requests.Take(&buf, 16);
     for (const quadsmc_msg_AgentRequest& r : buf) {
-      const std::string to = dds::GetText(r.host);
+      const std::string to = msg::GetText(r.host);
       if (to != a.host && to != "*") continue;
       runs[r.run_id] = Clock::now();
       if (r.kind == 1) start(r);
@@ -275,20 +288,62 @@ int RunAgent(const AgentArgs& a) {
         ++it;
       }
     }
+    const config::SupervisionBlock& sup = sc.supervision;
     for (Proc& p : procs) {
+      // Supervision (docs/faults.md): a controller of a live run that died is restarted after
+      // its back-off; it rejoins as a standby. The launcher hears "exited", then "started".
+      if (p.restart_at != Clock::time_point::max() && Clock::now() >= p.restart_at) {
+        p.restart_at = Clock::time_point::max();
+        if (runs.count(p.run_id) == 0 || p.kill_at != Clock::time_point::max()) continue;
+        ++p.restarts;
+        ::setenv("QUADSMC_RESTART_NOTE", RestartNote(p.restarts, sup, p.cause).c_str(), 1);
+        try {
+          p.child = Subprocess::Start(p.exe, p.argv);
+          std::fprintf(stderr, "agent: restarted %s as pid %d (restart %d/%d, %s; %s)\n", p.name.c_str(),
+                       static_cast<int>(p.child.pid()), p.restarts, sup.restart_limit, p.cause.c_str(),
+                       UtcNow().c_str());
+          report(p.run_id, 1, p.proc, static_cast<int>(p.child.pid()), 0, p.name);
+        } catch (const std::exception& e) {
+          report(p.run_id, 3, p.proc, -1, 0, e.what());
+        }
+        ::unsetenv("QUADSMC_RESTART_NOTE");
+        continue;
+      }
       if (!p.child.alive()) continue;
+      if (p.role == runtime::kController && sup.RestartsControllers() && p.child.stopped() &&
+          p.kill_at == Clock::time_point::max() &&
+          std::chrono::duration<double>(Clock::now().time_since_epoch()).count() - p.child.stopped_since_s() >
+              sup.stop_grace_s) {
+        std::fprintf(stderr, "agent: %s (pid %d) stopped (SIGSTOP) longer than %.1f s: killed\n",
+                     p.name.c_str(), static_cast<int>(p.child.pid()), sup.stop_grace_s);
+        p.child.Signal(SIGKILL);
+      }
       if (!p.child.Poll()) {
         const int pid = static_cast<int>(p.child.pid());
-        std::fprintf(stderr, "agent: %s (pid %d) %s\n", p.name.c_str(), pid,
-                     p.child.Describe().c_str());
-        report(p.run_id, 2, p.proc, pid, p.child.status(), p.child.Describe());
+        const bool clean = WIFEXITED(p.child.status()) && WEXITSTATUS(p.child.status()) == 0;
+        std::string detail = p.child.Describe();
+        if (p.role == runtime::kController && sup.RestartsControllers() && !clean &&
+            p.restarts < sup.restart_limit && runs.count(p.run_id) != 0 &&
+            p.kill_at == Clock::time_point::max()) {
+          const double wait_s = BackoffS(sup, p.restarts);
+          p.restart_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double>(wait_s));
+          p.cause = "pid " + std::to_string(pid) + " " + detail;
+          detail += "; restart " + std::to_string(p.restarts + 1) + "/" +
+                    std::to_string(sup.restart_limit) + " by the agent";
+        }
+        std::fprintf(stderr, "agent: %s (pid %d) %s (%s)\n", p.name.c_str(), pid, detail.c_str(),
+                     UtcNow().c_str());
+        report(p.run_id, 2, p.proc, pid, p.child.status(), detail);
       } else if (Clock::now() >= p.kill_at) {
         p.child.Signal(SIGKILL);
         p.kill_at = Clock::now() + std::chrono::hours(1);
       }
     }
     procs.erase(std::remove_if(procs.begin(), procs.end(),
-                               [](const Proc& p) { return !p.child.alive(); }),
+                               [](const Proc& p) {
+                                 return !p.child.alive() && p.restart_at == Clock::time_point::max();
+                               }),
                 procs.end());
     if (const std::string why = rival(false); !why.empty()) {
       std::fprintf(stderr, "agent: error: %s\n", why.c_str());
@@ -310,4 +365,4 @@ int RunAgent(const AgentArgs& a) {
   return 0;
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

@@ -1,14 +1,23 @@
 #include "quadsmc/launch/launch.hpp"
 
+#include <fcntl.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/file.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -16,17 +25,31 @@
 #include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/sim/runner.hpp"
 #include "quadsmc/launch/subprocess.hpp"
+#include "quadsmc/launch/supervisor.hpp"
+#include "quadsmc/record/parts.hpp"
+#include "quadsmc/recorder/recorder.hpp"
 #include "quadsmc/runtime/node.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 namespace {
 
 struct Child {
-  node::Role role;
+  runtime::Role role;
   std::string name;
   Subprocess process;
   bool reported{false};  // a tolerated death (a controller with standbys left)
+  std::string exe;                 // how to start it again (supervision)
+  std::vector<std::string> argv;
+  int restarts{0};
+  double restart_at{-1};           // launcher wall seconds of a pending restart (-1: none)
+  std::string cause;               // why it was last restarted
+  double started_s{0};             // launcher wall seconds of its (re)start
+  int quick_deaths{0};             // deaths in a row that came soon after a start (back-off)
 };
+
+double SteadyS() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 std::vector<Subprocess*> ProcessesOf(std::vector<Child>* kids) {
   std::vector<Subprocess*> out;
@@ -43,7 +66,7 @@ bool AnyAlive(std::vector<Child>* kids) {
 }  // namespace
 
 void PrintProgress(const quadsmc_msg_Status* plant, Tick last, double wall_s) {
-  if (plant != nullptr && plant->state >= node::kRunning) {
+  if (plant != nullptr && plant->state >= runtime::kRunning) {
     std::fprintf(stderr, "launch: step %lld/%lld (%.0f%%), %.0f steps/s\n",
                  static_cast<long long>(plant->tick), static_cast<long long>(last),
                  100.0 * static_cast<double>(plant->tick) / static_cast<double>(last),
@@ -57,11 +80,11 @@ namespace {
 
 /// When the monitor dies, its summary is never written: record that the run was cut short and
 /// how far telemetry.csv got (it holds complete rows only: the monitor writes row by row).
-void WriteCutShortSummary(const std::string& out, const Scenario& sc, const std::string& reason) {
+void RecordCutShort(const std::string& out, const config::Scenario& sc, const std::string& reason) {
   std::ifstream csv(out + "/telemetry.csv");
   long long rows = -1;  // the header line does not count
   for (std::string line; std::getline(csv, line);) ++rows;
-  app::WriteCutShortSummary(out + "/summary.json", sc, reason, rows);
+  sim::WriteCutShortSummary(out + "/summary.json", sc, reason, rows);
 }
 
 std::string FreshTag() {
@@ -71,33 +94,181 @@ std::string FreshTag() {
   return buf;
 }
 
+/// True when UDP `port` can be bound on every address (nobody, DDS or not, uses it now).
+bool UdpPortFree(int port) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_ANY);
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  const bool ok = ::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
+  ::close(fd);
+  return ok;
+}
+
+/// A DDS domain id held by this launcher for its lifetime (dds.isolation: domain): an exclusive
+/// flock on /tmp/quadsmc-domain-D.lock, which holds the launcher's pid. The kernel releases it
+/// when the launcher exits, however it exits; the roles do not inherit it (O_CLOEXEC).
+class DomainLock {
+ public:
+  static std::string PathOf(int domain) {
+    return "/tmp/quadsmc-domain-" + std::to_string(domain) + ".lock";
+  }
+  /// The lock of `domain`, or nullopt when another launcher holds it (*holder: its pid text).
+  static std::optional<DomainLock> Take(int domain, std::string* holder) {
+    const std::string path = PathOf(domain);
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) {  // e.g. another user's lock file that this user may not write: not ours
+      *holder = "? (" + path + ": " + std::strerror(errno) + ")";
+      return std::nullopt;
+    }
+    (void)::fchmod(fd, 0666);  // whoever launches next, any user, can take it (umask aside)
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      char buf[32] = {};
+      const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+      *holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "?";
+      ::close(fd);
+      return std::nullopt;
+    }
+    const std::string pid = std::to_string(::getpid());
+    if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) < 0) {
+      // Only the message of a competing launcher lacks the pid; the lock itself holds.
+    }
+    return DomainLock(fd, domain);
+  }
+  DomainLock() = default;  // none: tag isolation
+  DomainLock(DomainLock&& o) noexcept : fd_(o.fd_), domain_(o.domain_) { o.fd_ = -1; }
+  DomainLock(const DomainLock&) = delete;
+  DomainLock& operator=(const DomainLock&) = delete;
+  DomainLock& operator=(DomainLock&&) = delete;
+  ~DomainLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  [[nodiscard]] int domain() const { return domain_; }
+
+ private:
+  DomainLock(int fd, int domain) : fd_(fd), domain_(domain) {}
+  int fd_{-1};
+  int domain_{-1};
+};
+
+/// The domain of a local launch in domain isolation: dds.domain when it is not 0 (refused
+/// when another launch holds it), else the first id in 1..230 that no launcher holds and whose
+/// first participant's discovery port is free. Throws ConfigError (exit 2) when the given one
+/// is held, std::runtime_error (exit 3) when none is free.
+DomainLock TakeDomain(const config::Scenario& sc) {
+  std::string holder;
+  if (sc.dds.domain != 0) {
+    if (auto lock = DomainLock::Take(sc.dds.domain, &holder)) return std::move(*lock);
+    throw ConfigError(sc.source + ": dds.domain: domain " + std::to_string(sc.dds.domain) +
+                      " is in use by another launch (pid " + holder + ", " +
+                      DomainLock::PathOf(sc.dds.domain) +
+                      "); set another, or 0 to let launch pick a free one\n");
+  }
+  for (int d = 1; d <= 230; ++d) {
+    if (!UdpPortFree(dds::PortsOf(d, 0).discovery)) continue;
+    if (auto lock = DomainLock::Take(d, &holder)) return std::move(*lock);
+  }
+  throw std::runtime_error("launch: no free DDS domain id in 1..230 for dds.isolation: domain "
+                           "(each is held by a launch, /tmp/quadsmc-domain-D.lock, or its ports "
+                           "are in use)");
+}
+
 }  // namespace
 
 int Launch(const LaunchArgs& a) {
-  const Scenario sc = LoadScenario(a.config, a.sets);  // bad input: nothing is started
+  const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // bad input: nothing is started
   if (!sc.hosts.empty()) return LaunchAcrossHosts(sc, a);  // docs/multihost.md
-  MakeDirs(a.out);
+  const bool by_domain = sc.dds.isolation == "domain";
+  if (by_domain && !a.tag.empty()) {
+    throw ConfigError("--tag " + a.tag + ": " + sc.source +
+                      " has dds.isolation: domain (no discovery tag); drop --tag or set "
+                      "dds.isolation=tag\n");
+  }
+  // dds.isolation: domain: a domain id of this launch's own, held until it exits.
+  const DomainLock domain = by_domain ? TakeDomain(sc) : DomainLock();
+  sim::MakeDirs(a.out);
   std::remove((a.out + "/summary.json").c_str());  // a stale one must not pass for this run's
-  const std::string tag = a.tag.empty() ? FreshTag() : a.tag;
+  const std::string tag = by_domain ? std::string() : a.tag.empty() ? FreshTag() : a.tag;
+  // How the roles and the tools join this run (the roles' options, the tools' hint).
+  const std::vector<std::string> join =
+      by_domain ? std::vector<std::string>{"--domain", std::to_string(domain.domain())}
+                : std::vector<std::string>{"--tag", tag};
+  const std::string join_text = join[0] + " " + join[1];
   const std::string bin = ExecutableDir();
   dds::InstallSignalHandlers();
+  if (by_domain) {
+    std::fprintf(stderr,
+                 "launch: DDS domain %d (dds.isolation: domain, no discovery tag; any DDS "
+                 "implementation on domain %d over loopback sees this run; held by %s)\n",
+                 domain.domain(), domain.domain(), DomainLock::PathOf(domain.domain()).c_str());
+  }
 
-  node::NodeArgs watch_args;
+  runtime::NodeArgs watch_args;
   watch_args.tag = tag;
-  node::Bus bus(sc, watch_args, node::kTool);
+  watch_args.domain = by_domain ? domain.domain() : -1;
+  runtime::Bus bus(sc, watch_args, runtime::kTool);
+
+  // --record: `quadsmc record` into OUT/run.mcap, started before the roles so that its readers
+  // are there when the first samples are written (steps it still misses are counted in its
+  // summary). Not a role: its exit never ends the run; it stops itself once the plant is done.
+  std::optional<Subprocess> recorder;
+  if (a.record) {
+    // The roles wait for its readers (--recorders 1): the recording starts at step 0.
+    recorder = Subprocess::Start(bin + "/quadsmc",
+                                 {"quadsmc", "record", join[0], join[1], "--out", a.out + "/run.mcap",
+                                  "--launch-recorder"},
+                                 "launch: ");
+    std::fprintf(stderr, "launch: started quadsmc record pid %d (%s/run.mcap)\n",
+                 static_cast<int>(recorder->pid()), a.out.c_str());
+  }
+  // Lets the recorder finish its file (it drains until the writers are gone), then stops it.
+  auto finish_recorder = [&](double wait_s) {
+    if (recorder) FinishThenStop(&*recorder, wait_s);
+  };
+
+  // run.mcap by default: each role appends the samples it writes to a part of its own (no
+  // reader, no DDS traffic); launch merges the parts once the roles are done (docs/recording.md).
+  const bool parts = !a.record && !a.no_mcap;
+  const std::string parts_dir = a.out + "/run.parts";
+  std::vector<std::string> part_files;
+  if (parts) {
+    sim::MakeDirs(parts_dir);
+    std::remove((a.out + "/run.mcap").c_str());  // a stale one must not pass for this run's
+  }
+  bool merged = !parts;
+  auto merge_parts = [&] {
+    if (merged) return;
+    merged = true;
+    try {
+      const runtime::Stopwatch took;
+      const recorder::MergeReport r = recorder::MergeRunParts(sc, part_files, a.out + "/run.mcap");
+      for (const std::string& p : r.problems) std::fprintf(stderr, "launch: run.mcap: %s\n", p.c_str());
+      std::fprintf(stderr, "launch: wrote %s/run.mcap (%llu messages from %zu role parts, merged in %.2f s)\n",
+                   a.out.c_str(), static_cast<unsigned long long>(r.messages), part_files.size(),
+                   took.seconds());
+      for (const std::string& p : part_files) std::remove(p.c_str());
+      ::rmdir(parts_dir.c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "launch: run.mcap not written: %s (the parts stay in %s)\n", e.what(),
+                   parts_dir.c_str());
+    }
+  };
 
   std::vector<Child> kids;
-  const ControllerLineup lineup = LineupOf(sc);
+  std::map<std::size_t, std::string> part_of_kid;  // index in kids -> its part
+  const sim::ControllerLineup lineup = sim::LineupOf(sc);
   // Consumers first, the clock owner last; one controller process per variant.
-  std::vector<std::pair<node::Role, std::string>> roles = {{node::kMonitor, ""}};
-  for (const std::string& v : lineup.names) roles.push_back({node::kController, v});
-  roles.push_back({node::kGuidance, ""});
-  roles.push_back({node::kDisturbance, ""});
-  roles.push_back({node::kPlant, ""});
+  std::vector<std::pair<runtime::Role, std::string>> roles = {{runtime::kMonitor, ""}};
+  for (const std::string& v : lineup.names) roles.push_back({runtime::kController, v});
+  roles.push_back({runtime::kGuidance, ""});
+  roles.push_back({runtime::kDisturbance, ""});
+  roles.push_back({runtime::kPlant, ""});
   for (const auto& [r, variant] : roles) {
-    const std::string exe = std::string("quadsmc-") + node::RoleName(r);
+    const std::string exe = std::string("quadsmc-") + runtime::RoleName(r);
     const std::string name = variant.empty() ? exe : exe + "[" + variant + "]";
-    std::vector<std::string> argv = {exe, a.config, "--tag", tag};
+    std::vector<std::string> argv = {exe, a.config, join[0], join[1]};
     if (!variant.empty()) {
       argv.push_back("--variant");
       argv.push_back(variant);
@@ -106,43 +277,171 @@ int Launch(const LaunchArgs& a) {
       argv.push_back("--set");
       argv.push_back(s);
     }
-    if (r == node::kMonitor) {
+    if (r == runtime::kMonitor) {
       argv.push_back("--out");
       argv.push_back(a.out);
+    } else if (a.record) {
+      argv.push_back("--recorders");
+      argv.push_back("1");
+    } else if (parts) {
+      part_files.push_back(parts_dir + "/" + exe + (variant.empty() ? "" : "-" + variant) + ".part");
+      part_of_kid[kids.size()] = part_files.back();
+      argv.push_back("--record-part");
+      argv.push_back(part_files.back());
     }
-    kids.push_back({r, name, Subprocess::Start(bin + "/" + exe, argv, "launch: ")});
-    std::fprintf(stderr, "launch: started %s pid %d (tag %s)\n", name.c_str(),
-                 static_cast<int>(kids.back().process.pid()), tag.c_str());
+    Child child{r, name, Subprocess::Start(bin + "/" + exe, argv, "launch: "), false, bin + "/" + exe,
+                argv, 0, -1, "", 0.0, 0};
+    kids.push_back(std::move(child));
+    std::fprintf(stderr, "launch: started %s pid %d (%s)\n", name.c_str(),
+                 static_cast<int>(kids.back().process.pid()),
+                 by_domain ? ("domain " + join[1]).c_str() : ("tag " + tag).c_str());
   }
 
   std::fprintf(stderr,
-               "launch: watch it: quadsmc status --tag %s (or top, doctor, list, echo, hz); swap: "
-               "quadsmc swap VARIANT --tag %s\n",
-               tag.c_str(), tag.c_str());
+               "launch: watch it: quadsmc status %s (or top, doctor, list, echo, hz); swap: "
+               "quadsmc swap VARIANT %s\n",
+               join_text.c_str(), join_text.c_str());
 
   const Tick last = sc.last_tick();
-  const node::Stopwatch wall;
-  node::Stopwatch progress;
+  const runtime::Stopwatch wall;
+  runtime::Stopwatch progress;
+  const config::SupervisionBlock& sup = sc.supervision;
+  std::vector<std::size_t> controllers;  // indices into kids, in lineup order
+  for (std::size_t i = 0; i < kids.size(); ++i) {
+    if (kids[i].role == runtime::kController) controllers.push_back(i);
+  }
+  // The chaos script (docs/faults.md): QUADSMC_CHAOS_SEED=S [QUADSMC_CHAOS_FAULTS=N] replays it.
+  std::vector<ChaosFault> chaos;
+  std::uint64_t chaos_seed = 0;
+  std::size_t next_fault = 0;
+  if (const char* seed = std::getenv("QUADSMC_CHAOS_SEED")) {
+    chaos_seed = std::strtoull(seed, nullptr, 10);
+    const char* n = std::getenv("QUADSMC_CHAOS_FAULTS");
+    const int faults = n != nullptr ? std::atoi(n) : 20;
+    chaos = ChaosScript(chaos_seed, faults, last, static_cast<int>(controllers.size()));
+    std::fprintf(stderr, "launch: chaos seed %llu: %d faults (replay: QUADSMC_CHAOS_SEED=%llu "
+                 "QUADSMC_CHAOS_FAULTS=%d)\n", static_cast<unsigned long long>(chaos_seed), faults,
+                 static_cast<unsigned long long>(chaos_seed), faults);
+    for (std::size_t i = 0; i < chaos.size(); ++i) {
+      std::fprintf(stderr, "launch: chaos plan %zu: from step %lld %s %s\n", i + 1,
+                   static_cast<long long>(chaos[i].step), chaos[i].stop ? "SIGSTOP" : "kill -9",
+                   kids[controllers[static_cast<std::size_t>(chaos[i].target)]].name.c_str());
+    }
+  }
+  int restarts_total = 0;
+  // A controller that steps (alive, not stopped, no restart pending, its Status running).
+  auto healthy = [&](const Child& c) {
+    if (!c.process.alive() || c.process.stopped() || c.restart_at >= 0) return false;
+    const auto& peers = bus.Peers();
+    const auto it = peers.find({runtime::kController, static_cast<std::int32_t>(c.process.pid())});
+    return it != peers.end() && it->second.state == runtime::kRunning && it->second.tick >= 0;
+  };
+  auto plant_step = [&]() -> std::string {
+    const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
+    return plant ? " at step " + std::to_string(plant->tick) : "";
+  };
   while (true) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     if (dds::ShutdownRequested()) {
       std::fprintf(stderr, "launch: interrupted; stopping every role\n");
       StopAll(ProcessesOf(&kids), 1.5);
+      merge_parts();  // what the roles wrote until then
+      finish_recorder(0);
       return 130;
     }
     for (Child& c : kids) c.process.Poll();
+    const quadsmc_msg_Status* plant_now = bus.PeerOf(runtime::kPlant);
+    const bool plant_done = plant_now != nullptr && plant_now->state >= runtime::kDone;
+    // Supervision: a controller stopped (SIGSTOP) longer than stop_grace_s while another one
+    // steps is killed, then restarted as any dead one (a stopped sole controller trips the
+    // plant's watchdog instead, which names it).
+    for (Child& c : kids) {
+      if (c.role != runtime::kController || !sup.RestartsControllers() || !c.process.stopped() ||
+          SteadyS() - c.process.stopped_since_s() < sup.stop_grace_s) {
+        continue;
+      }
+      bool other = false;
+      for (const std::size_t i : controllers) other = other || (&kids[i] != &c && healthy(kids[i]));
+      if (!other) continue;
+      std::fprintf(stderr, "launch: %s (pid %d) stopped for %.1f s (SIGSTOP)%s: killed (%s)\n",
+                   c.name.c_str(), static_cast<int>(c.process.pid()), SteadyS() - c.process.stopped_since_s(),
+                   plant_step().c_str(), UtcNow().c_str());
+      c.cause = "pid " + std::to_string(c.process.pid()) + " was stopped (SIGSTOP) and killed";
+      c.process.Signal(SIGKILL);
+    }
+    // Restarts that are due: the controller rejoins as a standby (docs/faults.md).
+    for (Child& c : kids) {
+      if (c.restart_at < 0 || wall.seconds() < c.restart_at) continue;
+      c.restart_at = -1;
+      if (plant_done) continue;
+      ++c.restarts;
+      ++restarts_total;
+      ::setenv("QUADSMC_RESTART_NOTE", RestartNote(c.restarts, sup, c.cause).c_str(), 1);
+      // A part of its own (the dead process's part may end mid-frame): merged with the others.
+      const auto kid = static_cast<std::size_t>(&c - kids.data());
+      for (std::size_t i = 0; parts && i + 1 < c.argv.size(); ++i) {
+        if (c.argv[i] != "--record-part") continue;
+        const std::string base = part_of_kid.at(kid).substr(0, part_of_kid.at(kid).rfind(".part"));
+        c.argv[i + 1] = base + ".part.r" + std::to_string(c.restarts);
+        part_of_kid[kid] = c.argv[i + 1];
+        part_files.push_back(c.argv[i + 1]);
+      }
+      c.process = Subprocess::Start(c.exe, c.argv, "launch: ");
+      c.started_s = wall.seconds();
+      ::unsetenv("QUADSMC_RESTART_NOTE");
+      c.reported = false;
+      std::fprintf(stderr, "launch: restarted %s as pid %d (restart %d/%d, %s; %s)\n", c.name.c_str(),
+                   static_cast<int>(c.process.pid()), c.restarts, sup.restart_limit, c.cause.c_str(),
+                   UtcNow().c_str());
+    }
+    // The chaos script: the next fault, once the plant is at its step and every controller
+    // steps (one fault at a time: the plant always fails over to the first standby in priority
+    // order, and a restarted controller has rejoined before the next fault).
+    if (next_fault < chaos.size() && plant_now != nullptr && plant_now->state == runtime::kRunning &&
+        plant_now->tick >= chaos[next_fault].step) {
+      Child& target = kids[controllers[static_cast<std::size_t>(chaos[next_fault].target)]];
+      int up = 0;
+      for (const std::size_t i : controllers) up += healthy(kids[i]) ? 1 : 0;
+      if (healthy(target) && up == static_cast<int>(controllers.size())) {
+        const bool stop = chaos[next_fault].stop;
+        std::fprintf(stderr, "launch: chaos fault %zu/%zu (seed %llu): %s %s pid %d at step %lld (%s)\n",
+                     next_fault + 1, chaos.size(), static_cast<unsigned long long>(chaos_seed),
+                     stop ? "SIGSTOP" : "kill -9", target.name.c_str(), static_cast<int>(target.process.pid()),
+                     static_cast<long long>(plant_now->tick), UtcNow().c_str());
+        if (!stop) target.cause = "pid " + std::to_string(target.process.pid()) + " was killed by signal 9 (chaos)";
+        ::kill(target.process.pid(), stop ? SIGSTOP : SIGKILL);
+        ++next_fault;
+      }
+    }
+    // Every part has its end mark (or its process is gone): merge them while the monitor
+    // writes its outputs and draws its figures.
+    const bool stepped = (plant_now != nullptr && plant_now->tick >= last) || !kids.back().process.alive();
+    if (!merged && stepped && std::all_of(part_of_kid.begin(), part_of_kid.end(), [&](const auto& kp) {
+          return !kids[kp.first].process.alive() || record::PartComplete(kp.second);
+        })) {
+      merge_parts();
+    }
     for (Child& c : kids) {
       if (c.process.alive()) continue;
       const int status = c.process.status();
       const int pid = static_cast<int>(c.process.pid());
-      if (c.role == node::kMonitor) {
+      if (c.role == runtime::kMonitor) {
         if (WIFEXITED(status) && WEXITSTATUS(status) <= 1) {
           // Done: the others finish on their own once the plant sees the monitor's status.
-          const node::Stopwatch sw;
+          const runtime::Stopwatch sw;
           while (AnyAlive(&kids) && sw.seconds() < 3.0) {
             std::this_thread::sleep_for(std::chrono::milliseconds(10));
           }
           StopAll(ProcessesOf(&kids), 1.0);
+          merge_parts();
+          finish_recorder(10.0);
+          if (!chaos.empty()) {
+            std::fprintf(stderr, "launch: chaos: %zu of %zu faults fired (seed %llu)\n", next_fault,
+                         chaos.size(), static_cast<unsigned long long>(chaos_seed));
+          }
+          if (restarts_total > 0) {
+            std::fprintf(stderr, "launch: supervision: %d restart(s)\n", restarts_total);
+          }
           if (a.progress) {
             std::fprintf(stderr, "launch: finished in %.2f s wall\n", wall.seconds());
           }
@@ -152,40 +451,61 @@ int Launch(const LaunchArgs& a) {
       // A clean exit (code 0) of another role follows the monitor's or the plant's "done".
       if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;
       // A controller may die while another one runs: the plant fails over to a standby.
-      if (c.role == node::kController && !c.reported) {
+      if (c.role == runtime::kController && !c.reported) {
         int left = 0;
         for (const Child& o : kids) {
-          left += (o.role == node::kController && o.process.alive()) ? 1 : 0;
+          left += (o.role == runtime::kController && o.process.alive()) ? 1 : 0;
         }
         if (left > 0) {
-          std::fprintf(stderr, "launch: %s (pid %d) %s; %d controller(s) left, the plant fails over\n",
-                       c.name.c_str(), pid, c.process.Describe().c_str(), left);
+          std::string restart;
+          if (c.cause.empty() || c.cause.find("pid " + std::to_string(pid) + " ") != 0) {
+            c.cause = "pid " + std::to_string(pid) + " " + c.process.Describe();
+          }
+          c.cause += plant_step();
+          // The back-off doubles with quick deaths in a row only: a process that ran longer
+          // than 5 x backoff_max_s starts over from backoff_s.
+          if (wall.seconds() - c.started_s > 5.0 * sup.backoff_max_s) c.quick_deaths = 0;
+          if (sup.RestartsControllers() && c.restarts < sup.restart_limit && !plant_done) {
+            const double wait_s = BackoffS(sup, c.quick_deaths++);
+            c.restart_at = wall.seconds() + wait_s;
+            char buf[96];
+            std::snprintf(buf, sizeof buf, "; restart %d/%d in %.2f s", c.restarts + 1,
+                          sup.restart_limit, wait_s);
+            restart = buf;
+          } else if (sup.RestartsControllers() && !plant_done) {
+            restart = "; restart limit " + std::to_string(sup.restart_limit) + " reached: not restarted";
+          }
+          std::fprintf(stderr, "launch: %s (pid %d) %s%s (%s); %d controller(s) left, the plant fails over%s\n",
+                       c.name.c_str(), pid, c.process.Describe().c_str(), plant_step().c_str(),
+                       UtcNow().c_str(), left, restart.c_str());
           c.reported = true;
           continue;
         }
       }
       if (c.reported) continue;
       // Any other exit before the monitor is done is a failure of that role.
-      const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+      const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
       std::string where = plant ? " at step " + std::to_string(plant->tick) : "";
       std::string reason;
-      if (plant != nullptr && plant->state == node::kFailed) {
-        reason = "; plant: " + dds::GetText(plant->detail);
+      if (plant != nullptr && plant->state == runtime::kFailed) {
+        reason = "; plant: " + msg::GetText(plant->detail);
       }
       std::fprintf(stderr, "launch: error: %s (pid %d) %s%s%s\n", c.name.c_str(), pid,
                    c.process.Describe().c_str(), where.c_str(), reason.c_str());
       StopAll(ProcessesOf(&kids), 1.5);
+      merge_parts();  // what the roles wrote until then
+      finish_recorder(0);
       // The monitor writes summary.json only when it reaches the last step.
-      if (!std::ifstream(a.out + "/summary.json").good() || c.role == node::kMonitor) {
-        WriteCutShortSummary(a.out, sc, c.name + " " + c.process.Describe() + where + reason);
+      if (!std::ifstream(a.out + "/summary.json").good() || c.role == runtime::kMonitor) {
+        RecordCutShort(a.out, sc, c.name + " " + c.process.Describe() + where + reason);
       }
       return 3;
     }
     if (a.progress && progress.seconds() >= 1.0) {
       progress.Reset();
-      PrintProgress(bus.PeerOf(node::kPlant), last, wall.seconds());
+      PrintProgress(bus.PeerOf(runtime::kPlant), last, wall.seconds());
     }
   }
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

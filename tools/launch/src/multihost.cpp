@@ -17,8 +17,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <thread>
@@ -27,44 +29,45 @@
 #include "quadsmc/sim/runner.hpp"
 #include "quadsmc/launch/subprocess.hpp"
 #include "quadsmc/controller/variants.hpp"
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 #include "quadsmc/dds/security.hpp"
 #include "quadsmc/liveness.hpp"
 #include "quadsmc/runtime/node.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 
-int ProcessesOn(const Scenario& sc, const std::string& host) {
-  const PlacementBlock& p = sc.placement;
+int ProcessesOn(const config::Scenario& sc, const std::string& host) {
+  const config::PlacementBlock& p = sc.placement;
   int n = 0;
   for (const std::string* r : {&p.plant, &p.guidance, &p.disturbance, &p.monitor}) {
     n += *r == host ? 1 : 0;
   }
-  for (const ControllerPlacement& c : p.controllers) n += c.host == host ? 1 : 0;
+  for (const config::ControllerPlacement& c : p.controllers) n += c.host == host ? 1 : 0;
   return n;
 }
 
-int MaxParticipantIndexOf(const Scenario& sc) {
+int MaxParticipantIndexOf(const config::Scenario& sc) {
   int busiest = 0;
-  for (const HostEntry& h : sc.hosts) busiest = std::max(busiest, ProcessesOn(sc, h.name));
+  for (const config::HostEntry& h : sc.hosts) busiest = std::max(busiest, ProcessesOn(sc, h.name));
   return busiest + 1 /*agent*/ + 1 /*launcher*/ + 6 /*tools*/ + 2 /*spare*/ - 1;
 }
 
-std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const std::string& tag,
+std::string HostDdsConfigXml(const config::Scenario& sc, const std::string& host, const std::string& tag,
                              const std::string& identity, const std::string& verbosity) {
-  const HostEntry* me = sc.HostNamed(host);
+  const config::HostEntry* me = sc.HostNamed(host);
   if (me == nullptr) {
     std::string list;
-    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
+    for (const config::HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
     throw ConfigError(sc.source + ": hosts: no host named '" + host + "' (" +
                       (list.empty() ? std::string("the config has hosts: [], a single machine")
                                     : "hosts: " + list) + ")\n");
   }
   dds::UnicastOptions o;
-  o.tag = tag.empty() ? kMultiHostTag : tag;
+  // dds.isolation: domain: no tag, the run is isolated by dds.domain alone.
+  o.tag = sc.dds.isolation == "domain" ? "" : tag.empty() ? kMultiHostTag : tag;
   o.interface_name = me->interface;
   o.interface_address = me->address;
-  for (const HostEntry& h : sc.hosts) o.peers.push_back(h.address);
+  for (const config::HostEntry& h : sc.hosts) o.peers.push_back(h.address);
   o.max_auto_participant_index = MaxParticipantIndexOf(sc);
   o.multicast_discovery = sc.dds.discovery == "multicast";
   o.verbosity = verbosity;
@@ -80,18 +83,18 @@ std::string HostDdsConfigXml(const Scenario& sc, const std::string& host, const 
   return dds::UnicastConfigXml(o);
 }
 
-FirewallPorts FirewallPortsOf(const Scenario& sc) {
+FirewallPorts FirewallPortsOf(const config::Scenario& sc) {
   const int max_index = MaxParticipantIndexOf(sc);
   const int first = sc.dds.discovery == "multicast" ? 7400 + 250 * sc.dds.domain
                                                     : dds::PortsOf(sc.dds.domain, 0).discovery;
   return {first, dds::PortsOf(sc.dds.domain, max_index).data};
 }
 
-std::string NftFirewallScript(const Scenario& sc, const std::string& config, const std::string& host) {
-  const HostEntry* me = sc.HostNamed(host);
+std::string NftFirewallScript(const config::Scenario& sc, const std::string& config, const std::string& host) {
+  const config::HostEntry* me = sc.HostNamed(host);
   const FirewallPorts ports = FirewallPortsOf(sc);
   std::string peers;
-  for (const HostEntry& h : sc.hosts) peers += (peers.empty() ? "" : ", ") + h.address;
+  for (const config::HostEntry& h : sc.hosts) peers += (peers.empty() ? "" : ", ") + h.address;
   const bool multicast = sc.dds.discovery == "multicast";
   std::string s;
   s += "# quadsmc: nftables rules for host " + host + " (" + me->address + ") of " + config +
@@ -117,7 +120,7 @@ std::string NftFirewallScript(const Scenario& sc, const std::string& config, con
 }
 
 int PrintDdsConfig(const LaunchArgs& a) {
-  const Scenario sc = LoadScenario(a.config, a.sets);
+  const config::Scenario sc = config::LoadScenario(a.config, a.sets);
   // HOST or HOST:IDENTITY (the identity of a secured run: a role, tool or agent).
   const std::size_t colon = a.print_dds_config.find(':');
   const std::string host = a.print_dds_config.substr(0, colon);
@@ -192,9 +195,9 @@ LocalNet LocalNetwork() {
 
 }  // namespace
 
-std::string LocalHostName(const Scenario& sc) {
+std::string LocalHostName(const config::Scenario& sc) {
   const LocalNet net = LocalNetwork();
-  for (const HostEntry& h : sc.hosts) {
+  for (const config::HostEntry& h : sc.hosts) {
     for (const auto& [ifname, address] : net.addresses) {
       if (address == h.address) return h.name;
     }
@@ -202,8 +205,8 @@ std::string LocalHostName(const Scenario& sc) {
   return "";
 }
 
-std::string HostNotHereReason(const Scenario& sc, const std::string& host) {
-  const HostEntry* me = sc.HostNamed(host);
+std::string HostNotHereReason(const config::Scenario& sc, const std::string& host) {
+  const config::HostEntry* me = sc.HostNamed(host);
   if (me == nullptr) return "no host named '" + host + "' in " + sc.source;
   const LocalNet net = LocalNetwork();
   std::string why;
@@ -226,7 +229,7 @@ std::string HostNotHereReason(const Scenario& sc, const std::string& host) {
   }
   if (why.empty()) return "";
   std::string mine;
-  for (const HostEntry& h : sc.hosts) {
+  for (const config::HostEntry& h : sc.hosts) {
     for (const auto& [ifname, address] : net.addresses) {
       if (address == h.address) mine += (mine.empty() ? "" : ", ") + h.name + " (" + h.address + " on " + ifname + ")";
     }
@@ -237,21 +240,21 @@ std::string HostNotHereReason(const Scenario& sc, const std::string& host) {
                        : "this machine has the address of host " + mine);
 }
 
-std::optional<MultiHostJoin> JoinOfConfig(const Scenario& sc, const std::string& config,
+std::optional<MultiHostJoin> JoinOfConfig(const config::Scenario& sc, const std::string& config,
                                           const std::string& host, const std::string& tag) {
   if (sc.hosts.empty()) return std::nullopt;
   MultiHostJoin j;
   j.host = host.empty() ? LocalHostName(sc) : host;
   if (j.host.empty()) {
     std::string list;
-    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name + " (" + h.address + ")";
+    for (const config::HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name + " (" + h.address + ")";
     throw ConfigError("--config " + config + ": this machine has none of the addresses of its hosts (" +
                       list + "): run the tool on a host of the run, or fix the addresses in hosts: (`ip -4 "
                       "addr` shows this machine's)\n");
   }
   if (sc.HostNamed(j.host) == nullptr) {
     std::string list;
-    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
+    for (const config::HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
     throw ConfigError("--host " + j.host + ": no such host in " + config + " (hosts: " + list + ")\n");
   }
   const std::string why = HostNotHereReason(sc, j.host);
@@ -264,7 +267,7 @@ std::optional<MultiHostJoin> JoinOfConfig(const Scenario& sc, const std::string&
   return j;
 }
 
-std::string WatchOptions(const Scenario& sc, const std::string& config, const std::string& tag) {
+std::string WatchOptions(const config::Scenario& sc, const std::string& config, const std::string& tag) {
   if (sc.hosts.empty()) return "--tag " + tag;
   return "--config " + config + (tag.empty() || tag == kMultiHostTag ? "" : " --tag " + tag);
 }
@@ -272,7 +275,7 @@ std::string WatchOptions(const Scenario& sc, const std::string& config, const st
 namespace {
 
 struct RemoteProc {
-  node::Role role;
+  runtime::Role role;
   std::string variant;  // controllers
   std::string host;
   std::string name;     // quadsmc-controller[hover]
@@ -299,12 +302,12 @@ constexpr double kHostLostS = liveness::kLostAfterS;  // agents beat every kHear
 
 class Remote {
  public:
-  Remote(node::Bus* bus, std::int64_t run_id)
+  Remote(runtime::Bus* bus, std::int64_t run_id)
       : run_id_(run_id),
         req_topic_(bus->participant),
         rep_topic_(bus->participant),
-        req_(bus->participant, req_topic_, node::Bus::DataQos()),
-        rep_(bus->participant, rep_topic_, node::Bus::DataQos()) {}
+        req_(bus->participant, req_topic_, runtime::Bus::DataQos()),
+        rep_(bus->participant, rep_topic_, runtime::Bus::DataQos()) {}
 
   void Send(int kind, const std::string& host, int proc = -1, const RemoteProc* p = nullptr,
             const std::string& out = "", const std::vector<std::string>& sets = {}) {
@@ -317,12 +320,12 @@ class Remote {
     if (p != nullptr && !p->variant.empty()) {
       r.variant = controller::VariantId(*controller::ParseVariant(p->variant));
     }
-    dds::SetText(r.host, host);
-    dds::SetText(r.out_dir, out);
+    msg::SetText(r.host, host);
+    msg::SetText(r.out_dir, out);
     std::string joined;
     for (const std::string& s : sets) joined += s + "\n";
     if (joined.size() >= sizeof r.sets) throw std::runtime_error("--set overrides too long for AgentRequest");
-    dds::SetText(r.sets, joined);
+    msg::SetText(r.sets, joined);
     req_.Write(r);
   }
   std::vector<quadsmc_msg_AgentReport>& Take() {
@@ -343,11 +346,11 @@ class Remote {
 
 }  // namespace
 
-int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
+int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
   const std::string host = a.host.empty() ? LocalHostName(sc) : a.host;
   if (!host.empty() && sc.HostNamed(host) == nullptr) {
     std::string list;
-    for (const HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
+    for (const config::HostEntry& h : sc.hosts) list += (list.empty() ? "" : ", ") + h.name;
     std::fprintf(stderr, "launch: error: --host %s: no such host in %s (hosts: %s)\n", host.c_str(),
                  a.config.c_str(), list.c_str());
     return 2;
@@ -361,7 +364,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     return 2;
   }
   const std::string tag = a.tag.empty() ? kMultiHostTag : a.tag;
-  const Scenario base = LoadScenario(a.config);  // what the agents load
+  const config::Scenario base = config::LoadScenario(a.config);  // what the agents load
   const std::string base_hash = base.config_hash;
   // The agents build every process's DDS config from the file: overrides of it would split
   // the run into participants that cannot meet.
@@ -382,7 +385,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
       return 2;
     }
   }
-  MakeDirs(a.out);
+  sim::MakeDirs(a.out);
   std::string out = a.out;
   if (char* abs = ::realpath(a.out.c_str(), nullptr)) {
     out = abs;
@@ -390,37 +393,37 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
   }
   ::setenv("CYCLONEDDS_URI", HostDdsConfigXml(sc, host, tag).c_str(), 1);
   dds::InstallSignalHandlers();
-  node::NodeArgs watch_args;  // no tag: CYCLONEDDS_URI above
-  node::Bus bus(sc, watch_args, node::kTool);
+  runtime::NodeArgs watch_args;  // no tag: CYCLONEDDS_URI above
+  runtime::Bus bus(sc, watch_args, runtime::kTool);
   std::random_device rd;
   const std::int64_t run_id =
       (static_cast<std::int64_t>(::getpid()) << 32) | static_cast<std::int64_t>(rd() & 0x7fffffffu);
   Remote remote(&bus, run_id);
   dds::Reader<quadsmc_msg_SwapResult> swaps(bus.participant, bus.swap_result_topic(),
-                                            node::Bus::DataQos());
+                                            runtime::Bus::DataQos());
 
   // The processes, in the local launcher's order: consumers first, the clock owner last.
   std::vector<RemoteProc> procs;
-  auto add = [&](node::Role r, const std::string& variant, const std::string& on) {
+  auto add = [&](runtime::Role r, const std::string& variant, const std::string& on) {
     RemoteProc p;
     p.role = r;
     p.variant = variant;
     p.host = on;
-    const std::string exe = std::string("quadsmc-") + node::RoleName(r);
+    const std::string exe = std::string("quadsmc-") + runtime::RoleName(r);
     p.name = variant.empty() ? exe : exe + "[" + variant + "]";
     procs.push_back(p);
   };
-  add(node::kMonitor, "", sc.placement.monitor);
-  for (const std::string& v : LineupOf(sc).names) {
-    for (const ControllerPlacement& c : sc.placement.controllers) {
+  add(runtime::kMonitor, "", sc.placement.monitor);
+  for (const std::string& v : sim::LineupOf(sc).names) {
+    for (const config::ControllerPlacement& c : sc.placement.controllers) {
       if (controller::ParseVariant(c.variant) == controller::ParseVariant(v)) {
-        add(node::kController, v, c.host);
+        add(runtime::kController, v, c.host);
       }
     }
   }
-  add(node::kGuidance, "", sc.placement.guidance);
-  add(node::kDisturbance, "", sc.placement.disturbance);
-  add(node::kPlant, "", sc.placement.plant);
+  add(runtime::kGuidance, "", sc.placement.guidance);
+  add(runtime::kDisturbance, "", sc.placement.disturbance);
+  add(runtime::kPlant, "", sc.placement.plant);
   std::set<std::string> needed;
   for (const RemoteProc& p : procs) needed.insert(p.host);
 
@@ -432,13 +435,13 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
   std::map<std::string, AgentSeen> agents;
   auto poll_reports = [&](const std::function<void(const quadsmc_msg_AgentReport&)>& on_event) {
     for (const quadsmc_msg_AgentReport& r : remote.Take()) {
-      const std::string h = dds::GetText(r.host);
+      const std::string h = msg::GetText(r.host);
       if (r.kind == 0) {
         AgentSeen& s = agents[h];
         const bool first = s.pid == 0 || s.lost;
         s.last = std::chrono::steady_clock::now();
         s.pid = r.pid;
-        s.hash = dds::GetText(r.config_hash);
+        s.hash = msg::GetText(r.config_hash);
         s.running = r.running;
         if (first && s.lost) std::fprintf(stderr, "launch: host %s is reachable again\n", h.c_str());
         s.lost = false;
@@ -449,8 +452,8 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
   };
   auto stop_everything = [&](double grace_s) {
     remote.Send(2, "*");
-    const node::Stopwatch sw;
-    node::Stopwatch resend;
+    const runtime::Stopwatch sw;
+    runtime::Stopwatch resend;
     while (sw.seconds() < grace_s) {
       bool any = false;
       for (const RemoteProc& p : procs) {
@@ -471,7 +474,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
   };
 
   // 1. Agents: every placed host's heartbeat, with the same config.
-  const node::Stopwatch wall;
+  const runtime::Stopwatch wall;
   while (true) {
     if (dds::ShutdownRequested()) return 130;
     poll_reports(nullptr);
@@ -529,10 +532,42 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     return 3;
   }
 
+  // --record: `quadsmc record` on this host, joined with this host's generated DDS config,
+  // into OUT/run.mcap here (the monitor's outputs are on its own host). Started before the
+  // roles, as by a local launch; it stops itself once the plant is done.
+  std::optional<Subprocess> recorder;
+  if (a.record) {
+    std::vector<std::string> argv = {"quadsmc", "record", "--config", a.config, "--host", host,
+                                     "--out", out + "/run.mcap", "--launch-recorder"};
+    if (!a.tag.empty()) {
+      argv.push_back("--tag");
+      argv.push_back(a.tag);
+    }
+    for (const std::string& s : a.sets) {
+      argv.push_back("--set");
+      argv.push_back(s);
+    }
+    recorder = Subprocess::Start(ExecutableDir() + "/quadsmc", argv, "launch: ");
+    std::fprintf(stderr, "launch: started quadsmc record pid %d on %s (%s/run.mcap on this host)\n",
+                 static_cast<int>(recorder->pid()), host.c_str(), out.c_str());
+  }
+  auto finish_recorder = [&](double wait_s) {
+    if (recorder) FinishThenStop(&*recorder, wait_s);
+  };
+  // Every return below stops it first (a finished run lets it drain, the others do not).
+  struct StopRecorder {
+    std::function<void()> f;
+    ~StopRecorder() { f(); }
+  } stop_recorder{[&] { finish_recorder(0); }};
+
   // 2. Start every process on its host.
   for (std::size_t i = 0; i < procs.size(); ++i) {
+    std::vector<std::string> sets = a.sets;
+    // A line "@recorders 1" is a node option, not an override (agent.cpp): the data writers
+    // wait for the recorder's readers.
+    if (recorder && procs[i].role != runtime::kMonitor) sets.push_back("@recorders 1");
     remote.Send(1, procs[i].host, static_cast<int>(i), &procs[i],
-                procs[i].role == node::kMonitor ? out : "", a.sets);
+                procs[i].role == runtime::kMonitor ? out : "", sets);
   }
   std::string failure;
   auto on_event = [&](const quadsmc_msg_AgentReport& r) {
@@ -548,12 +583,12 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
       p.alive = false;
       p.status = r.wait_status;
     } else if (r.kind == 3) {
-      failure = p.name + " could not be started on " + p.host + ": " + dds::GetText(r.detail);
+      failure = p.name + " could not be started on " + p.host + ": " + msg::GetText(r.detail);
     }
   };
-  node::Stopwatch keepalive;
+  runtime::Stopwatch keepalive;
   {
-    const node::Stopwatch sw;
+    const runtime::Stopwatch sw;
     while (true) {
       poll_reports(on_event);
       if (!failure.empty()) break;
@@ -606,8 +641,8 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     return s;
   };
   const Tick last = sc.last_tick();
-  const node::Stopwatch run_wall;
-  node::Stopwatch progress;
+  const runtime::Stopwatch run_wall;
+  runtime::Stopwatch progress;
   std::vector<quadsmc_msg_SwapResult> swap_buf;
   while (true) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -638,12 +673,12 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
       std::string names;
       for (const RemoteProc& p : procs) {
         if (p.host != h || !p.alive || p.reported) continue;
-        only_controllers = only_controllers && p.role == node::kController;
+        only_controllers = only_controllers && p.role == runtime::kController;
         names += " " + p.name;
       }
       int left = 0;
       for (const RemoteProc& p : procs) {
-        left += (p.role == node::kController && p.alive && !p.reported && p.host != h) ? 1 : 0;
+        left += (p.role == runtime::kController && p.alive && !p.reported && p.host != h) ? 1 : 0;
       }
       if (names.empty()) continue;
       if (only_controllers && left > 0) {
@@ -657,7 +692,7 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
         }
         continue;
       }
-      const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+      const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
       std::fprintf(stderr, "launch: error: host %s (%s) lost: agent silent for %.1f s; lost with it:%s%s\n",
                    h.c_str(), sc.HostNamed(h)->address.c_str(), Since(seen.last), names.c_str(),
                    plant ? (" at step " + std::to_string(plant->tick)).c_str() : "");
@@ -666,8 +701,8 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     }
     for (RemoteProc& p : procs) {
       if (p.alive || !p.started) continue;
-      if (p.role == node::kMonitor && WIFEXITED(p.status) && WEXITSTATUS(p.status) <= 1) {
-        const node::Stopwatch sw;
+      if (p.role == runtime::kMonitor && WIFEXITED(p.status) && WEXITSTATUS(p.status) <= 1) {
+        const runtime::Stopwatch sw;
         while (sw.seconds() < 3.0) {
           bool any = false;
           for (const RemoteProc& o : procs) any = any || (o.alive && !o.reported);
@@ -676,23 +711,24 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
           poll_reports(on_event);
         }
         stop_everything(2.0);
+        finish_recorder(10.0);
         // The verdict and where the outputs are, as a local launch shows them (the monitor's
         // own report goes to the stderr of its host's agent).
         const int code = WEXITSTATUS(p.status);
-        const HostEntry* mh = sc.HostNamed(p.host);
+        const config::HostEntry* mh = sc.HostNamed(p.host);
         const std::string where = " (on host " + p.host + ")";
         std::printf("verdict: %s (judged by quadsmc-monitor on host %s, %s; its full report is in "
                     "that host's agent log)\n",
                     code == 0 ? "PASS" : "FAIL", p.host.c_str(), mh ? mh->address.c_str() : "?");
-        const quadsmc_msg_Status* mon = bus.PeerOf(node::kMonitor);
-        if (code != 0 && mon != nullptr && !dds::GetText(mon->detail).empty()) {
-          std::printf("  %s\n", dds::GetText(mon->detail).c_str());
+        const quadsmc_msg_Status* mon = bus.PeerOf(runtime::kMonitor);
+        if (code != 0 && mon != nullptr && !msg::GetText(mon->detail).empty()) {
+          std::printf("  %s\n", msg::GetText(mon->detail).c_str());
         }
         std::printf("telemetry: %s/telemetry.csv%s\nsummary: %s/summary.json%s\nfigures: %s/*.png%s\n",
                     out.c_str(), where.c_str(), out.c_str(), where.c_str(), out.c_str(), where.c_str());
         std::fflush(stdout);
         if (a.progress) {
-          const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+          const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
           std::fprintf(stderr, "launch: finished in %.2f s wall", run_wall.seconds());
           if (plant != nullptr) {
             std::fprintf(stderr,
@@ -707,10 +743,10 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
       }
       if (WIFEXITED(p.status) && WEXITSTATUS(p.status) == 0) continue;
       if (p.reported) continue;
-      if (p.role == node::kController) {
+      if (p.role == runtime::kController) {
         int left = 0;
         for (const RemoteProc& o : procs) {
-          left += (o.role == node::kController && o.alive && !o.reported) ? 1 : 0;
+          left += (o.role == runtime::kController && o.alive && !o.reported) ? 1 : 0;
         }
         if (left > 0) {
           std::fprintf(stderr, "launch: %s on %s (pid %d) %s; %d controller(s) left, the plant fails over\n",
@@ -719,11 +755,11 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
           continue;
         }
       }
-      const quadsmc_msg_Status* plant = bus.PeerOf(node::kPlant);
+      const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
       const std::string where = plant ? " at step " + std::to_string(plant->tick) : "";
       std::string reason;
-      if (plant != nullptr && plant->state == node::kFailed) {
-        reason = "; plant: " + dds::GetText(plant->detail);
+      if (plant != nullptr && plant->state == runtime::kFailed) {
+        reason = "; plant: " + msg::GetText(plant->detail);
       }
       std::fprintf(stderr, "launch: error: %s on %s (pid %d) %s%s%s%s\n", p.name.c_str(),
                    p.host.c_str(), p.pid, DescribeWaitStatus(p.status).c_str(), where.c_str(),
@@ -733,9 +769,9 @@ int LaunchAcrossHosts(const Scenario& sc, const LaunchArgs& a) {
     }
     if (a.progress && progress.seconds() >= 1.0) {
       progress.Reset();
-      PrintProgress(bus.PeerOf(node::kPlant), last, run_wall.seconds());
+      PrintProgress(bus.PeerOf(runtime::kPlant), last, run_wall.seconds());
     }
   }
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

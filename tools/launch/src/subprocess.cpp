@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <thread>
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 
 Subprocess Subprocess::Start(const std::string& exe, const std::vector<std::string>& argv,
                              const std::string& who) {
@@ -33,12 +33,31 @@ Subprocess Subprocess::Start(const std::string& exe, const std::vector<std::stri
 }
 
 bool Subprocess::Poll() {
-  if (alive_ && ::waitpid(pid_, &status_, WNOHANG) == pid_) alive_ = false;
+  while (alive_) {
+    int st = 0;
+    if (::waitpid(pid_, &st, WNOHANG | WUNTRACED | WCONTINUED) != pid_) break;
+    if (WIFSTOPPED(st)) {
+      if (!stopped_) {
+        stopped_since_s_ = std::chrono::duration<double>(
+            std::chrono::steady_clock::now().time_since_epoch()).count();
+      }
+      stopped_ = true;
+    } else if (WIFCONTINUED(st)) {
+      stopped_ = false;
+    } else {
+      status_ = st;
+      alive_ = false;
+      stopped_ = false;
+    }
+  }
   return alive_;
 }
 
 void Subprocess::Wait() {
-  if (alive_ && ::waitpid(pid_, &status_, 0) == pid_) alive_ = false;
+  if (alive_ && ::waitpid(pid_, &status_, 0) == pid_) {
+    alive_ = false;
+    stopped_ = false;
+  }
 }
 
 void Subprocess::Signal(int sig) const {
@@ -46,6 +65,14 @@ void Subprocess::Signal(int sig) const {
 }
 
 std::string Subprocess::Describe() const { return DescribeWaitStatus(status_); }
+
+void FinishThenStop(Subprocess* child, double wait_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  while (child->Poll() && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  StopAll({child}, 2.0);
+}
 
 void StopAll(const std::vector<Subprocess*>& children, double grace_s) {
   for (const Subprocess* c : children) c->Signal(SIGTERM);
@@ -79,4 +106,4 @@ std::string ExecutableDir() {
   return p.substr(0, p.rfind('/'));
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

@@ -10,10 +10,10 @@
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/launch/multihost.hpp"
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 
 int Swap(const SwapArgs& a) {
   const auto kind = controller::ParseVariant(a.variant);
@@ -23,12 +23,17 @@ int Swap(const SwapArgs& a) {
     return 2;
   }
   const std::int32_t target = controller::VariantId(*kind);
-  std::string xml = a.tag.empty() ? std::string() : dds::LoopbackConfigXml(a.tag);
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  // --domain N alone: the isolated loopback domain of a launch with dds.isolation: domain.
+  const bool domain_isolated = a.domain_given && a.tag.empty() && a.config.empty() &&
+                               (uri == nullptr || *uri == '\0');
+  std::string xml = a.tag.empty() && !domain_isolated ? std::string() : dds::LoopbackConfigXml(a.tag);
   std::int32_t domain = a.domain;
   // How this run was looked for, and what else finds a run (for the hint when nothing answers).
-  std::string looked = a.tag.empty() ? "CYCLONEDDS_URI" : "--tag " + a.tag;
+  std::string looked = domain_isolated ? "--domain " + std::to_string(a.domain)
+                       : a.tag.empty() ? "CYCLONEDDS_URI" : "--tag " + a.tag;
   std::string hint = a.tag.empty()
-                         ? "pass --tag T for a local launch, --config FILE [--host NAME] for a multi-host "
+                         ? "pass --tag T (or --domain N, dds.isolation: domain) for a local launch, --config FILE [--host NAME] for a multi-host "
                            "run (`quadsmc launch` prints the command)"
                          : "--tag finds a local launch; a multi-host run (hosts: in its config) is found "
                            "with --config FILE [--host NAME]";
@@ -38,10 +43,9 @@ int Swap(const SwapArgs& a) {
   }
   // As the health tools: a CYCLONEDDS_URI set by hand keeps working unless --host or --tag asks
   // for the generated config.
-  const char* uri = std::getenv("CYCLONEDDS_URI");
   const bool by_uri = a.host.empty() && a.tag.empty() && uri != nullptr && *uri != '\0';
   if (!a.config.empty()) {
-    const Scenario sc = LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+    const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
     const auto join = by_uri && !sc.hosts.empty() ? std::nullopt : JoinOfConfig(sc, a.config, a.host, a.tag);
     if (join) {
       xml = join->xml;
@@ -61,7 +65,10 @@ int Swap(const SwapArgs& a) {
   dds::Topic<quadsmc_msg_SwapRequest> req_topic(participant);
   dds::Topic<quadsmc_msg_SwapResult> res_topic(participant);
   dds::Writer<quadsmc_msg_SwapRequest> writer(participant, req_topic, qos);
-  dds::Reader<quadsmc_msg_SwapResult> reader(participant, res_topic, qos);
+  // Transient-local: matching is per direction, and the plant's writer may discover this reader
+  // only after it has written the result; the plant keeps its results for late readers.
+  dds::Reader<quadsmc_msg_SwapResult> reader(participant, res_topic,
+                                             dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(1));
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -96,7 +103,7 @@ int Swap(const SwapArgs& a) {
                       static_cast<long long>(res.effective_step), latency_ms);
           return 0;
         }
-        std::printf("swap: refused: %s (wall latency %.1f ms)\n", dds::GetText(res.reason).c_str(),
+        std::printf("swap: refused: %s (wall latency %.1f ms)\n", msg::GetText(res.reason).c_str(),
                     latency_ms);
         return 1;
       }
@@ -107,4 +114,4 @@ int Swap(const SwapArgs& a) {
   return 3;
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

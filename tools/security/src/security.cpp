@@ -25,7 +25,7 @@
 
 extern char** environ;
 
-namespace quadsmc::app {
+namespace quadsmc::security {
 
 namespace fs = std::filesystem;
 
@@ -522,4 +522,4 @@ void InitSecurity(const SecurityInitOptions& options, std::ostream* progress) {
       " identities; keep " + (dir / "ca").string() + " private)");
 }
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::security

@@ -14,7 +14,8 @@
 ///   u1 = u1_bar + u1_tilde,  u1_tilde' = nu              (17), SSOSM (21)/(23)
 ///   Delta_i_hat = w_i' b(t), w_i' = +q_i b(t) s_i        Fourier FAT estimates (E9, E10)
 /// Phases: preliminary (x0(t0) = 0: u0 = u0* for T_p, A3/E22), normal, terminal (|x0| < eps0 or a
-/// sign change of x0: s1 := 0, alpha1 := 0, w1 frozen, sigma_M re-initialised; docs/reproduction.md#terminal-phase).
+/// sign change of x0: s1 := 0, alpha1 := 0 (or, with terminal.blend_s, decaying from its last value),
+/// w1 frozen, sigma_M re-initialised; docs/reproduction.md#terminal-phase).
 /// Outputs: Command (yaw rate, u1, tau1, tau3, tau4) and the sliding telemetry. Units SI.
 ///
 /// The robustifying term u1_tilde of (17) is the paper's SSOSM by default. `RobustTerm` selects an
@@ -63,13 +64,19 @@ struct AdaptationParams {
   }
 };
 
+/// The terminal-phase guard. With blend_s > 0 the entry is bumpless: instead of alpha1 := 0 at
+/// once (a step of k2 alpha1 in u1), alpha1 is held at the value the previous step used and decays
+/// to 0 as exp(-(t - t_entry) / blend_s); nothing of it depends on x0 any more. 0 = the paper's
+/// guard (docs/reproduction.md#terminal-phase).
 struct TerminalParams {
   bool enabled{true};
-  double eps0{1e-6};  // |x0| threshold [rad]
+  double eps0{1e-6};    // |x0| threshold [rad]
+  double blend_s{0.0};  // decay time of alpha1 after the entry [s] (0 = alpha1 := 0 at once)
   template <class A>
   void Visit(A& a) {
     a("enabled", enabled);
     a("eps0", eps0);
+    a("blend_s", blend_s);
   }
 };
 
@@ -112,17 +119,40 @@ struct OptionParams {
 /// forward analytically; with drag D > 0, x1 also decays by itself where psi' ~ 0.
 ///   s2 = x2 - alpha1,  u1_bar = -(k2 s2 + Delta2_hat) + psi' x1 + a_f c_x0 + a_l s_x0 + D x2 +
 ///   alpha1'  (then the SSOSM on s2 as in the paper). No preliminary or terminal phase.
+///
+/// The automatic switch (`automatic: true`, docs/guidance.md section 4): the law is chosen per
+/// step from the reference's turn rate, with a weight lambda = S(u), u = (|psi*'| - rate_low) /
+/// (rate_high - rate_low) clamped to [0, 1], S the C2 smoothstep 10u^3 - 15u^4 + 6u^5:
+///   lambda = 0 (|psi*'| <= rate_low, e.g. a straight leg): exactly the paper's law, phases and all;
+///   lambda > 0: the paper's terminal phase is latched (alpha1 = 0, w1 frozen, no division by x0)
+///   and the turning law is blended in,
+///     alpha1 = lambda alpha1_T,  alpha1' = lambda alpha1_T' + lambda' alpha1_T,
+///     bracket = k2 s2 + Delta2_hat + (1 - lambda) k1 x2 - alpha1',  yaw-rate feed-forward
+///     psi*' + lambda u0,
+///   so u1 is continuous in lambda, which is continuous in psi*'; lambda = 1 is the turning law.
 struct TurningParams {
-  bool enabled{false};    // off: the paper's scaled law (straight references)
+  bool enabled{false};    // on: the turning law always; off: the paper's law (or the switch)
   double k{2.0};          // x1 decay rate [1/s], > 0
   double rate_eps{0.05};  // eps [rad/s], > 0
+  bool automatic{false};  // the switch above (with enabled: false)
+  double rate_low{0.02};  // [rad/s] >= 0: at or below, the paper's law
+  double rate_high{0.2};  // [rad/s] > rate_low: at or above, the turning law alone
   template <class A>
   void Visit(A& a) {
     a("enabled", enabled);
     a("k", k);
     a("rate_eps", rate_eps);
+    a("automatic", automatic);
+    a("rate_low", rate_low);
+    a("rate_high", rate_high);
   }
 };
+
+/// The switch weight lambda of TurningParams and its time derivative (from psi*'').
+struct TurningBlend {
+  double lambda{0}, lambda_dot{0};
+};
+[[nodiscard]] TurningBlend TurningWeight(const TurningParams& p, double psi_rate, double psi_accel);
 
 /// R_theta(s) = gain_over_iy * Iy * (1 + zero_s s) / (1 + pole_s s), tau3 = R_theta (theta* - theta).
 struct PitchParams {
@@ -225,6 +255,8 @@ struct AmsmcState {
   double s2_prev{0};
   bool has_prev{false};
   double alpha1_filtered{0};  // O3 state
+  double alpha1_used{0};      // the alpha1 s2 used at the last step
+  double alpha1_hold{0};      // terminal phase with blend_s > 0: the decaying alpha1
   double pitch_q{0};          // R_theta lag state
   double sta_v{0};            // super-twisting integrator v [m/s^2] (RobustLaw::kSuperTwisting)
 };

@@ -222,6 +222,11 @@ class VariantController {
   ///  - Otherwise: Step on its own state.
   [[nodiscard]] AmsmcOutput StepHot(const AmsmcInput& in, const AppliedCommand& prev, bool offer,
                                     double dt, HotState* state) const;
+  /// Live parameters (docs/control-room.md): from the next Step on, the law runs with `amsmc`
+  /// (its state carries over: same Fourier basis size). Throws ConfigError, changing nothing, if
+  /// `amsmc` is invalid or sizes the state differently.
+  void SetAmsmcParams(const AmsmcParams& amsmc);
+  [[nodiscard]] const AmsmcParams& amsmc_params() const { return amsmc_.params(); }
 
  private:
   AmsmcOutput StepBaseline(const AmsmcInput& in, double dt, VariantState* state) const;
@@ -251,6 +256,8 @@ class VariantBank {
   [[nodiscard]] int IndexOf(VariantKind kind) const;  // -1 if not hot
   /// The controller of hot()[i].
   [[nodiscard]] const VariantController& member(std::size_t i) const { return members_[i]; }
+  /// Every member's VariantController::SetAmsmcParams (all or none: checked first).
+  void SetAmsmcParams(const AmsmcParams& amsmc);
   [[nodiscard]] BankState MakeInitialState(const AmsmcInput& first) const;
   /// Step k. When `take_over` names a hot variant other than the active one, it becomes active at
   /// this step: it is aligned to the previously applied command (when bumpless transfer is

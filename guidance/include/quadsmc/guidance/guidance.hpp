@@ -15,9 +15,11 @@
 ///      orbit:        p* = c + R (cos phi, sin phi), phi = phase + dir (V / R) t (a loiter circle);
 ///      lemniscate:   p* = c + (A sin phi, (B/2) sin 2 phi), phi = phase + 2 pi t / T (figure 8;
 ///                    the turn rate changes sign at the crossing).
+///      waypoints:    a polygon with curvature-continuous turns flown at speed V (waypoints.hpp).
 ///    Where |a| vanishes (D = 0 and no curvature) psi* is undefined and would jump by pi: such a
 ///    reference is refused by CheckFlyable, which samples the whole run (a pure function of t).
-/// Position feedback (orbit, lemniscate with position_gain K > 0): the commanded velocity is
+/// Position feedback (orbit, lemniscate, waypoints with position_gain K > 0): the commanded
+/// velocity is
 ///        v_c = v* + K (p* - p),   v_c' = v*' + K (v* - v)          (p, v measured)
 /// and the heading is made flyable from a_c = v_c' + D v_c; its derivatives use v' ~ v_c' (the
 /// velocity loop tracks v_c): v_c'' ~ v*'' + K (v*' - v_c'), v_c''' ~ v*''' + K (v*'' - v_c'').
@@ -29,11 +31,12 @@
 #include <vector>
 
 #include "quadsmc/config.hpp"
+#include "quadsmc/guidance/waypoints.hpp"
 #include "quadsmc/types.hpp"
 
 namespace quadsmc::guidance {
 
-enum class GuidanceLaw { kConstant, kSineHeading, kOrbit, kLemniscate, kPursuit };
+enum class GuidanceLaw { kConstant, kSineHeading, kOrbit, kLemniscate, kPursuit, kWaypoints };
 
 struct ConstantLaw {
   double vx{1.5707963267948966};  // x_dot* [m/s]
@@ -146,21 +149,24 @@ struct GuidanceParams {
   OrbitLaw orbit;
   LemniscateLaw lemniscate;
   PursuitLaw pursuit;
+  WaypointsLaw waypoints;
   FlyableLimits limits;
-  double position_gain{0.0};  // K [1/s] >= 0: position feedback of orbit / lemniscate (0 = none)
+  double position_gain{0.0};  // K [1/s] >= 0: position feedback of orbit / lemniscate / waypoints
   template <class A>
   void Visit(A& a) {
     static constexpr EnumName<GuidanceLaw> kLaws[] = {{"constant", GuidanceLaw::kConstant},
                                                       {"sine_heading", GuidanceLaw::kSineHeading},
                                                       {"orbit", GuidanceLaw::kOrbit},
                                                       {"lemniscate", GuidanceLaw::kLemniscate},
-                                                      {"pursuit", GuidanceLaw::kPursuit}};
+                                                      {"pursuit", GuidanceLaw::kPursuit},
+                                                      {"waypoints", GuidanceLaw::kWaypoints}};
     a.Enum("law", law, kLaws);
     a("constant", constant);
     a("sine_heading", sine_heading);
     a("orbit", orbit);
     a("lemniscate", lemniscate);
     a("pursuit", pursuit);
+    a("waypoints", waypoints);
     a("limits", limits);
     a("position_gain", position_gain);
   }
@@ -178,6 +184,7 @@ struct PathPoint {
   bool valid{false};      // false: the law has no reference position (constant, sine_heading)
   double x{0}, y{0};      // p*(t) in W [m] (pursuit: the target)
   double tx{1}, ty{0};    // unit tangent of the path at p*(t)
+  bool straight{false};   // on a straight leg of a waypoint path (curvature 0)
 };
 
 /// Signed lateral (cross-track) error of (x, y) from the reference point, positive to the left of
@@ -187,6 +194,15 @@ struct PathError {
   double along{0};
 };
 [[nodiscard]] PathError ErrorFrom(const PathPoint& p, double x, double y);
+
+/// The run-time feasibility of one computed reference (docs/guidance.md section 3): under
+/// position feedback the commanded reference depends on the measured state, so CheckFlyable
+/// (nominal, before the run) cannot see it. `rule` is nullptr when it is flyable.
+struct Feasibility {
+  const char* rule{nullptr};  // e.g. "|psi*'| beyond limits.max_yaw_rate"
+  double value{0};            // the offending magnitude
+  double limit{0};            // the bound it broke (the undefined-heading threshold for |a|)
+};
 
 class Guidance {
  public:
@@ -199,7 +215,11 @@ class Guidance {
                                const PlantState* measured) const;
   /// Whether Step uses the measured state (position_gain > 0 on a law with a reference position).
   [[nodiscard]] bool FeedsBackPosition() const;
-  /// p*(t) and its tangent (valid for orbit and lemniscate).
+  /// The feasibility rule applied to a reference this law computed (at run time, every step):
+  /// the heading undefined (|v_c' + D v_c| below the threshold CheckFlyable uses) or |psi*'|,
+  /// |psi*''|, |a| beyond `limits`. Always flyable for `constant` (its heading is given).
+  [[nodiscard]] Feasibility CheckReference(const Reference& r) const;
+  /// p*(t) and its tangent (valid for orbit, lemniscate, waypoints and pursuit's target).
   [[nodiscard]] PathPoint Path(double t) const;
   /// Samples every step of [0, duration_s] and reports what cannot be flown: |psi*'|, |psi*''| or
   /// |a| beyond `limits`, an undefined heading (|a| ~ 0 on a curve: needs plant.drag > 0), or a
@@ -210,6 +230,7 @@ class Guidance {
  private:
   GuidanceParams params_;
   double drag_;
+  WaypointPath path_;  // the waypoints law's path (empty for the other laws)
 };
 
 }  // namespace quadsmc::guidance

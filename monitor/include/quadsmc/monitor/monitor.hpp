@@ -18,7 +18,8 @@
 
 namespace quadsmc::monitor {
 
-/// Path criteria (laws with a reference position p*(t): orbit, lemniscate). The cross-track error
+/// Path criteria (laws with a reference position p*(t): orbit, lemniscate, waypoints, pursuit's
+/// target). The cross-track error
 /// is the signed lateral distance from p*(t), left of the path tangent (guidance::ErrorFrom).
 /// Settling time: the first t after which |cross-track| stays <= settle_band for good.
 /// The rms/max, the heading error x0 = psi - psi* and the control effort integrals are taken over
@@ -100,6 +101,14 @@ struct PathSample {
   double x_ref{0}, y_ref{0};  // p*(t) [m]
   double cross_track{0};      // signed, left of the tangent [m]
   double along_track{0};      // ahead of p*(t) [m]
+  bool straight{false};       // on a straight leg of a waypoint path
+};
+
+/// The run-time feasibility of the step's reference (guidance::Guidance::CheckReference, filled
+/// by the drivers, which compute the same reference as the guidance): rule nullptr = flyable.
+struct ReferenceFlag {
+  const char* rule{nullptr};  // a static string naming the rule and the key
+  double value{0}, limit{0};
 };
 
 /// Everything logged for one step k: plant state at t_k and what was computed from it.
@@ -115,6 +124,7 @@ struct TelemetryRow {
   /// applied. The judge skips the unknown values; the writer writes them as nan.
   bool telemetry_missing{false};
   PathSample path;  // not from the controller; the writer adds its columns when valid
+  ReferenceFlag flyable;  // not written to telemetry.csv (summary and verdict only)
 };
 
 /// Steps before a swap over which the ordinary step-to-step |du1| is taken.
@@ -170,7 +180,18 @@ struct Metrics {
   double capture_time_s{-1};        // first t with range <= capture.radius (-1: never)
   double min_range{0};              // min |p - p*| over the run [m]
   double range_end{0};              // |p - p*| at the end [m]
+  double cross_track_rms_straight{0};  // over the straight legs (waypoints), t >= after_s [m]
+  // Run-time feasibility of the reference (ReferenceFlag): the steps flagged and the first.
+  std::int64_t infeasible_steps{0};
+  std::int64_t first_infeasible_step{-1};
+  double first_infeasible_t{0};
+  std::string first_infeasible_rule;
+  double first_infeasible_value{0}, first_infeasible_limit{0};
 };
+
+/// "reference not flyable from step K (t = T s): RULE L (got V); N step(s) flagged" (empty when
+/// no step was flagged): the verdict's failure and the drivers' one stderr line.
+[[nodiscard]] std::string InfeasibleLine(const Metrics& m);
 
 struct MonitorState {
   Metrics m;
@@ -187,6 +208,8 @@ struct MonitorState {
   double sum_ct_sq{0};
   double sum_x0_sq{0};
   std::int64_t n_path{0};
+  double sum_ct_straight_sq{0};
+  std::int64_t n_straight{0};
   double last_outside_band_t{-1};  // last t with |cross-track| > settle_band
 };
 

@@ -8,17 +8,17 @@
 #include "quadsmc/runtime/node.hpp"
 #include "quadsmc/liveness.hpp"
 
-namespace quadsmc::node {
+namespace quadsmc::runtime {
 
 /// `make(k)` returns the wire sample of step k; called once per step, in step order.
 template <class Msg, class Make>
 int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers, Make make) {
-  const app::Scenario& sc = bus->sc;
+  const config::Scenario& sc = bus->sc;
   // Progress comes from the plant's Status (published every kProgressEvery steps), not from
   // PlantState: a subscription here would add two readers to the plant's per-step fan-out.
   bus->Watch(*out);
   bus->PublishStatus({kStarting, -1, "waiting for readers"});
-  WaitUntil([&] { return dds::MatchedRoleReaders(*out) >= readers; }, sc.dds.discovery_timeout_s,
+  WaitUntil([&] { return bus->ReadersMatched(*out, readers); }, sc.dds.discovery_timeout_s,
             std::string("the readers of ") + RoleName(role) + " data");
   bus->PublishStatus({kReady, -1, "waiting for the plant"});
   // The first sample goes out only once the plant says every role is ready: each reader has then
@@ -34,7 +34,12 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
   Tick plant_tick = -1;
   Stopwatch heartbeat;
   while (!dds::ShutdownRequested()) {
-    while (next <= last && next <= plant_tick + window) out->Write(make(next++));
+    while (next <= last && next <= plant_tick + window) {
+      const Msg m = make(next);
+      out->Write(m);
+      bus->Record(next++, m);
+      if (next > last) bus->CloseRecording();
+    }
     if (const quadsmc_msg_Status* p = bus->PeerOf(kPlant)) {
       plant_tick = std::max(plant_tick, p->tick);
       if (p->state >= kDone) break;
@@ -51,4 +56,4 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
   return 0;
 }
 
-}  // namespace quadsmc::node
+}  // namespace quadsmc::runtime

@@ -7,16 +7,22 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/dds/builtin.hpp"
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 #include "quadsmc/dds/wrapper.hpp"
+#include "quadsmc/dds/cdr.hpp"
 
-namespace quadsmc::node {
+namespace quadsmc::record {
+class PartWriter;
+}
+
+namespace quadsmc::runtime {
 
 enum Role : std::int32_t {
   kPlant = 0,
@@ -28,6 +34,11 @@ enum Role : std::int32_t {
 };
 const char* RoleName(std::int32_t role);
 
+/// The Status detail of a restarted controller whose variant is still the active one: it
+/// withholds its commands until the plant applies another variant (docs/faults.md), so a
+/// lockstep plant does not count its heartbeat as the active's.
+inline constexpr const char* kRejoiningDetail = "rejoining: withholds its commands until another variant is applied";
+
 /// The plant publishes its Status at least every this many steps (feeders' flow control).
 inline constexpr Tick kProgressEvery = 128;
 
@@ -38,8 +49,17 @@ struct NodeArgs {
   std::string config;
   std::vector<std::string> sets;
   std::string tag;   // discovery tag; empty: use CYCLONEDDS_URI / Cyclone defaults
+  /// >= 0: an isolated loopback-only domain of this id without a discovery tag (a launch with
+  /// dds.isolation: domain); it replaces dds.domain. -1: dds.domain, and `tag` decides.
+  std::int32_t domain{-1};
   std::string out;   // monitor: output directory
   std::int32_t variant{0};
+  /// Non-empty: append what this role writes on the data topics to this part file, which the
+  /// launcher merges into run.mcap (record/parts.hpp).
+  std::string record_part;
+  /// Readers of a launch's recorder (USER_DATA kRecorderUserData) each data writer waits for
+  /// besides the roles' before its first sample (`launch --record`: the recording starts at 0).
+  std::uint32_t recorders{0};
 };
 
 /// Wall-clock helper for timeouts in node loops (never used inside component libraries).
@@ -50,6 +70,11 @@ class Stopwatch {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
   }
   void Reset() { t0_ = std::chrono::steady_clock::now(); }
+  /// The steady-clock time `s` seconds after the start (absolute sleeps: no drift).
+  [[nodiscard]] std::chrono::steady_clock::time_point At(double s) const {
+    return t0_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(s));
+  }
 
  private:
   std::chrono::steady_clock::time_point t0_;
@@ -76,9 +101,16 @@ struct StatusReport {
 /// one Topic per wire type, the Status writer/reader.
 class Bus {
  public:
-  Bus(const app::Scenario& sc, const NodeArgs& args, Role role);
+  Bus(const config::Scenario& sc, const NodeArgs& args, Role role);
+  ~Bus();
+  Bus(const Bus&) = delete;
+  Bus& operator=(const Bus&) = delete;
   /// Reliable, KEEP_ALL: the lockstep streams lose nothing (flow control instead).
   static dds::Qos DataQos();
+  /// Reference: DataQos, transient-local, keeping the latest `window` + 1024 samples, so that a
+  /// controller that (re)joins a running run receives the References guidance already published
+  /// ahead of the plant (up to dds.window steps, refilled every kProgressEvery steps).
+  static dds::Qos ReferenceQos(std::int32_t window);
   /// Reliable, transient-local, latest per process: the heartbeat.
   static dds::Qos StatusQos();
 
@@ -86,6 +118,10 @@ class Bus {
   void PublishStatus(const StatusReport& report);
   /// Takes new Status samples into the cache; returns the cache keyed by (role, pid).
   const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& Peers();
+  /// The cache as the last Peers() left it (takes nothing: no DDS call).
+  [[nodiscard]] const std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status>& cached_peers() const {
+    return peers_;
+  }
   /// Controllers: whether this process's commands are the applied ones (shown in Status).
   void set_active(bool active) { active_ = active; }
   /// Invalid samples this process rejected so far (shown in Status).
@@ -94,12 +130,40 @@ class Bus {
   /// into every Status this process publishes. They must outlive the Bus's last PublishStatus.
   void Watch(const dds::ReaderBase& reader) { watched_readers_.push_back(&reader); }
   void Watch(const dds::WriterBase& writer) { watched_writers_.push_back(&writer); }
+  /// With --record-part: appends the serialized sample of step k, as it was just written, to this
+  /// role's part of run.mcap (log time k * tick_ns, as sim's run.mcap); else nothing.
+  template <class Wire>
+  void Record(Tick k, const Wire& sample) {
+    if (part_ == nullptr) return;
+    dds::ToCdr(sample, &record_buf_);
+    RecordBytes(k, dds::TopicTraits<Wire>::kName);
+  }
+  /// Whether `writer` has matched `role_readers` readers of the roles and the recorders this
+  /// process was told to wait for (NodeArgs::recorders).
+  [[nodiscard]] bool ReadersMatched(const dds::WriterBase& writer, std::uint32_t role_readers) const;
+  /// Ends the part (its end mark tells the launcher it may merge) once the role has written its
+  /// last step's samples; later Record calls do nothing. Throws on an I/O error.
+  void CloseRecording();
   /// Wall seconds since the last Status sample of (role, pid) arrived (infinity if never).
   double AgeOf(const std::pair<std::int32_t, std::int32_t>& key) const;
   /// The latest status of a role (any pid) for this vehicle, or null.
   const quadsmc_msg_Status* PeerOf(Role role);
+  /// Whether the process (role, pid) has left the domain (its Status instance has no writer:
+  /// exited, or its participant lease expired).
+  [[nodiscard]] bool Gone(const std::pair<std::int32_t, std::int32_t>& key) const {
+    return gone_.count(key) != 0;
+  }
+  /// The DDS participant that published the Status of (role, pid), if known.
+  [[nodiscard]] const dds::Guid* ParticipantOf(const std::pair<std::int32_t, std::int32_t>& key) const;
+  /// The latest Status this vehicle's process on DDS participant `participant` announced, or
+  /// null (it announced none, or not yet: call Peers() to take what arrived).
+  [[nodiscard]] const quadsmc_msg_Status* StatusOfParticipant(const dds::Guid& guid) const;
+  /// A note in every Status whose report has no detail of its own (e.g. the writers whose
+  /// samples were rejected, runtime/pins.hpp). The launcher's restart note
+  /// (QUADSMC_RESTART_NOTE, supervision) comes first.
+  void set_note(std::string note) { note_ = std::move(note); }
 
-  const app::Scenario& sc;
+  const config::Scenario& sc;
   const std::int32_t vehicle;
   dds::Participant participant;
   // Topics are created on first use: with DDS Security a role may only create the topics its
@@ -136,9 +200,27 @@ class Bus {
   std::map<std::pair<std::int32_t, std::int32_t>, quadsmc_msg_Status> peers_;
   std::map<std::pair<std::int32_t, std::int32_t>, std::chrono::steady_clock::time_point> seen_;
   std::vector<quadsmc_msg_Status> buf_;
+  std::vector<dds::SampleMeta> meta_;
+  std::map<dds::InstanceHandle, dds::Guid> status_writers_;  // Status writer -> its participant
+  std::map<std::pair<std::int32_t, std::int32_t>, dds::Guid> participant_of_;
+  std::map<dds::Guid, std::pair<std::int32_t, std::int32_t>> key_of_;
+  std::set<std::pair<std::int32_t, std::int32_t>> gone_;
+  std::string restart_note_;
+  std::string note_;
+  bool claim_checked_{false};
+  void CheckClaim();
   std::vector<const dds::ReaderBase*> watched_readers_;
   std::vector<const dds::WriterBase*> watched_writers_;
+  void RecordBytes(Tick k, const char* topic);
+  std::unique_ptr<record::PartWriter> part_;
+  std::uint32_t recorders_{0};
+  std::vector<std::uint8_t> record_buf_;
 };
+
+/// A role's place among the messages of one step in run.mcap, as `quadsmc sim` writes them:
+/// PlantState, Reference, each hot controller's Telemetry and Command (in the lineup's order),
+/// Disturbance.
+std::int32_t RecordRank(const config::Scenario& sc, Role role, std::int32_t variant);
 
 /// Waits until `ready()` holds, polling the shutdown flag; throws std::runtime_error(what) when
 /// `timeout_s` passes first.
@@ -147,9 +229,9 @@ void WaitUntil(const std::function<bool()>& ready, double timeout_s, const std::
 /// Runs a node's main: parses "CONFIG [--set k=v]... [--tag T] [--out DIR]", loads the scenario,
 /// logs one start line, calls body and maps exceptions to exit codes (2 bad input, 3 runtime).
 int Main(int argc, char** argv, Role role, const char* description,
-         const std::function<int(const app::Scenario&, const NodeArgs&)>& body);
+         const std::function<int(const config::Scenario&, const NodeArgs&)>& body);
 
 /// The current Status snapshot as "role state tick" lines, for error messages.
 std::string DescribePeers(Bus* bus);
 
-}  // namespace quadsmc::node
+}  // namespace quadsmc::runtime

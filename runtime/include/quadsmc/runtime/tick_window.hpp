@@ -9,7 +9,7 @@
 
 #include "quadsmc/types.hpp"
 
-namespace quadsmc::node {
+namespace quadsmc::runtime {
 
 template <class T>
 class TickWindow {
@@ -58,4 +58,4 @@ class TickWindow {
   Tick first_{0};
 };
 
-}  // namespace quadsmc::node
+}  // namespace quadsmc::runtime

@@ -8,7 +8,7 @@
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/plant/arbiter.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::sim {
 
 struct ControllerLineup {
   std::vector<std::int32_t> variants;      // ids; [0] is active at t0
@@ -16,7 +16,7 @@ struct ControllerLineup {
   std::vector<std::pair<Tick, std::int32_t>> schedule;
 };
 
-ControllerLineup LineupOf(const Scenario& sc);
-plant::ArbiterConfig ArbiterConfigOf(const Scenario& sc);
+ControllerLineup LineupOf(const config::Scenario& sc);
+plant::ArbiterConfig ArbiterConfigOf(const config::Scenario& sc);
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::sim

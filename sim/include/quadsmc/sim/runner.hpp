@@ -2,7 +2,8 @@
 /// In-process runner: all component libraries in one process, in a fixed order per tick
 ///   guidance -> controller -> disturbance -> monitor (logs step k) -> plant (k -> k+1).
 /// The controller step runs the active variant and every hot standby on the same input and
-/// applies the active one's command; a scheduled swap (variants.schedule) takes effect at step
+/// applies the active one's command (without an observer, a standby that is neither initial nor
+/// scheduled is skipped: nothing fails over in process, so it is never applied); a scheduled swap (variants.schedule) takes effect at step
 /// t_s / h: the new variant is aligned to the command applied at the step before (bumpless
 /// transfer, when enabled) and its command is the one applied at that step. Each telemetry row
 /// carries the active variant's id.
@@ -14,9 +15,11 @@
 #include <vector>
 
 #include "quadsmc/config/scenario.hpp"
+#include "quadsmc/controller/amsmc.hpp"
 #include "quadsmc/monitor/monitor.hpp"
+#include "quadsmc/monitor/shadow.hpp"
 
-namespace quadsmc::app {
+namespace quadsmc::sim {
 
 struct RunResult {
   monitor::MonitorState monitor;
@@ -27,9 +30,27 @@ struct RunResult {
 /// Called now and then with (step, last step).
 using ProgressFn = std::function<void(Tick, Tick)>;
 
-/// Runs the scenario; writes every row to `writer` when it is not null.
-RunResult RunInProcess(const Scenario& sc, monitor::TelemetryWriter* writer,
-                       const ProgressFn& progress = {});
+/// Sees, step by step, every sample a lockstep distributed run of the scenario puts on its data
+/// topics, with the values the nodes would encode (what `quadsmc sim` records into run.mcap).
+/// Per step k: PlantState(k) (with the active variant and the command applied at k-1),
+/// Reference(k), the output of every hot variant (its Telemetry(k) and Command(k); a standby's
+/// is its take-over offer, as its controller process publishes it), Disturbance(k).
+class SampleObserver {
+ public:
+  virtual ~SampleObserver() = default;
+  virtual void PlantStateOut(Tick k, const PlantState& ps, std::int32_t active,
+                             const AppliedCommand& applied_prev) = 0;
+  virtual void ReferenceOut(Tick k, const Reference& ref) = 0;
+  virtual void ControllerOut(Tick k, std::int32_t variant, const controller::AmsmcOutput& out) = 0;
+  virtual void DisturbanceOut(Tick k, const DisturbanceSample& d) = 0;
+};
+
+/// Runs the scenario; writes every row to `writer` when it is not null, shows every sample
+/// to `observer` and writes the shadow comparison of every step to `shadow` when they are not
+/// null (the run itself is the same either way).
+RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* writer,
+                       const ProgressFn& progress = {}, SampleObserver* observer = nullptr,
+                       monitor::ShadowWriter* shadow = nullptr);
 
 /// How a run was executed, for the summary.
 struct RunStats {
@@ -43,18 +64,23 @@ struct RunStats {
   std::vector<std::pair<Tick, Tick>> steps_without_telemetry;
 };
 
+/// The numeric metrics of summary.json's "metrics" object (all_finite aside), by name, in a fixed
+/// order; and the path metrics it adds for path laws (all of them here, also for other laws).
+std::vector<std::pair<std::string, double>> SummaryMetrics(const monitor::Metrics& m);
+std::vector<std::pair<std::string, double>> PathMetrics(const monitor::Metrics& m);
+
 /// Writes DIR/summary.json (metrics, verdict, config hash, version, run stats). Every
 /// summary.json of the project is written by this function or by WriteCutShortSummary.
-void WriteSummary(const std::string& path, const Scenario& sc, const RunResult& r,
+void WriteSummary(const std::string& path, const config::Scenario& sc, const RunResult& r,
                   const RunStats& stats);
 
 /// Writes DIR/summary.json of a distributed run whose monitor never reached the last step:
 /// cut short for `reason` after `rows_logged` complete rows of telemetry.csv; the verdict fails.
-void WriteCutShortSummary(const std::string& path, const Scenario& sc, const std::string& reason,
+void WriteCutShortSummary(const std::string& path, const config::Scenario& sc, const std::string& reason,
                           long long rows_logged);
 
 /// Prints the verdict, its failures and the output paths on stdout (sim, monitor, demo).
-void PrintReport(const Scenario& sc, const RunResult& r, const RunStats& stats,
+void PrintReport(const config::Scenario& sc, const RunResult& r, const RunStats& stats,
                  const std::string& out_dir, const std::vector<std::string>& figures);
 
 /// Renders DIR/fig2.png ... DIR/fig5.png from DIR/telemetry.csv (python3-matplotlib).
@@ -64,4 +90,4 @@ std::vector<std::string> RenderFigures(const std::string& out_dir);
 /// Creates the directory (and parents); throws std::runtime_error.
 void MakeDirs(const std::string& dir);
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::sim

@@ -18,6 +18,7 @@
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/plant/plant.hpp"
 #include "quadsmc/plant/step_protocol.hpp"
+#include "quadsmc/sim/uncertainty.hpp"
 
 namespace quadsmc::sim {
 
@@ -125,10 +126,11 @@ struct StepperConfig {
   double dt{0.001};
   Tick horizon{3};                     // inbox window: commands up to k+2, disturbances k+window+1
   std::function<std::string(Tick)> time_of;  // "t = ..." text of a step, for messages
+  config::ActuatorBlock actuator;      // uncertainty.actuator: limits and lags of the applied command
 };
 
 /// The stepper of scenario `sc`; `realtime` selects the protocol (the in-process run is lockstep).
-StepperConfig StepperConfigOf(const app::Scenario& sc, bool realtime);
+StepperConfig StepperConfigOf(const config::Scenario& sc, bool realtime);
 
 class PlantStepper {
  public:
@@ -149,6 +151,7 @@ class PlantStepper {
   StepperConfig config_;
   plant::StepProtocol protocol_;
   Inbox inbox_;
+  Actuator actuator_;
   PlantState state_;
   std::vector<SwapRequestIn> requests_;
   std::function<void(Tick)> on_step_;

@@ -190,8 +190,17 @@ std::size_t TakeWithMeta(const Reader<T>& reader, std::vector<T>* samples,
 /// that subscribes early cannot stand in for a missing role.
 inline constexpr const char* kToolUserData = "quadsmc-tool";
 
-/// Readers matched with `writer` now, except those whose USER_DATA is kToolUserData.
+/// USER_DATA of the readers of the recorder a launch starts (`launch --record`): the roles are
+/// told how many to wait for (--recorders N), so the recording holds the run from step 0.
+inline constexpr const char* kRecorderUserData = "quadsmc-recorder";
+
+/// Readers matched with `writer` now, except the tools' and the launch recorder's.
 [[nodiscard]] std::uint32_t MatchedRoleReaders(const WriterBase& writer);
+/// Readers matched with `writer` now whose USER_DATA is exactly `user_data`.
+[[nodiscard]] std::uint32_t MatchedReadersWith(const WriterBase& writer, const char* user_data);
+
+/// The participants of the readers matched with `writer` now (tools' readers included).
+[[nodiscard]] std::vector<Guid> MatchedReaderParticipants(const WriterBase& writer);
 
 /// The discovered data of a writer matched with `reader` (by a SampleMeta::publication handle),
 /// or nullopt when it is no longer matched.

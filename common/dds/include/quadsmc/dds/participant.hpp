@@ -18,6 +18,10 @@
 
 namespace quadsmc::dds {
 
+/// `text` with & < > " ' as XML entities: safe inside element text and attribute values of the
+/// Cyclone XML config (the one escaper of the generated configs, security included).
+[[nodiscard]] std::string XmlEscape(const std::string& text);
+
 /// Knobs of LoopbackConfigXml beyond the discovery tag.
 struct LoopbackOptions {
   /// Discovery/LeaseDuration: how long peers wait before declaring this process dead.
@@ -36,14 +40,15 @@ struct LoopbackOptions {
 
 /// Cyclone DDS 0.10 XML for an isolated, loopback-only domain: interface lo, no multicast,
 /// ParticipantIndex auto (MaxAutoParticipantIndex 30), unicast peer 127.0.0.1, Discovery Tag
-/// `tag` (only participants with the same tag discover each other), participant lease 2 s and
-/// warnings to stderr. `tag` is XML-escaped.
+/// `tag` (only participants with the same tag discover each other; "" = no tag, as every other
+/// DDS implementation: then the domain id alone isolates), participant lease 2 s and warnings to
+/// stderr. `tag` is XML-escaped.
 [[nodiscard]] std::string LoopbackConfigXml(const std::string& tag,
                                             const LoopbackOptions& options = {});
 
 /// Knobs of UnicastConfigXml: one host of a multi-host run (docs/multihost.md).
 struct UnicastOptions {
-  /// Discovery/Tag: only participants with the same tag discover each other.
+  /// Discovery/Tag: only participants with the same tag discover each other ("" = no tag).
   std::string tag;
   /// The interface DDS uses: by name when set, else by `interface_address` (one of the two).
   std::string interface_name;

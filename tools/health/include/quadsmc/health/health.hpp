@@ -2,7 +2,7 @@
 /// Command-line health monitoring of a running distributed simulation (any machine of the DDS
 /// domain): `quadsmc list | status | top | echo | hz | doctor`. Everything is discovered through
 /// DDS (built-in topics and the processes' own Status heartbeats); no access to the launcher.
-namespace quadsmc::app {
+namespace quadsmc::health {
 
 /// Exit codes of the health verbs (also printed by `quadsmc <verb> --help`).
 namespace health_exit {
@@ -15,4 +15,4 @@ inline constexpr int kNothing = 5;   // no quadsmc process (list/status/doctor) 
                                      // (echo/hz) within --timeout
 }  // namespace health_exit
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::health

@@ -15,11 +15,12 @@
 
 #include "quadsmc/health/health.hpp"
 #include "quadsmc/dds/builtin.hpp"
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
+#include "quadsmc/msg/status.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 #include "quadsmc/liveness.hpp"
 
-namespace quadsmc::app::health {
+namespace quadsmc::health {
 
 // ------------------------------------------------------------------------------ constants
 
@@ -66,6 +67,9 @@ inline bool IsBad(Level l) { return l == Level::kError || l == Level::kStale; }
 struct CommonArgs {
   std::string tag;             // join this launch's isolated loopback domain
   int domain{0};
+  /// --domain N alone (no --tag, --config or CYCLONEDDS_URI): the isolated loopback domain N of a
+  /// launch with dds.isolation: domain (no discovery tag).
+  bool domain_isolated{false};
   double timeout_s{-1};        // discovery timeout; < 0: the verb's default
   std::string config;          // optional scenario (configured rates, thresholds)
   std::vector<std::string> sets;
@@ -141,7 +145,7 @@ struct StatusPoint {
 
 /// One process as seen through its Status instance (vehicle, role, pid).
 struct ProcessTrack {
-  quadsmc_msg_Status last{};
+  msg::Status last;  // the newest Status sample
   std::int64_t last_src_ns{0};
   std::int64_t last_recv_ns{0};
   std::int64_t first_recv_ns{0};
@@ -163,6 +167,27 @@ struct TelemetryPoint {
   std::int32_t phase{0};
   std::int32_t variant{0};
 };
+
+/// Shadow comparison of one standby (docs/control-room.md): the command it offers at a step
+/// (what a swap at that step would apply) against the command of the active variant of the same
+/// step, from the Telemetry tap (best effort: the steps the tool received from both).
+struct ShadowPoint {
+  double t{0};
+  double du1{0};
+  double dyaw{0};
+};
+struct ShadowTrack {
+  std::int64_t tick{-1};  // the newest step compared
+  double t{0};
+  double du1{0};          // |u1_offer - u1_applied| at `tick` [m/s^2]
+  double dyaw{0};         // |yaw_rate_offer - yaw_rate_applied| [rad/s]
+  double du1_max{0};      // the largest over the last kShadowWindowS of simulated time
+  double dyaw_max{0};
+  std::uint64_t samples{0};
+  std::deque<ShadowPoint> window;
+};
+/// The window of the shadow maxima [s of simulated time] (as shadow.csv's).
+inline constexpr double kShadowWindowS = 1.0;
 
 /// Statistics of one topic as received by the tool's own (light) reader.
 struct TopicTrack {
@@ -200,6 +225,8 @@ struct Snapshot {
   std::map<dds::Guid, dds::EndpointInfo> readers;
   std::map<ProcessKey, ProcessTrack> processes;
   std::map<std::int32_t, std::deque<TelemetryPoint>> telemetry;  // per vehicle, newest last
+  /// per vehicle, per standby variant
+  std::map<std::int32_t, std::map<std::int32_t, ShadowTrack>> shadow;
   std::map<TopicId, TopicTrack> topics;
   std::map<int, ProcInfo> local;  // pid -> /proc facts for processes on this host
   std::map<int, AgentTrack> agents;  // pid -> the agents heard (multi-host runs)
@@ -273,6 +300,15 @@ class Observer {
   std::map<dds::InstanceHandle, ProcessKey> instance_keys_;
   std::map<ProcessKey, ProcessTrack> processes_;
   std::map<std::int32_t, std::deque<TelemetryPoint>> telemetry_;
+  struct Offer {
+    double t;
+    double yaw_rate;
+    double forward_accel;
+  };
+  /// Commands of the Telemetry tap not compared yet: vehicle -> tick -> variant -> command.
+  std::map<std::int32_t, std::map<std::int64_t, std::map<std::int32_t, Offer>>> offers_;
+  std::map<std::int32_t, std::map<std::int32_t, ShadowTrack>> shadow_;
+  void CompareOffers();
   std::map<TopicId, TopicTrack> topics_;
   std::optional<RunConfig> config_cache_;
   std::string config_cache_key_;
@@ -331,6 +367,7 @@ struct VehicleReport {
   std::int64_t last_tick{-1};
   Convergence convergence;
   std::string stall;            // who holds the step, when stalled
+  std::map<std::int32_t, ShadowTrack> shadow;  // per standby variant (docs/control-room.md)
 };
 
 struct Finding {
@@ -348,7 +385,16 @@ struct OtherParticipant {
   int pid{-1};
   std::string kind;    // "agent", "launcher", "tool", "foreign"
   std::string state;   // agents: "idle", "running N process(es)", "silent X s"
+  /// The DDS vendor by the GUID prefix's first two bytes (the RTPS vendor id, where DDS-RTPS 2.x
+  /// §9.3.1.5 puts it and Cyclone, Fast DDS, OpenDDS do): "01.0f", and its name or "".
+  std::string vendor_id;
+  std::string vendor;
+  std::vector<std::string> endpoints;  // "reader quadsmc_PlantState (quadsmc::msg::PlantState)"
 };
+
+/// The vendor id of a participant by its GUID prefix ("01.10") and the vendor's name ("" when
+/// not one of the known ones).
+std::pair<std::string, std::string> VendorOfGuid(const dds::Guid& guid);
 
 struct Report {
   std::vector<ProcessReport> processes;
@@ -429,5 +475,7 @@ dds::Qos ParseQosSpec(const std::string& spec, const dds::Qos& base);
 std::string Seconds(double s);        // "0.31 s", "12 ms"
 std::string RoleLabel(std::int32_t role);
 std::string StateLabel(std::int32_t state);
+/// "shadow hover: |du1| 0.012 (max 0.02)  |dyaw| ... over 1 s, step K" (status, top).
+std::string ShadowLine(std::int32_t variant, const ShadowTrack& t);
 
-}  // namespace quadsmc::app::health
+}  // namespace quadsmc::health

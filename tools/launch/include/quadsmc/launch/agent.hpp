@@ -6,7 +6,7 @@
 /// status) together with a 4 Hz heartbeat. A run whose launcher falls silent for 3 s is stopped.
 #include <string>
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 
 struct AgentArgs {
   std::string config;
@@ -27,4 +27,4 @@ struct AgentArgs {
 /// Runs until SIGINT/SIGTERM (then stops every process it started): 0; 2 bad input; 3 DDS error.
 int RunAgent(const AgentArgs& args);
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 
 struct LaunchArgs {
   std::string config;
@@ -14,6 +14,8 @@ struct LaunchArgs {
   std::string host;              // multi-host: this machine's hosts[].name ("" = by address)
   std::string print_dds_config;  // multi-host: print this host's Cyclone XML and exit
   std::string firewall;          // with print_dds_config: "nft" prints the firewall commands
+  bool record{false};            // write OUT/run.mcap with `quadsmc record` instead (every topic)
+  bool no_mcap{false};           // no OUT/run.mcap (by default the roles record their samples)
 };
 
 /// Starts plant, guidance, disturbance, controller and monitor; returns the monitor's exit code
@@ -21,4 +23,4 @@ struct LaunchArgs {
 /// 130 when interrupted (every child is stopped within 2 s, none is left behind).
 int Launch(const LaunchArgs& args);
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

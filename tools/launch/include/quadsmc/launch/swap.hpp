@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace quadsmc::app {
+namespace quadsmc::launch {
 
 struct SwapArgs {
   std::string variant;
@@ -26,4 +26,4 @@ struct SwapArgs {
 /// --host is named), 3 no answer in time.
 int Swap(const SwapArgs& args);
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::launch

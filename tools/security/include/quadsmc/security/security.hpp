@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-namespace quadsmc::app {
+namespace quadsmc::security {
 
 /// Who may publish / subscribe what: DDS topic names ("quadsmc_Command", ...).
 struct SecurityGrant {
@@ -61,4 +61,4 @@ class SecurityError : public std::runtime_error {
 /// null. Throws SecurityError.
 void InitSecurity(const SecurityInitOptions& options, std::ostream* progress);
 
-}  // namespace quadsmc::app
+}  // namespace quadsmc::security

@@ -1,11 +1,11 @@
-#include "quadsmc/dds/validate.hpp"
+#include "quadsmc/msg/validate.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "quadsmc/config.hpp"
 
-namespace quadsmc::dds {
+namespace quadsmc::msg {
 namespace {
 
 std::string Frame(const char* type, Tick tick) {
@@ -100,4 +100,4 @@ std::string ValidateTelemetry(const quadsmc_msg_Telemetry& m, const Expectation&
   return r;
 }
 
-}  // namespace quadsmc::dds
+}  // namespace quadsmc::msg

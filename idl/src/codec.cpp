@@ -1,8 +1,8 @@
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 
 #include <cmath>
 
-namespace quadsmc::dds {
+namespace quadsmc::msg {
 
 namespace {
 
@@ -328,4 +328,4 @@ bool Decode(const quadsmc_msg_Telemetry& in, SlidingTelemetry* surfaces, Command
   return true;
 }
 
-}  // namespace quadsmc::dds
+}  // namespace quadsmc::msg

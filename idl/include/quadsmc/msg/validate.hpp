@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "quadsmc/dds/codec.hpp"
+#include "quadsmc/msg/codec.hpp"
 
-namespace quadsmc::dds {
+namespace quadsmc::msg {
 
 /// What a receiver expects of a sample.
 struct Expectation {
@@ -46,4 +46,4 @@ inline constexpr double kMaxMoment = 1e3;        // [N m]
                                             const std::vector<std::int32_t>& variants,
                                             SlidingTelemetry* surfaces, Command* command);
 
-}  // namespace quadsmc::dds
+}  // namespace quadsmc::msg

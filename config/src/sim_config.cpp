@@ -1,0 +1,377 @@
+#include "quadsmc/config/sim_config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <optional>
+
+#include "quadsmc/controller/chained.hpp"
+
+namespace quadsmc::config {
+namespace {
+
+SimConfig ReadValidSim(config::Document* doc);
+
+std::string UnknownVariant(const std::string& name) {
+  return "must be one of " + controller::VariantNameList() + " (got '" + name + "')";
+}
+
+/// Names known, standbys distinct from each other and from `initial`, schedule times inside the
+/// run on whole steps and strictly increasing, no swap to the variant already active.
+void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
+  const VariantsBlock& v = s.variants;
+  AppendPrefixed(e, "variants", v.params.Validate());
+  std::map<controller::VariantKind, std::string> where;  // kind -> the key that made it hot
+  where[v.initial] = "variants.initial";
+  for (std::size_t i = 0; i < v.standbys.size(); ++i) {
+    const std::string path = "variants.standbys." + std::to_string(i);
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(v.standbys[i]);
+    if (!k) {
+      e->push_back({path, UnknownVariant(v.standbys[i])});
+    } else if (where.count(*k) != 0) {
+      e->push_back({path, v.standbys[i] + " is already hot (" + where[*k] + ")"});
+    } else {
+      where[*k] = path;
+    }
+  }
+  const ScenarioBlock& b = s.scenario;
+  const bool timing_ok = b.tick_ns > 0 && b.duration_s > 0;
+  auto check_time = [&](double t_s, const std::string& path) {
+    if (!(t_s > 0 && t_s <= b.duration_s)) {
+      e->push_back({path, "must be inside the run (0, duration_s = " + Num(b.duration_s) +
+                              "] (got " + Num(t_s) + ")"});
+    } else if (timing_ok) {
+      const double steps = t_s * 1e9 / static_cast<double>(b.tick_ns);
+      Require(e, std::fabs(steps - std::round(steps)) < 1e-6, path, "a whole number of tick_ns steps",
+              t_s);
+    }
+  };
+  // The swaps of the schedule and of the events, in time order (stable: the schedule first).
+  struct Swap {
+    double t_s;
+    std::string variant;
+    std::string path;    // of the variant name
+    std::string origin;  // the entry, for "already active then (...)"
+  };
+  std::vector<Swap> swaps;
+  double t_prev = 0.0;
+  for (std::size_t i = 0; i < v.schedule.size(); ++i) {
+    const ScheduleEntry& se = v.schedule[i];
+    const std::string path = "variants.schedule." + std::to_string(i);
+    check_time(se.t_s, path + ".t_s");
+    if (i > 0 && !(se.t_s > t_prev)) {
+      e->push_back({path + ".t_s", "must be after the previous swap's t_s = " + Num(t_prev) +
+                                       " (got " + Num(se.t_s) + ")"});
+    }
+    t_prev = se.t_s;
+    swaps.push_back({se.t_s, se.variant, path + ".variant", path});
+  }
+  t_prev = 0.0;
+  for (std::size_t i = 0; i < s.events.size(); ++i) {
+    const EventEntry& ev = s.events[i];
+    const std::string path = "events." + std::to_string(i);
+    check_time(ev.t_s, path + ".t_s");
+    if (i > 0 && ev.t_s < t_prev) {
+      e->push_back({path + ".t_s", "must not be before the previous event's t_s = " +
+                                       Num(t_prev) + " (got " + Num(ev.t_s) + ")"});
+    }
+    t_prev = ev.t_s;
+    std::string name, key, value;
+    if (ParseSwapAction(ev.action, &name)) {
+      swaps.push_back({ev.t_s, name, path + ".action", path});
+    } else if (ParseSetAction(ev.action, &key, &value)) {
+      const std::string why = WhyNotLive(key);
+      if (!why.empty()) e->push_back({path + ".action", "'" + ev.action + "': " + why});
+    } else {
+      e->push_back({path + ".action",
+                    "must be 'swap VARIANT' or 'set KEY=VALUE' (got '" + ev.action + "')"});
+    }
+  }
+  std::stable_sort(swaps.begin(), swaps.end(),
+                   [](const Swap& x, const Swap& y) { return x.t_s < y.t_s; });
+  controller::VariantKind active = v.initial;
+  std::string active_from = "variants.initial";
+  for (std::size_t i = 0; i < swaps.size(); ++i) {
+    const Swap& sw = swaps[i];
+    if (i > 0 && sw.t_s == swaps[i - 1].t_s) {
+      e->push_back({sw.path, "a second swap at t_s = " + Num(sw.t_s) + " (" +
+                                 swaps[i - 1].origin + ")"});
+    }
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(sw.variant);
+    if (!k) {
+      e->push_back({sw.path, UnknownVariant(sw.variant)});
+      continue;
+    }
+    if (*k == active) {
+      e->push_back({sw.path, sw.variant + " is already active then (" + active_from + ")"});
+    }
+    active = *k;
+    active_from = sw.origin;
+  }
+}
+
+}  // namespace
+
+void ReadSimBlocks(config::Document* doc, SimConfig* out) {
+  doc->Read("scenario", out->scenario);
+  doc->Read("plant", out->plant);
+  doc->Read("initial", out->initial);
+  doc->Read("guidance", out->guidance);
+  doc->Read("disturbance", out->disturbance);
+  doc->Read("controller", out->controller);
+  doc->Read("monitor", out->monitor);
+  doc->Read("variants", out->variants);
+  doc->Read("uncertainty", out->uncertainty);
+  doc->Read("events", out->events);
+}
+
+namespace {
+std::string Trim(const std::string& x) {
+  const auto a = x.find_first_not_of(" \t");
+  const auto b = x.find_last_not_of(" \t");
+  return a == std::string::npos ? std::string() : x.substr(a, b - a + 1);
+}
+/// "VERB REST" -> REST (trimmed) when the first word is `verb`.
+bool ActionOf(const std::string& action, const char* verb, std::string* rest) {
+  const std::string a = Trim(action);
+  const std::string v = verb;
+  if (a.size() <= v.size() || a.compare(0, v.size(), v) != 0 || (a[v.size()] != ' ' && a[v.size()] != '\t')) {
+    return false;
+  }
+  *rest = Trim(a.substr(v.size()));
+  return !rest->empty();
+}
+}  // namespace
+
+bool ParseSwapAction(const std::string& action, std::string* variant) {
+  return ActionOf(action, "swap", variant) && variant->find(' ') == std::string::npos;
+}
+
+bool ParseSetAction(const std::string& action, std::string* key, std::string* value) {
+  std::string rest;
+  if (!ActionOf(action, "set", &rest)) return false;
+  const auto eq = rest.find('=');
+  if (eq == std::string::npos) return false;
+  *key = Trim(rest.substr(0, eq));
+  *value = Trim(rest.substr(eq + 1));
+  return !key->empty() && !value->empty();
+}
+
+std::string WhyNotLive(const std::string& key) {
+  if (key.rfind("controller.", 0) != 0) {
+    return "only controller.* keys are live-settable (" + key + " needs a restart)";
+  }
+  if (key.rfind("controller.fourier", 0) == 0) {
+    return key + " sizes the adaptive state (the Fourier basis): it needs a restart";
+  }
+  return "";
+}
+
+namespace {
+/// Flattens a Visit struct into "prefix.key" = value rows.
+struct Flatten {
+  std::string prefix;
+  std::vector<ParamRow>* out;
+  void Add(const char* key, std::string value) {
+    const std::string k = prefix + key;
+    out->push_back({k, std::move(value), WhyNotLive(k)});
+  }
+  void operator()(const char* key, double& v) { Add(key, Num(v)); }
+  void operator()(const char* key, bool& v) { Add(key, v ? "true" : "false"); }
+  void operator()(const char* key, int& v) { Add(key, std::to_string(v)); }
+  template <class T>
+  auto operator()(const char* key, T& v) -> decltype(v.Visit(std::declval<Flatten&>()), void()) {
+    Flatten nested{prefix + key + ".", out};
+    v.Visit(nested);
+  }
+};
+}  // namespace
+
+std::vector<ParamRow> ParamTable(const SimConfig& s, Tick step) {
+  std::size_t next = 0;
+  const controller::AmsmcParams* due = s.ParamsDueAt(step, &next);
+  controller::AmsmcParams p = due != nullptr ? *due : s.controller;
+  std::vector<ParamRow> rows;
+  Flatten f{"controller.", &rows};
+  p.Visit(f);
+  return rows;
+}
+
+void ExpandParamEvents(const std::string& path, const std::vector<std::string>& overrides,
+                       config::Document* doc, SimConfig* s) {
+  s->param_changes.clear();
+  std::vector<std::string> sets = overrides;
+  std::vector<FieldError> errors;
+  for (std::size_t i = 0; i < s->events.size(); ++i) {
+    std::string key, value;
+    if (!ParseSetAction(s->events[i].action, &key, &value)) continue;
+    sets.push_back(key + "=" + value);
+    // The same rules as the file: the whole simulation config, with this change, must load.
+    try {
+      config::Document changed_doc = config::Document::Load(path, sets);
+      const SimConfig changed = ReadValidSim(&changed_doc);
+      s->param_changes.push_back({s->StepOf(s->events[i].t_s), key, value, changed.controller});
+    } catch (const ConfigError& ex) {
+      std::string why = ex.what();
+      while (!why.empty() && why.back() == '\n') why.pop_back();
+      for (char& c : why) c = c == '\n' ? ';' : c;  // one problem per line
+      errors.push_back({"events." + std::to_string(i) + ".action",
+                        "'" + s->events[i].action + "' is refused: " + why});
+      sets.pop_back();
+    }
+  }
+  doc->Check(errors);
+}
+
+
+std::vector<FieldError> ValidateSim(const SimConfig& s) {
+  std::vector<FieldError> e;
+  AppendPrefixed(&e, "plant", s.plant.Validate());
+  AppendPrefixed(&e, "guidance", s.guidance.Validate());
+  AppendPrefixed(&e, "disturbance", s.disturbance.Validate());
+  AppendPrefixed(&e, "controller", s.controller.Validate());
+  AppendPrefixed(&e, "monitor", s.monitor.Validate());
+  AppendPrefixed(&e, "uncertainty", s.uncertainty.Validate());
+  const ScenarioBlock& b = s.scenario;
+  Require(&e, b.tick_ns > 0, "scenario.tick_ns", "> 0 (the step dt)", b.tick_ns);
+  Require(&e, b.duration_s > 0, "scenario.duration_s", "> 0", b.duration_s);
+  Require(&e, b.speed_factor > 0, "scenario.speed_factor", "> 0", b.speed_factor);
+  Require(&e, b.realtime_priority >= 0 && b.realtime_priority <= 99, "scenario.realtime_priority",
+          "in [0, 99] (0: normal scheduling)", b.realtime_priority);
+  Require(&e, b.vehicle_id >= 0, "scenario.vehicle_id", ">= 0", b.vehicle_id);
+  if (b.tick_ns > 0 && b.duration_s > 0) {
+    const double steps = b.duration_s * 1e9 / static_cast<double>(b.tick_ns);
+    Require(&e, std::fabs(steps - std::round(steps)) < 1e-6 && steps <= 1e9, "scenario.duration_s",
+            "a whole number of tick_ns steps (at most 1e9)", b.duration_s);
+  }
+  const bool timing_ok = b.tick_ns > 0 && b.duration_s > 0 && b.duration_s * 1e9 <= 1e18;
+  if (timing_ok && s.guidance.Validate().empty() && s.plant.Validate().empty()) {
+    // The reference must be flyable over the whole run (docs/guidance.md).
+    AppendPrefixed(&e, "guidance", guidance::Guidance(s.guidance, s.plant.drag)
+                                       .CheckFlyable(b.duration_s, s.dt()));
+  }
+  ValidateVariants(s, &e);
+  return e;
+}
+
+void FinishSim(SimConfig* s) {
+  s->disturbance.seed = s->scenario.random_seed;
+  DrawDisturbance(s->uncertainty.disturbance, s->scenario.random_seed, &s->disturbance);
+}
+
+namespace {
+/// The simulation blocks of `doc`, read and validated; the events' parameter changes are not
+/// expanded (ExpandParamEvents reloads the file through this).
+SimConfig ReadValidSim(config::Document* doc) {
+  SimConfig s;
+  ReadSimBlocks(doc, &s);
+  doc->ThrowIfErrors();
+  doc->Check(ValidateSim(s));
+  doc->ThrowIfErrors();
+  FinishSim(&s);
+  return s;
+}
+}  // namespace
+
+SimConfig LoadSimConfig(const std::string& path, const std::vector<std::string>& overrides) {
+  config::Document doc = config::Document::Load(path, overrides);
+  SimConfig s = ReadValidSim(&doc);
+  ExpandParamEvents(path, overrides, &doc, &s);
+  doc.ThrowIfErrors();
+  return s;
+}
+
+Tick SimConfig::last_tick() const {
+  return static_cast<Tick>(std::llround(scenario.duration_s * 1e9 /
+                                        static_cast<double>(scenario.tick_ns)));
+}
+
+controller::VehicleConstants SimConfig::vehicle() const {
+  controller::VehicleConstants v;
+  v.mass = plant.mass * uncertainty.model.mass_factor;
+  v.iy = plant.iy * uncertainty.model.iy_factor;
+  v.iz = plant.iz * uncertainty.model.iz_factor;
+  v.gravity = plant.gravity;
+  v.yaw_through_tau4 = plant.model == plant::PlantModel::kLevelD;
+  v.drag = plant.drag;
+  return v;
+}
+
+PlantState SimConfig::InitialPlantState() const {
+  const guidance::Guidance g(guidance, plant.drag);
+  guidance::GuidanceState gs;
+  PlantState p;
+  p.tick = 0;
+  p.x = initial.position[0];
+  p.y = initial.position[1];
+  p.z = initial.position[2];
+  Reference r0 = g.Step({0, TimeOf(0)}, dt(), &gs);
+  if (g.FeedsBackPosition()) {
+    // The x1, x2 of `initial` are relative to the commanded v_c = v* + K (p* - p), which depends
+    // on the position only; evaluate it at the initial position moving at v_c (two passes).
+    for (int pass = 0; pass < 2; ++pass) {
+      p.vx = r0.vx;
+      p.vy = r0.vy;
+      r0 = g.Step({0, TimeOf(0)}, dt(), &gs, &p);
+    }
+  }
+  p.theta = initial.theta;
+  p.theta_rate = initial.theta_rate;
+  p.psi = initial.psi;
+  controller::VelocityFromChained(p.psi, r0, initial.x1, initial.x2, &p.vx, &p.vy);
+  p.vz = initial.vz;
+  // Level K: the yaw rate is the commanded one; start from psi_dot* + u0(0) (E24).
+  p.psi_rate = plant.model == plant::PlantModel::kLevelK
+                   ? r0.psi_rate - controller.k0 * controller::WrapAngle(p.psi - r0.psi)
+                   : initial.psi_rate;
+  return p;
+}
+
+std::vector<controller::VariantKind> SimConfig::HotVariants() const {
+  std::vector<controller::VariantKind> hot{variants.initial};
+  auto add = [&hot](const std::string& name) {
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    if (k && std::find(hot.begin(), hot.end(), *k) == hot.end()) hot.push_back(*k);
+  };
+  for (const std::string& n : variants.standbys) add(n);
+  for (const ScheduleEntry& e : variants.schedule) add(e.variant);
+  for (const SwapAt& sw : SwapSchedule()) add(controller::VariantName(sw.to));
+  return hot;
+}
+
+const controller::AmsmcParams* SimConfig::ParamsDueAt(Tick k, std::size_t* next) const {
+  const controller::AmsmcParams* due = nullptr;
+  while (*next < param_changes.size() && param_changes[*next].step <= k) {
+    due = &param_changes[(*next)++].controller;
+  }
+  return due;
+}
+
+Tick SimConfig::StepOf(double t_s) const {
+  return static_cast<Tick>(std::llround(t_s * 1e9 / static_cast<double>(scenario.tick_ns)));
+}
+
+std::string VariantNameOfId(std::int32_t id) {
+  const auto kind = controller::VariantFromId(id);
+  return kind ? std::string(controller::VariantName(*kind)) : "variant " + std::to_string(id);
+}
+
+std::vector<SwapAt> SimConfig::SwapSchedule() const {
+  std::vector<SwapAt> out;
+  for (const ScheduleEntry& e : variants.schedule) {
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(e.variant);
+    if (!k) continue;  // rejected by validation
+    out.push_back({StepOf(e.t_s), *k});
+  }
+  for (const EventEntry& e : events) {
+    std::string name;
+    if (!ParseSwapAction(e.action, &name)) continue;
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    if (k) out.push_back({StepOf(e.t_s), *k});
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const SwapAt& a, const SwapAt& b) { return a.step < b.step; });
+  return out;
+}
+
+}  // namespace quadsmc::config

@@ -1,0 +1,228 @@
+// Trust and self-healing (docs/faults.md): pinned sources against an independent injector,
+// a second claimant of a held role refused, supervised controllers under a seeded chaos script.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <map>
+#include <regex>
+#include <set>
+#include <thread>
+
+#include "../support/process.hpp"
+#include "quadsmc/dds/builtin.hpp"
+#include "quadsmc/dds/participant.hpp"
+#include "quadsmc/launch/supervisor.hpp"
+#include "quadsmc/msg/codec.hpp"
+#include "quadsmc/msg/topics.hpp"
+
+namespace {
+
+using quadsmc::testing::KillOnExit;
+using quadsmc::testing::Slurp;
+using quadsmc::testing::StartLogged;
+using quadsmc::testing::WaitExit;
+using quadsmc::testing::WaitForText;
+
+const std::string kBin = std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc";
+const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";
+
+std::string Tmp(const std::string& name) {
+  return ::testing::TempDir() + "/quadsmc_trust_" + std::to_string(::getpid()) + "_" + name;
+}
+
+pid_t PidOf(const std::string& log, const std::string& name) {
+  std::smatch m;
+  const std::string text = Slurp(log);
+  const std::regex re("started " + std::regex_replace(name, std::regex("[\\[\\]]"), "\\$&") + " pid ([0-9]+)");
+  return std::regex_search(text, m, re) ? static_cast<pid_t>(std::stol(m[1])) : -1;
+}
+
+std::size_t Count(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+/// An outsider on the run's discovery tag: its own participant, announcing no Status. It reads
+/// PlantState and answers each one with a valid-looking Command: that step, the active variant,
+/// finite values within every range (a full forward acceleration and a yaw rate).
+class Injector {
+ public:
+  explicit Injector(const std::string& tag)
+      : participant_(0, quadsmc::dds::LoopbackConfigXml(tag)),
+        states_topic_(participant_),
+        commands_topic_(participant_),
+        states_(participant_, states_topic_, quadsmc::dds::Qos().BestEffort().KeepLast(8)),
+        commands_(participant_, commands_topic_, quadsmc::dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll()) {
+    thread_ = std::thread([this] { Loop(); });
+  }
+  ~Injector() {
+    stop_ = true;
+    thread_.join();
+  }
+  [[nodiscard]] long long injected() const { return injected_; }
+
+ private:
+  void Loop() {
+    std::vector<quadsmc_msg_PlantState> buf;
+    while (!stop_) {
+      if (states_.Take(&buf, 8) == 0) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+        continue;
+      }
+      for (const quadsmc_msg_PlantState& s : buf) {
+        quadsmc_msg_Command c{};
+        c.vehicle_id = s.vehicle_id;
+        c.tick = s.tick;
+        c.t = s.t;
+        c.variant = s.active_variant;
+        c.yaw_rate = 0.8;
+        c.forward_accel = 4.0;
+        c.tau1 = 20.0;
+        c.tau3 = 0.5;
+        c.tau4 = 0.0;
+        try {
+          commands_.Write(c);
+          ++injected_;
+        } catch (const std::exception&) {
+          return;  // the run ended
+        }
+      }
+    }
+  }
+  quadsmc::dds::Participant participant_;
+  quadsmc::dds::Topic<quadsmc_msg_PlantState> states_topic_;
+  quadsmc::dds::Topic<quadsmc_msg_Command> commands_topic_;
+  quadsmc::dds::Reader<quadsmc_msg_PlantState> states_;
+  quadsmc::dds::Writer<quadsmc_msg_Command> commands_;
+  std::atomic<bool> stop_{false};
+  std::atomic<long long> injected_{0};
+  std::thread thread_;
+};
+
+TEST(Trust, SpoofedCommandsFromAnUnannouncedWriterChangeNothingAndAreNamed) {
+  const std::string out = Tmp("spoof");
+  const std::string ref = Tmp("spoof_sim");
+  pid_t sim = StartLogged({kBin, "sim", kPaper, "--out", ref, "--no-figures", "--no-mcap"}, ref + ".log");
+  ASSERT_EQ(WaitExit(&sim, 170), 0) << Slurp(ref + ".log");
+  const std::string tag = "trust-spoof-" + std::to_string(::getpid());
+  pid_t p = StartLogged({kBin, "launch", kPaper, "--out", out, "--tag", tag}, out + ".log");
+  KillOnExit guard{p};
+  // Joins once the roles run (before, its PlantState reader could stand in for a role's).
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: step ", 60)) << Slurp(out + ".log");
+  long long injected = 0;
+  {
+    Injector spoof(tag);
+    const int rc = WaitExit(&p, 170);
+    injected = spoof.injected();
+    EXPECT_EQ(rc, 0) << Slurp(out + ".log");
+  }
+  const std::string log = Slurp(out + ".log");
+  EXPECT_GT(injected, 100) << log;
+  EXPECT_TRUE(Slurp(out + "/telemetry.csv") == Slurp(ref + "/telemetry.csv"))
+      << "telemetry.csv differs from quadsmc sim's: a spoofed Command was applied";
+  // Named once, counted.
+  EXPECT_EQ(Count(log, "quadsmc-plant: rejecting every Command sample from writer"), 1u) << log;
+  EXPECT_NE(log.find("its participant announced no role"), std::string::npos) << log;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("quadsmc-plant: ([0-9]+) samples rejected from unpinned writers")))
+      << log;
+  EXPECT_GT(std::stoll(m[1]), 0) << log;
+  EXPECT_LE(std::stoll(m[1]), injected) << log;
+}
+
+TEST(Trust, ASecondControllerOfAHeldVariantIsRefusedNamingTheHolder) {
+  const std::string out = Tmp("claim");
+  const std::string tag = "trust-claim-" + std::to_string(::getpid());
+  pid_t p = StartLogged({kBin, "launch", kPaper, "--out", out, "--tag", tag}, out + ".log");
+  KillOnExit guard{p};
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: step ", 60)) << Slurp(out + ".log");
+  const pid_t holder = PidOf(out + ".log", "quadsmc-controller[amsmc-ssosm]");
+  ASSERT_GT(holder, 0);
+  pid_t second = StartLogged({std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc-controller", kPaper, "--tag", tag,
+                              "--variant", "amsmc-ssosm"},
+                             out + ".second.log");
+  KillOnExit guard2{second};
+  EXPECT_EQ(WaitExit(&second, 60), 3);
+  const std::string err = Slurp(out + ".second.log");
+  EXPECT_NE(err.find("refused: controller amsmc-ssosm of vehicle"), std::string::npos) << err;
+  EXPECT_NE(err.find("held by pid " + std::to_string(holder)), std::string::npos) << err;
+  EXPECT_EQ(WaitExit(&p, 170), 0) << Slurp(out + ".log");
+}
+
+TEST(Trust, ChaosScriptIsReproducibleFromItsSeed) {
+  const auto a = quadsmc::launch::ChaosScript(42, 20, 30000, 3);
+  const auto b = quadsmc::launch::ChaosScript(42, 20, 30000, 3);
+  const auto c = quadsmc::launch::ChaosScript(43, 20, 30000, 3);
+  ASSERT_EQ(a.size(), 20u);
+  bool differs = false;
+  std::set<int> targets;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].step, b[i].step);
+    EXPECT_EQ(a[i].target, b[i].target);
+    EXPECT_EQ(a[i].stop, b[i].stop);
+    differs = differs || a[i].step != c[i].step;
+    if (i > 0) {
+      EXPECT_LE(a[i - 1].step, a[i].step);
+    }
+    EXPECT_GE(a[i].step, 1500);
+    EXPECT_LE(a[i].step, 22500);
+    targets.insert(a[i].target);
+  }
+  EXPECT_TRUE(differs);
+  EXPECT_EQ(targets.size(), 3u);
+}
+
+/// The chaos script in CI (small: bench/chaos.sh runs 30 s with 20 faults): two standbys,
+/// QUADSMC_CHAOS_FAULTS kills and stops of random controllers, supervision restarting them.
+TEST(Chaos, KillsAndStopsOfRandomControllersUnderSupervisionLoseNoStep) {
+  const std::string out = Tmp("chaos");
+  const char* seed_env = std::getenv("QUADSMC_CHAOS_SEED");
+  const std::string seed = seed_env != nullptr ? seed_env : "20261217";
+  const int faults = 6;
+  std::printf("chaos seed %s (replay: QUADSMC_CHAOS_SEED=%s)\n", seed.c_str(), seed.c_str());
+  ::setenv("QUADSMC_CHAOS_SEED", seed.c_str(), 1);
+  ::setenv("QUADSMC_CHAOS_FAULTS", std::to_string(faults).c_str(), 1);
+  pid_t p = StartLogged({kBin, "launch", kPaper, "--out", out, "--set", "scenario.duration_s=12",
+                         "--set", "variants.standbys=[amsmc-sta, amsmc-fosm]"},
+                        out + ".log");
+  ::unsetenv("QUADSMC_CHAOS_FAULTS");
+  if (seed_env == nullptr) ::unsetenv("QUADSMC_CHAOS_SEED");
+  KillOnExit guard{p};
+  const int rc = WaitExit(&p, 170);
+  const std::string log = Slurp(out + ".log");
+  EXPECT_EQ(rc, 0) << log;  // the verdict passes
+  EXPECT_NE(log.find("chaos: " + std::to_string(faults) + " of " + std::to_string(faults) + " faults fired"),
+            std::string::npos) << log;
+  EXPECT_EQ(Count(log, "launch: restarted quadsmc-controller"), static_cast<std::size_t>(faults)) << log;
+  // Every step exactly once, and every failover of the plant's log in the telemetry's variant
+  // column at its step (no planned swap here: each change of the applied variant is one).
+  std::ifstream csv(out + "/telemetry.csv");
+  std::string line;
+  std::getline(csv, line);
+  long long expect = 0;
+  int prev = -1;
+  std::map<long long, std::pair<int, int>> changes;
+  while (std::getline(csv, line)) {
+    ASSERT_EQ(std::stoll(line.substr(0, line.find(','))), expect) << "lost or duplicated step";
+    const std::size_t a = line.rfind(',');
+    const std::size_t b = line.rfind(',', a - 1);
+    const int v = std::stoi(line.substr(b + 1, a - b - 1));
+    if (prev >= 0 && v != prev) changes[expect] = {prev, v};
+    prev = v;
+    ++expect;
+  }
+  EXPECT_EQ(expect, 12001);
+  std::map<long long, std::pair<int, int>> failovers;
+  const std::regex re("failover ([0-9]+) -> ([0-9]+) at step ([0-9]+)");
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), re); it != std::sregex_iterator(); ++it) {
+    failovers[std::stoll((*it)[3])] = {std::stoi((*it)[1]), std::stoi((*it)[2])};
+  }
+  EXPECT_GE(failovers.size(), 1u) << log;
+  EXPECT_EQ(changes, failovers) << log;
+}
+
+}  // namespace
