@@ -15,10 +15,10 @@ TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
 echo "bench: chaos seed $SEED, $FAULTS faults (replay: bench/chaos.sh $BUILD $SEED $FAULTS)" >&2
 start=$(date +%s.%N)
-# The script plans PLANNED faults (default FAULTS + 4): one fault at a time, each waiting until
+# The script plans PLANNED faults (default 2 x FAULTS): one fault at a time, each waiting until
 # the previous victim has rejoined, so on a loaded machine the last planned ones may come too
 # late for the run; the check is that at least FAULTS fired.
-PLANNED="${4:-$((FAULTS + 4))}"
+PLANNED="${4:-$((2 * FAULTS))}"
 QUADSMC_CHAOS_SEED="$SEED" QUADSMC_CHAOS_FAULTS="$PLANNED" "$BUILD/bin/quadsmc" launch \
   "$ROOT/configs/paper.yaml" --out "$TMP/run" --set "variants.standbys=[amsmc-sta, amsmc-fosm]" \
   > "$TMP/log" 2>&1

@@ -35,7 +35,8 @@ quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
   integration/robustness_test.cpp
   integration/cli_test.cpp
   integration/guidance_test.cpp
-  integration/uncertainty_test.cpp)
+  integration/uncertainty_test.cpp
+  integration/resync_test.cpp)
 
 # quadsmc batch (tools/batch): the grid, and the command run as a user runs it (GNU parallel).
 quadsmc_test(batch_tests integration LIBS quadsmc::batch nlohmann_json::nlohmann_json SOURCES

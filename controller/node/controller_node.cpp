@@ -13,6 +13,7 @@
 #include "quadsmc/runtime/node.hpp"
 #include "quadsmc/runtime/pins.hpp"
 #include "quadsmc/runtime/tick_window.hpp"
+#include "quadsmc/sim/runner.hpp"
 #include "quadsmc/sim/uncertainty.hpp"
 
 namespace {
@@ -106,6 +107,31 @@ int main(int argc, char** argv) {
         PlantState p;
         if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
         const double t = sc.TimeOf(p.tick);
+        controller::AmsmcOutput out;
+        if (!hot.initialised && p.tick > 0) {
+          // Rejoining a running run (restarted by its supervisor): re-sync by replay. Steps
+          // 0 .. k-1 of the scenario are replayed in process with this variant stepped as this
+          // process steps it, so its state (Fourier estimates, filters, phase) and its sensor are
+          // those of a process that never died (bit for bit when nothing failed over before k;
+          // docs/faults.md). Then it steps on the live inputs as any hot member.
+          const runtime::Stopwatch replay_wall;
+          sim::Replayed r = sim::ReplayStandby(sc, *kind, p.tick);
+          hot = r.hot;
+          sensor = std::move(r.sensor);
+          // The last of the events' parameter changes before k, as the replay applied them.
+          if (const controller::AmsmcParams* c = sc.ParamsDueAt(p.tick - 1, &next_param)) {
+            law.SetAmsmcParams(*c);
+          }
+          // Its own variant still the active one (it died as the active): it withholds its
+          // commands, so the plant fails over to a standby whose state ran all along, and it says
+          // so (the plant does not wait for a rejoining process, runtime/pins.hpp).
+          rejoining = m.active_variant == me;
+          std::fprintf(stderr, "quadsmc-controller: rejoined at step %lld as a standby, re-synced by "
+                       "replaying steps 0..%lld in %.3f s%s\n", static_cast<long long>(p.tick),
+                       static_cast<long long>(p.tick - 1), replay_wall.seconds(),
+                       rejoining ? "; withholds its commands until another variant is applied" : "");
+          if (rejoining) bus.PublishStatus({runtime::kRunning, p.tick, kRejoining});
+        }
         // The events' parameter changes take effect at their step, as in the in-process run.
         if (const controller::AmsmcParams* c = sc.ParamsDueAt(p.tick, &next_param)) {
           law.SetAmsmcParams(*c);
@@ -113,33 +139,7 @@ int main(int argc, char** argv) {
         const PlantState& measured = sensor.Measure(p);  // uncertainty.sensor, as in `sim`
         // A standby offers the command it would give if it took over now (bumpless transfer);
         // VariantBank steps its members the same way.
-        controller::AmsmcOutput out;
-        if (!hot.initialised && p.tick > 0) {
-          // Rejoining a running run (restarted by its supervisor): it takes over the trajectory
-          // the plant applies, aligned to the command applied at k-1 (from PlantState(k), with
-          // the plant state itself), so that whenever its commands are applied they continue
-          // the applied ones (bumpless); then it steps as any hot member.
-          const controller::AmsmcInput in{measured, *ref, t};
-          hot.own = law.MakeInitialState(in);
-          // Mid-run, x0 within eps0 of zero is not a start that violates A3 (whose preliminary
-          // phase drives x0 away from zero): the run has reached the terminal phase, which
-          // latches (or stays normal when the terminal phase is off).
-          if (hot.own.amsmc.phase == Phase::kPreliminary) {
-            hot.own.amsmc.phase = sc.controller.terminal.enabled ? Phase::kTerminal : Phase::kNormal;
-          }
-          hot.initialised = true;
-          out = law.StepTakingOver(in, msg::AppliedOf(m).command, sc.dt(), &hot.own);
-          // Its own variant still the active one (it died as the active): it withholds its
-          // commands, so the plant fails over to a standby whose state ran all along, and it says
-          // so (the plant does not wait for a rejoining process, runtime/pins.hpp).
-          rejoining = m.active_variant == me;
-          std::fprintf(stderr, "quadsmc-controller: rejoined at step %lld as a standby, aligned to "
-                       "the applied command%s\n", static_cast<long long>(p.tick),
-                       rejoining ? "; withholds its commands until another variant is applied" : "");
-          if (rejoining) bus.PublishStatus({runtime::kRunning, p.tick, kRejoining});
-        } else {
-          out = law.StepHot({measured, *ref, t}, msg::AppliedOf(m), true, sc.dt(), &hot);
-        }
+        out = law.StepHot({measured, *ref, t}, msg::AppliedOf(m), true, sc.dt(), &hot);
         if (rejoining && m.active_variant != me) rejoining = false;  // a standby now
         // Telemetry first: a command that reaches the plant then always has its telemetry at
         // the monitor, even if this process dies right after (failover keeps the log whole).

@@ -41,6 +41,9 @@ void PartWriter::Open(const std::string& path, std::int32_t rank) {
   std::uint8_t r[4];
   PutLe(static_cast<std::uint32_t>(rank), r);
   Put(r, sizeof r);
+  // The header on disk at once: a process killed before its first flush leaves a part that
+  // reads as an empty one of its rank, not as a file of another kind.
+  if (std::fflush(file_) != 0) throw Error(path + ": " + std::strerror(errno));
 }
 
 std::uint16_t PartWriter::StreamOf(const char* topic) {

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <stdexcept>
 #include <vector>
 
 #include "quadsmc/controller/variants.hpp"
@@ -28,7 +29,7 @@ class InProcessTransport final : public sim::PlantTransport {
  public:
   InProcessTransport(const config::Scenario& sc, monitor::TelemetryWriter* writer,
                      const ProgressFn& progress, SampleObserver* observer, RunResult* result,
-                     monitor::ShadowWriter* shadow)
+                     monitor::ShadowWriter* shadow, std::int32_t always_step = -1)
       : sc_(sc),
         guid_(sc.guidance, sc.plant.drag),
         bank_(sc.HotVariants(), sc.controller, sc.variants.params, sc.vehicle()),
@@ -56,10 +57,20 @@ class InProcessTransport final : public sim::PlantTransport {
         const controller::VariantKind kind = bank_.hot()[i];
         bool applied = kind == sc.variants.initial;
         for (const config::SwapAt& s : sc.SwapSchedule()) applied = applied || s.to == kind;
-        stepped_[i] = applied;
+        stepped_[i] = applied || ids_[i] == always_step;
       }
     }
   }
+
+  /// After a run: the state of hot variant `id` at the step after the last one published, and
+  /// the sensor it measured with (null if `id` is not hot).
+  [[nodiscard]] const controller::HotState* HotOf(std::int32_t id) const {
+    for (std::size_t i = 0; i < ids_.size(); ++i) {
+      if (ids_[i] == id) return &hot_[i];
+    }
+    return nullptr;
+  }
+  [[nodiscard]] const Sensor& sensor() const { return sensor_; }
 
   double Now() override { return 0; }  // no clock: every input is there when it is looked for
   void SleepUntil(double /*t_s*/) override {}
@@ -153,7 +164,7 @@ class InProcessTransport final : public sim::PlantTransport {
   const monitor::Monitor mon_;
   Sensor sensor_;
   monitor::TelemetryWriter* writer_;
-  const ProgressFn& progress_;
+  const ProgressFn progress_;  // a copy: callers may pass a temporary
   SampleObserver* observer_;
   RunResult* result_;
   guidance::GuidanceState gs_;
@@ -182,6 +193,27 @@ RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* wri
   res.verdict = monitor::Monitor(sc.monitor).Judge(res.monitor);
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;
+}
+
+Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind, Tick k) {
+  if (k < 1 || k > sc.last_tick()) {
+    throw std::invalid_argument("ReplayStandby: step " + std::to_string(k) + " is outside 1.." +
+                                std::to_string(sc.last_tick()));
+  }
+  const std::int32_t id = controller::VariantId(kind);
+  RunResult res;
+  const plant::Plant plant(sc.plant);
+  InProcessTransport transport(sc, nullptr, {}, nullptr, &res, nullptr, id);
+  sim::StepperConfig cfg = sim::StepperConfigOf(sc, false);
+  cfg.last = k - 1;  // PlantState(k-1) published and answered: every variant has stepped k-1
+  sim::PlantStepper stepper(plant, cfg);
+  stepper.Run(sc.InitialPlantState(), &transport);
+  const controller::HotState* hot = transport.HotOf(id);
+  if (hot == nullptr) {
+    throw std::invalid_argument("ReplayStandby: variant " + std::string(controller::VariantName(kind)) +
+                                " is not among the scenario's controllers");
+  }
+  return {*hot, transport.sensor()};
 }
 
 }  // namespace quadsmc::sim

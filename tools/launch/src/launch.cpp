@@ -45,6 +45,7 @@ struct Child {
   std::string cause;               // why it was last restarted
   double started_s{0};             // launcher wall seconds of its (re)start
   int quick_deaths{0};             // deaths in a row that came soon after a start (back-off)
+  bool hit{false};                 // the chaos script hit it: down from the fault until restarted
 };
 
 double SteadyS() {
@@ -331,7 +332,7 @@ int Launch(const LaunchArgs& a) {
   int restarts_total = 0;
   // A controller that steps (alive, not stopped, no restart pending, its Status running).
   auto healthy = [&](const Child& c) {
-    if (!c.process.alive() || c.process.stopped() || c.restart_at >= 0) return false;
+    if (c.hit || !c.process.alive() || c.process.stopped() || c.restart_at >= 0) return false;
     const auto& peers = bus.Peers();
     const auto it = peers.find({runtime::kController, static_cast<std::int32_t>(c.process.pid())});
     return it != peers.end() && it->second.state == runtime::kRunning && it->second.tick >= 0;
@@ -351,7 +352,9 @@ int Launch(const LaunchArgs& a) {
     }
     for (Child& c : kids) c.process.Poll();
     const quadsmc_msg_Status* plant_now = bus.PeerOf(runtime::kPlant);
-    const bool plant_done = plant_now != nullptr && plant_now->state >= runtime::kDone;
+    // Once the plant has stepped its last step nobody is restarted (a process started then would
+    // find the run over and its part file merged).
+    const bool plant_done = plant_now != nullptr && (plant_now->state >= runtime::kDone || plant_now->tick >= last);
     // Supervision: a controller stopped (SIGSTOP) longer than stop_grace_s while another one
     // steps is killed, then restarted as any dead one (a stopped sole controller trips the
     // plant's watchdog instead, which names it).
@@ -388,21 +391,25 @@ int Launch(const LaunchArgs& a) {
       }
       c.process = Subprocess::Start(c.exe, c.argv, "launch: ");
       c.started_s = wall.seconds();
+      c.hit = false;
       ::unsetenv("QUADSMC_RESTART_NOTE");
       c.reported = false;
       std::fprintf(stderr, "launch: restarted %s as pid %d (restart %d/%d, %s; %s)\n", c.name.c_str(),
                    static_cast<int>(c.process.pid()), c.restarts, sup.restart_limit, c.cause.c_str(),
                    UtcNow().c_str());
     }
-    // The chaos script: the next fault, once the plant is at its step and every controller
-    // steps (one fault at a time: the plant always fails over to the first standby in priority
-    // order, and a restarted controller has rejoined before the next fault).
+    // The chaos script: the next fault, once the plant is at its step, its target steps and so
+    // does the first other controller in priority order (the one the plant fails over to when
+    // the target is the active one; earlier victims may still be restarting). None fires in the
+    // last tenth of the run, so that every victim has the time to rejoin.
     if (next_fault < chaos.size() && plant_now != nullptr && plant_now->state == runtime::kRunning &&
-        plant_now->tick >= chaos[next_fault].step) {
+        plant_now->tick >= chaos[next_fault].step && plant_now->tick < last - last / 10) {
       Child& target = kids[controllers[static_cast<std::size_t>(chaos[next_fault].target)]];
-      int up = 0;
-      for (const std::size_t i : controllers) up += healthy(kids[i]) ? 1 : 0;
-      if (healthy(target) && up == static_cast<int>(controllers.size())) {
+      const Child* heir = nullptr;
+      for (const std::size_t i : controllers) {
+        if (heir == nullptr && &kids[i] != &target) heir = &kids[i];
+      }
+      if (healthy(target) && (heir == nullptr || healthy(*heir))) {
         const bool stop = chaos[next_fault].stop;
         std::fprintf(stderr, "launch: chaos fault %zu/%zu (seed %llu): %s %s pid %d at step %lld (%s)\n",
                      next_fault + 1, chaos.size(), static_cast<unsigned long long>(chaos_seed),
@@ -410,6 +417,7 @@ int Launch(const LaunchArgs& a) {
                      static_cast<long long>(plant_now->tick), UtcNow().c_str());
         if (!stop) target.cause = "pid " + std::to_string(target.process.pid()) + " was killed by signal 9 (chaos)";
         ::kill(target.process.pid(), stop ? SIGSTOP : SIGKILL);
+        target.hit = true;
         ++next_fault;
       }
     }
@@ -436,8 +444,11 @@ int Launch(const LaunchArgs& a) {
           merge_parts();
           finish_recorder(10.0);
           if (!chaos.empty()) {
-            std::fprintf(stderr, "launch: chaos: %zu of %zu faults fired (seed %llu)\n", next_fault,
-                         chaos.size(), static_cast<unsigned long long>(chaos_seed));
+            int unrestarted = 0;  // hit, and the run ended before their restart
+            for (const Child& k : kids) unrestarted += k.hit ? 1 : 0;
+            std::fprintf(stderr, "launch: chaos: %zu of %zu faults fired (seed %llu); %d victim(s) not "
+                         "restarted (the run ended first)\n", next_fault, chaos.size(),
+                         static_cast<unsigned long long>(chaos_seed), unrestarted);
           }
           if (restarts_total > 0) {
             std::fprintf(stderr, "launch: supervision: %d restart(s)\n", restarts_total);

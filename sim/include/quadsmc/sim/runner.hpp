@@ -16,8 +16,10 @@
 
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/controller/amsmc.hpp"
+#include "quadsmc/controller/variants.hpp"
 #include "quadsmc/monitor/monitor.hpp"
 #include "quadsmc/monitor/shadow.hpp"
+#include "quadsmc/sim/uncertainty.hpp"
 
 namespace quadsmc::sim {
 
@@ -51,6 +53,22 @@ class SampleObserver {
 RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress = {}, SampleObserver* observer = nullptr,
                        monitor::ShadowWriter* shadow = nullptr);
+
+/// What a controller restarted mid-run needs to continue as if it had never died
+/// (docs/faults.md, re-sync by replay): its variant's state at the start of step k and the
+/// sensor it measures with.
+struct Replayed {
+  controller::HotState hot;
+  Sensor sensor;
+};
+
+/// Replays steps 0 .. k-1 of a lockstep run of `sc` in process, with `kind` stepped hot as its
+/// controller process steps it, and returns its state at the start of step k. When the live run
+/// had no failover before k, this is bit for bit the state of a process that ran since step 0
+/// (a lockstep run is the in-process run); after a failover it is the state of the run without
+/// it. Throws std::invalid_argument for k outside 1 .. last or a variant that is not in the
+/// scenario's lineup.
+Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind, Tick k);
 
 /// How a run was executed, for the summary.
 struct RunStats {
