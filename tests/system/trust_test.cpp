@@ -176,6 +176,54 @@ TEST(Trust, ChaosScriptIsReproducibleFromItsSeed) {
   EXPECT_EQ(targets.size(), 3u);
 }
 
+/// Supervision, end to end: a standby killed with -9 is restarted, re-syncs by replay and is
+/// then swapped in live; since nothing failed over before it died, the run is bit for bit the
+/// in-process run with that swap scheduled at the step the plant announced.
+TEST(Supervision, ARestartedStandbyIsSwappedInAsIfItHadNeverDied) {
+  const std::string out = Tmp("resync_swap");
+  const std::string tag = "trust-resync-" + std::to_string(::getpid());
+  pid_t p = StartLogged({kBin, "launch", kPaper, "--out", out, "--tag", tag, "--no-mcap", "--set",
+                         "variants.standbys=[amsmc-sta]"},
+                        out + ".log");
+  KillOnExit guard{p};
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: step ", 60)) << Slurp(out + ".log");
+  const pid_t standby = PidOf(out + ".log", "quadsmc-controller[amsmc-sta]");
+  ASSERT_GT(standby, 0);
+  ASSERT_EQ(::kill(standby, SIGKILL), 0);
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: restarted quadsmc-controller[amsmc-sta]", 60)) << Slurp(out + ".log");
+  ASSERT_TRUE(WaitForText(out + ".log", "re-synced by replaying steps 0..", 60)) << Slurp(out + ".log");
+  // The plant takes it on from its first command; a request before that is refused (not
+  // running yet), so ask until it is done.
+  std::string answer;
+  int rc = 1;
+  for (int attempt = 0; attempt < 20 && rc != 0; ++attempt) {
+    const std::string alog = out + ".swap" + std::to_string(attempt);
+    pid_t s = StartLogged({kBin, "swap", "amsmc-sta", "--tag", tag, "--timeout", "30"}, alog);
+    KillOnExit guard_s{s};
+    rc = WaitExit(&s, 60);
+    answer = Slurp(alog);
+    if (rc != 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(rc, 0) << answer << Slurp(out + ".log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(answer, m, std::regex("effective at step ([0-9]+)"))) << answer;
+  const long long step = std::stoll(m[1]);
+  const int launch_rc = WaitExit(&p, 170);
+  const std::string log = Slurp(out + ".log");
+  EXPECT_TRUE(launch_rc == 0 || launch_rc == 1) << log;
+  ASSERT_EQ(log.find("failover"), std::string::npos) << "a failover makes the replay inexact: " << log;
+  char when[128];
+  std::snprintf(when, sizeof when, "variants.schedule=[{t_s: %lld.%03lld, variant: amsmc-sta}]", step / 1000,
+                step % 1000);
+  const std::string ref = Tmp("resync_swap_sim");
+  pid_t sim = StartLogged({kBin, "sim", kPaper, "--out", ref, "--no-figures", "--no-mcap", "--set",
+                           "variants.standbys=[amsmc-sta]", "--set", when},
+                          ref + ".log");
+  ASSERT_EQ(WaitExit(&sim, 170), 0) << Slurp(ref + ".log");
+  EXPECT_TRUE(Slurp(out + "/telemetry.csv") == Slurp(ref + "/telemetry.csv"))
+      << "the launch with the live swap to the restarted standby differs from sim with the swap at step " << step;
+}
+
 /// The chaos script in CI (small: bench/chaos.sh runs 30 s with 20 faults): two standbys,
 /// QUADSMC_CHAOS_FAULTS kills and stops of random controllers, supervision restarting them.
 TEST(Chaos, KillsAndStopsOfRandomControllersUnderSupervisionLoseNoStep) {
