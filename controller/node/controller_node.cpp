@@ -108,7 +108,25 @@ int main(int argc, char** argv) {
         if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
         const double t = sc.TimeOf(p.tick);
         controller::AmsmcOutput out;
-        if (!hot.initialised && p.tick > 0) {
+        if (hot.initialised && p.tick <= done) {  // a step already answered (never expected)
+          std::fprintf(stderr, "quadsmc-controller: PlantState(%lld) again after step %lld: ignored\n",
+                       static_cast<long long>(p.tick), static_cast<long long>(done));
+          if (++head == pending.size()) {
+            pending.clear();
+            head = 0;
+          }
+          continue;
+        }
+        // A standby whose state missed steps (their PlantStates never reached it) is no longer
+        // the state of a process that saw every step: in lockstep it re-syncs by replay, as a
+        // rejoining process does (in real time the replay is not the run: it steps on).
+        const bool missed = hot.initialised && p.tick > done + 1;
+        if (missed) {
+          std::fprintf(stderr, "quadsmc-controller: missed PlantState %lld..%lld%s\n",
+                       static_cast<long long>(done + 1), static_cast<long long>(p.tick - 1),
+                       sc.scenario.mode == config::RunMode::kLockstep ? "; re-syncs by replay" : "");
+        }
+        if ((!hot.initialised && p.tick > 0) || (missed && sc.scenario.mode == config::RunMode::kLockstep)) {
           // Rejoining a running run (restarted by its supervisor): re-sync by replay. Steps
           // 0 .. k-1 of the scenario are replayed in process with this variant stepped as this
           // process steps it, so its state (Fourier estimates, filters, phase) and its sensor are

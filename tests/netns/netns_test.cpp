@@ -201,6 +201,7 @@ class Lab {
   [[nodiscard]] bool ok() const { return ok_; }
   [[nodiscard]] const std::string& config() const { return config_; }
   [[nodiscard]] const std::string& dir() const { return dir_; }
+  [[nodiscard]] const std::string& tag() const { return tag_; }
   [[nodiscard]] std::string AgentLog(const std::string& h) const { return dir_ + "/agent-" + h + ".log"; }
 
   /// `launch` in namespace c; returns its exit code, its stderr in *log.
@@ -271,6 +272,15 @@ PlantLine PlantOf(const std::string& log) {
     p.misses = std::stoll((*it)[3]);
   }
   return p;
+}
+
+/// Line `n` (0: the first) of `text`.
+std::string Line(const std::string& text, std::size_t n) {
+  std::istringstream in(text);
+  std::string l;
+  for (std::size_t i = 0; i <= n && std::getline(in, l); ++i) {
+  }
+  return l;
 }
 
 std::string Sim(const std::string& config, const std::string& out, const std::vector<std::string>& sets) {
@@ -742,6 +752,59 @@ TEST(Netns, AKilledRoleIsNamedWithItsHostAndCtrlCStopsEveryHost) {
       << lab.LaunchLog();
   ASSERT_EQ(::kill(launch, SIGINT), 0);
   EXPECT_EQ(Reap(launch, 90), 130) << lab.LaunchLog();
+  EXPECT_EQ(lab.Leftovers(), 0);
+}
+
+TEST(Netns, AStandbyKilledOnItsHostIsRestartedByItsAgentAndSwappedInAsIfItHadNeverDied) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  // Lockstep, 30 s: kill the hover standby on c once the run is under way; c's agent restarts
+  // it, it re-syncs by replay, and a live swap to it from host c gives the in-process run with
+  // that swap scheduled at the announced step, bit for bit (nothing failed over before).
+  const pid_t launch = lab.LaunchAsync(lab.dir() + "/rs", {});
+  ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 90))
+      << lab.LaunchLog();
+  std::smatch m;
+  std::string log = lab.LaunchLog();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("started quadsmc-controller\\[hover\\] on c pid ([0-9]+)"))) << log;
+  ASSERT_EQ(::kill(std::stoi(m[1]), SIGKILL), 0);  // a process of this test's run (no pid namespace)
+  ASSERT_TRUE(WaitFor([&] {
+    const std::string a = Read(lab.AgentLog("c"));
+    return a.find("agent: restarted quadsmc-controller[hover]") != std::string::npos &&
+           a.find("re-synced by replaying steps 0..") != std::string::npos;
+  }, 90)) << Read(lab.AgentLog("c"));
+  // The plant takes it on from its first command; until then a request is refused.
+  std::string swap;
+  int rc = 1;
+  for (int attempt = 0; attempt < 20 && rc != 0; ++attempt) {
+    const std::string f = lab.dir() + "/swap.out";
+    rc = Sh("ip netns exec " + Ns("c") + " " + kBin + " swap hover --config " + lab.config() +
+            " --host c --tag " + lab.tag() + " --timeout 30 >" + f + " 2>&1");
+    swap = Read(f);
+    if (rc != 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(rc, 0) << swap << lab.LaunchLog();
+  ASSERT_TRUE(std::regex_search(swap, m, std::regex("effective at step ([0-9]+)"))) << swap;
+  const long long step = std::stoll(m[1]);
+  const int launch_rc = Reap(launch, 150);
+  log = lab.LaunchLog();
+  EXPECT_TRUE(launch_rc == 0 || launch_rc == 1) << log;
+  ASSERT_EQ(log.find("failover"), std::string::npos) << "a failover makes the replay inexact: " << log;
+  char when[128];
+  std::snprintf(when, sizeof when, "variants.schedule=[{t_s: %lld.%03lld, variant: hover}]", step / 1000, step % 1000);
+  const std::string dist = Read(lab.dir() + "/rs/telemetry.csv");
+  // hover flies the rest: the verdict may fail (exit 1), in sim as in the launch.
+  const int sim_rc = Sh(kBin + " sim " + lab.config() + " --out " + lab.dir() + "/rs_sim --no-figures --no-mcap" +
+                        Lab::SetArgs({when}) + " >/dev/null 2>&1");
+  EXPECT_TRUE(sim_rc == 0 || sim_rc == 1) << sim_rc;
+  const std::string sim = Read(lab.dir() + "/rs_sim/telemetry.csv");
+  EXPECT_FALSE(dist.empty());
+  std::size_t row = 0;  // the first row that differs, for the message
+  for (std::size_t i = 0; i < std::min(dist.size(), sim.size()) && dist[i] == sim[i]; ++i) row += dist[i] == '\n';
+  EXPECT_TRUE(dist == sim) << "telemetry differs from quadsmc sim with the swap at step " << step
+                           << " from row " << row << ":\n  launch " << Line(dist, row) << "\n  sim    "
+                           << Line(sim, row) << "\n" << log << Read(lab.AgentLog("c"));
   EXPECT_EQ(lab.Leftovers(), 0);
 }
 
