@@ -153,6 +153,16 @@ void BM_LoadScenario(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(config::LoadScenario(kPaper).config_hash);
 }
 BENCHMARK(BM_LoadScenario)->Unit(benchmark::kMillisecond);
+
+/// The same with the file parsed once (what `quadsmc batch` does per cell), one override.
+void BM_LoadScenarioReusingParse(benchmark::State& state) {
+  const config::ParsedScenario parsed = config::ParseScenario(kPaper);
+  const std::vector<std::string> sets = {"disturbance.tau_d1.0.amplitude=0.7"};
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(config::LoadScenarioReusingParse(parsed, sets).config_hash);
+  }
+}
+BENCHMARK(BM_LoadScenarioReusingParse)->Unit(benchmark::kMillisecond);
 }  // namespace
 
 BENCHMARK_MAIN();

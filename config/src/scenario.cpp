@@ -43,8 +43,10 @@ std::vector<FieldError> ValidatePlacement(const Scenario& s) {
 
 }  // namespace
 
-Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
-  config::Document doc = config::Document::Load(path, overrides);
+namespace {
+Scenario LoadFrom(config::Document doc, const std::vector<std::string>& overrides,
+                  const ParsedFile* parsed) {
+  const std::string path = doc.path();
   Scenario s;
   s.source = path;
   ReadSimBlocks(&doc, &s);
@@ -56,11 +58,21 @@ Scenario LoadScenario(const std::string& path, const std::vector<std::string>& o
   doc.Check(ValidatePlacement(s));
   doc.ThrowIfErrors();
   FinishSim(&s);
-  ExpandParamEvents(path, overrides, &doc, &s);
+  ExpandParamEvents(path, overrides, &doc, &s, parsed);
   doc.ThrowIfErrors();
   s.effective_yaml = doc.EffectiveYaml();
   s.config_hash = config::Document::HashOf(s.effective_yaml);
   return s;
+}
+}  // namespace
+
+Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  return LoadFrom(config::Document::Load(path, overrides), overrides, nullptr);
+}
+
+Scenario LoadScenarioReusingParse(const ParsedScenario& parsed,
+                                  const std::vector<std::string>& overrides) {
+  return LoadFrom(config::Document::Load(parsed, overrides), overrides, &parsed);
 }
 
 }  // namespace quadsmc::config

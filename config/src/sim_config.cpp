@@ -198,7 +198,7 @@ std::vector<ParamRow> ParamTable(const SimConfig& s, Tick step) {
 }
 
 void ExpandParamEvents(const std::string& path, const std::vector<std::string>& overrides,
-                       config::Document* doc, SimConfig* s) {
+                       config::Document* doc, SimConfig* s, const config::ParsedFile* parsed) {
   s->param_changes.clear();
   std::vector<std::string> sets = overrides;
   std::vector<FieldError> errors;
@@ -208,7 +208,8 @@ void ExpandParamEvents(const std::string& path, const std::vector<std::string>& 
     sets.push_back(key + "=" + value);
     // The same rules as the file: the whole simulation config, with this change, must load.
     try {
-      config::Document changed_doc = config::Document::Load(path, sets);
+      config::Document changed_doc = parsed != nullptr ? config::Document::Load(*parsed, sets)
+                                                       : config::Document::Load(path, sets);
       const SimConfig changed = ReadValidSim(&changed_doc);
       s->param_changes.push_back({s->StepOf(s->events[i].t_s), key, value, changed.controller});
     } catch (const ConfigError& ex) {

@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <map>
+#include <mutex>
 #include <set>
 #include <sstream>
 
@@ -177,6 +179,111 @@ void ApplyOverride(YAML::Node* root, const std::string& text, Context* ctx) {
   ctx->overrides[path] = "--set " + text;
 }
 
+/// The path of "key.path=value" split at its dots, as ApplyOverride splits it.
+std::vector<std::string> PathParts(const std::string& path) {
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  return parts;
+}
+
+/// A list index as ApplyOverride's `element` accepts it, or -1.
+long IndexIn(const YAML::Node& seq, const std::string& part) {
+  char* end = nullptr;
+  const long idx = std::strtol(part.c_str(), &end, 10);
+  if (*end != '\0' || idx < 0 || static_cast<std::size_t>(idx) >= seq.size()) return -1;
+  return idx;
+}
+
+/// A parsed tree that overrides are applied to in place and then undone (ParsedFile's pool).
+struct Tree {
+  YAML::Node root;
+  YAML::Node stash{YAML::NodeType::Map};  // the replaced values, until undone
+  struct Undo {
+    YAML::Node parent;
+    std::string key;  // the map key, or the list index
+    std::string stashed;
+  };
+  std::vector<Undo> undo;
+  std::size_t next_stash{0};
+  std::size_t uses{0};
+
+  /// Applies `text` as ApplyOverride would when that replaces a node that already exists (every
+  /// key and index of the path is there, every parent is a mapping or a list) and the value
+  /// parses: then the replaced node is kept in `stash` and true is returned. Otherwise nothing is
+  /// changed and false is returned (the caller then applies everything to a fresh parse).
+  bool ApplyInPlace(const std::string& text, Context* ctx) {
+    const std::size_t eq = text.find('=');
+    if (eq == std::string::npos || eq == 0) return false;
+    const std::string path = text.substr(0, eq);
+    YAML::Node parsed;
+    try {
+      parsed = YAML::Load(text.substr(eq + 1));
+    } catch (const YAML::Exception&) {
+      return false;
+    }
+    const std::vector<std::string> parts = PathParts(path);
+    if (parts.empty()) return false;
+    YAML::Node cur;
+    cur.reset(root);
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const YAML::Node& ccur = cur;
+      YAML::Node next;
+      if (ccur.IsSequence()) {
+        const long idx = IndexIn(ccur, parts[i]);
+        if (idx < 0) return false;
+        next.reset(ccur[static_cast<std::size_t>(idx)]);
+      } else if (ccur.IsMap()) {
+        next.reset(ccur[parts[i]]);
+        if (!next.IsDefined()) return false;  // a new key: the fresh parse creates it
+      } else {
+        return false;
+      }
+      if (i + 1 == parts.size()) break;
+      cur.reset(next);
+    }
+    // cur: the existing parent of the existing node parts.back(); keep that node's value.
+    const std::string stashed = std::to_string(next_stash++);
+    const std::string& last = parts.back();
+    if (cur.IsSequence()) {
+      const auto idx = static_cast<std::size_t>(std::strtol(last.c_str(), nullptr, 10));
+      stash[stashed] = cur[idx];
+      cur[idx] = parsed;
+    } else {
+      stash[stashed] = cur[last];
+      cur[last] = parsed;
+    }
+    undo.push_back({cur, last, stashed});
+    ctx->overrides[path] = "--set " + text;
+    return true;
+  }
+
+  /// Restores the tree as parsed (the overrides undone, last first).
+  void UndoAll() {
+    for (auto it = undo.rbegin(); it != undo.rend(); ++it) {
+      if (it->parent.IsSequence()) {
+        it->parent[static_cast<std::size_t>(std::strtol(it->key.c_str(), nullptr, 10))] =
+            stash[it->stashed];
+      } else {
+        it->parent[it->key] = stash[it->stashed];
+      }
+      stash.remove(it->stashed);
+    }
+    undo.clear();
+  }
+};
+
+/// Parses a file's text; the errors as Document::Load reports them.
+YAML::Node ParseText(const std::string& path, const std::string& text) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(Printable(path + ":" + std::to_string(e.mark.line + 1) + ":" +
+                                std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg) +
+                      "\n");
+  }
+}
+
 }  // namespace
 
 struct MapReader::Cursor {
@@ -297,11 +404,73 @@ int MapReader::EnumIndex(const char* key, const char* const* names, std::size_t 
   return -1;
 }
 
+struct ParsedFile::Pool {
+  std::string path;
+  std::string text;  // the file as read once: every tree is a parse of it
+  std::mutex mutex;
+  std::vector<std::unique_ptr<Tree>> free;
+  /// A tree is parsed again after this many uses (each leaves the override values' nodes in
+  /// its yaml-cpp memory: bounded, not grown for ever).
+  static constexpr std::size_t kMaxUses = 256;
+
+  std::unique_ptr<Tree> Take() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex);
+      if (!free.empty()) {
+        std::unique_ptr<Tree> t = std::move(free.back());
+        free.pop_back();
+        return t;
+      }
+    }
+    auto t = std::make_unique<Tree>();
+    t->root = ParseText(path, text);
+    return t;
+  }
+  void Give(std::unique_ptr<Tree> t) {
+    t->UndoAll();
+    if (++t->uses >= kMaxUses) return;
+    const std::lock_guard<std::mutex> lock(mutex);
+    free.push_back(std::move(t));
+  }
+};
+
 struct Document::Impl {
   Context ctx;
   YAML::Node root;
   MapReader::Cursor cursor{YAML::Node(), "", &ctx, {}};
   bool root_ok{false};  // the document is a mapping: blocks can be read
+  // A tree borrowed from a ParsedFile (Load(parsed, ...)): given back, restored, when done.
+  std::shared_ptr<ParsedFile::Pool> pool;
+  std::unique_ptr<Tree> tree;
+
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  ~Impl() {
+    cursor.node.reset();
+    root.reset();
+    if (pool && tree) pool->Give(std::move(tree));
+  }
+
+  /// Applies the overrides to `root` (collecting their problems) and checks it is a mapping.
+  void Apply(const std::vector<std::string>& overrides) {
+    try {
+      for (const std::string& o : overrides) ApplyOverride(&root, o, &ctx);
+    } catch (const YAML::Exception& e) {  // found by fuzz_scenario: never let yaml-cpp escape
+      ctx.errors.push_back("--set: " + e.msg);
+    }
+    Finish();
+  }
+  void Finish() {
+    if (ctx.errors.empty()) {
+      if (root.IsMap()) {
+        root_ok = true;
+        cursor.node.reset(root);
+      } else {
+        ctx.Error("", root.Mark(), "expected a mapping");
+      }
+    }
+  }
 };
 
 Document::Document(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -322,21 +491,60 @@ Document Document::Load(const std::string& path, const std::vector<std::string>&
                                 std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg) +
                       "\n");
   }
-  try {
-    for (const std::string& o : overrides) ApplyOverride(&impl->root, o, &ctx);
-  } catch (const YAML::Exception& e) {  // found by fuzz_scenario: never let yaml-cpp escape
-    ctx.errors.push_back("--set: " + e.msg);
-  }
-  if (ctx.errors.empty()) {
-    if (impl->root.IsMap()) {
-      impl->root_ok = true;
-      impl->cursor.node.reset(impl->root);
-    } else {
-      ctx.Error("", impl->root.Mark(), "expected a mapping");
-    }
-  }
+  impl->Apply(overrides);
   return Document(std::move(impl));
 }
+
+Document Document::Load(const ParsedFile& parsed, const std::vector<std::string>& overrides) {
+  auto impl = std::make_unique<Impl>();
+  impl->ctx.file = parsed.path();
+  impl->pool = parsed.pool_;
+  impl->tree = impl->pool->Take();
+  bool in_place = true;
+  try {
+    for (const std::string& o : overrides) {
+      if (!impl->tree->ApplyInPlace(o, &impl->ctx)) {
+        in_place = false;
+        break;
+      }
+    }
+  } catch (const YAML::Exception&) {
+    in_place = false;
+  }
+  if (in_place) {
+    impl->root.reset(impl->tree->root);
+    impl->Finish();
+    return Document(std::move(impl));
+  }
+  // An override that creates or reshapes a node, or fails: as Load(path), on a fresh parse.
+  const std::shared_ptr<ParsedFile::Pool> pool = std::move(impl->pool);
+  impl->ctx.overrides.clear();
+  pool->Give(std::move(impl->tree));
+  impl->root = ParseText(pool->path, pool->text);
+  impl->Apply(overrides);
+  return Document(std::move(impl));
+}
+
+ParsedFile::ParsedFile(std::shared_ptr<Pool> pool) : pool_(std::move(pool)) {}
+ParsedFile::ParsedFile(ParsedFile&&) noexcept = default;
+ParsedFile& ParsedFile::operator=(ParsedFile&&) noexcept = default;
+ParsedFile::~ParsedFile() = default;
+
+ParsedFile ParsedFile::Parse(const std::string& path) {
+  auto pool = std::make_shared<Pool>();
+  pool->path = path;
+  {
+    std::ifstream in(path);
+    if (!in) throw ConfigError(Printable(path + ": cannot open file") + "\n");
+    pool->text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  auto tree = std::make_unique<Tree>();
+  tree->root = ParseText(path, pool->text);  // a syntax error: thrown here, as Load(path) does
+  pool->free.push_back(std::move(tree));
+  return ParsedFile(std::move(pool));
+}
+
+const std::string& ParsedFile::path() const { return pool_->path; }
 
 bool Document::readable() const { return impl_->root_ok; }
 

@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <sstream>
+#include <thread>
 
 #include "../../support/paper_config.hpp"
 
@@ -448,6 +450,116 @@ TEST(ScenarioEvents, BadTimesActionsAndKeysNameTheEvent) {
   EXPECT_NE(err.find("events.6.action: must be one of"), std::string::npos) << err;
   EXPECT_NE(err.find("events.7.t_s: must be a whole number of tick_ns steps (got 3.5001)"),
             std::string::npos) << err;
+}
+
+
+// The batch's one parse per file: LoadScenarioReusingParse gives what LoadScenario gives, for
+// overrides applied in place and undone (an existing key), for those that need a fresh parse (a
+// new key, a bad value) and for refused ones (the same text, FILE:LINE:COL or --set and key),
+// in any order on one ParsedScenario (each load leaves the parsed tree as it found it).
+TEST(ScenarioReusedParse, EqualsLoadScenarioForEveryOverrideSetAndGivesTheSameErrors) {
+  const std::string paper = quadsmc::testing::PaperConfig();
+  const ParsedScenario parsed = ParseScenario(paper);
+  const std::vector<std::vector<std::string>> sets = {
+      {},
+      {"disturbance.tau_d1.0.amplitude=0.7", "scenario.random_seed=3"},
+      {"controller.gamma=12", "variants.initial=pid"},
+      {"disturbance.tau_d1.0.amplitude=0.7", "disturbance.tau_d1.0.amplitude=0.9"},
+      {"disturbance.tau_d1.0={amplitude: 0.2, frequency_hz: 0.2, phase: 0.5}",
+       "disturbance.tau_d1.0.phase=0.25"},
+      {"events=[{t_s: 1.0, action: \"set controller.gamma=20\"}]"},
+      {"controller.gamma=-1"},                       // refused by the check: --set ... message
+      {"controller.no_such_key=1"},                  // a new key: a fresh parse, unknown key
+      {"controller.gamma=12", "controller.gamma.x=1"},  // into a scalar, after an in-place one
+      {"plant.mass=[1, 2"},                          // a value that does not parse
+      {"disturbance.tau_d1.7.amplitude=1"},          // no such element
+      {"noequals"},
+      {"events=[{t_s: 1.0, action: \"set controller.gamma=-5\"}]"},  // an event refused
+      {},
+  };
+  const Scenario reference = LoadScenario(paper);
+  for (int round = 0; round < 2; ++round) {
+    for (const std::vector<std::string>& set : sets) {
+      std::string what;
+      for (const std::string& o : set) what += o + " ";
+      const std::string want_err = ErrorsOf(paper, set);
+      std::string got_err;
+      std::optional<Scenario> got;
+      try {
+        got = LoadScenarioReusingParse(parsed, set);
+      } catch (const ConfigError& e) {
+        got_err = e.what();
+      }
+      EXPECT_EQ(got_err, want_err) << what;
+      if (!want_err.empty()) continue;
+      ASSERT_TRUE(got.has_value()) << what;
+      const Scenario want = LoadScenario(paper, set);
+      EXPECT_EQ(got->effective_yaml, want.effective_yaml) << what;
+      EXPECT_EQ(got->config_hash, want.config_hash) << what;
+      EXPECT_EQ(got->source, want.source) << what;
+      EXPECT_EQ(got->disturbance.tau_d1[0].amplitude, want.disturbance.tau_d1[0].amplitude) << what;
+      EXPECT_EQ(got->controller.gamma, want.controller.gamma) << what;
+      EXPECT_EQ(got->variants.initial, want.variants.initial) << what;
+      EXPECT_EQ(got->param_changes.size(), want.param_changes.size()) << what;
+    }
+    // Nothing a load did stays in the parsed tree.
+    EXPECT_EQ(LoadScenarioReusingParse(parsed).effective_yaml, reference.effective_yaml);
+  }
+}
+
+TEST(ScenarioReusedParse, FileErrorsNameTheSameFileLineColumnAndKey) {
+  const std::string bad = WriteTemp("reused_bad.yaml",
+                                    Replace(ReadPaper(), "mass: ", "mass: -"));
+  const ParsedScenario parsed = ParseScenario(bad);
+  for (const std::vector<std::string>& set :
+       std::vector<std::vector<std::string>>{{}, {"controller.gamma=3"}, {"plant.nope=1"}}) {
+    std::string got;
+    try {
+      LoadScenarioReusingParse(parsed, set);
+    } catch (const ConfigError& e) {
+      got = e.what();
+    }
+    EXPECT_EQ(got, ErrorsOf(bad, set));
+    if (set.empty() || set[0] != "plant.nope=1") {  // the bad --set alone is reported for that
+      EXPECT_NE(got.find(bad + ":"), std::string::npos) << got;
+    }
+  }
+  const std::string broken = WriteTemp("reused_syntax.yaml", "plant: {mass: [1,\n");
+  std::string want = ErrorsOf(broken), got;
+  try {
+    (void)ParseScenario(broken);
+  } catch (const ConfigError& e) {
+    got = e.what();
+  }
+  EXPECT_EQ(got, want);
+  EXPECT_NE(got.find("syntax error"), std::string::npos) << got;
+  got.clear();
+  try {
+    (void)ParseScenario(::testing::TempDir() + "/no_such_dir/x.yaml");
+  } catch (const ConfigError& e) {
+    got = e.what();
+  }
+  EXPECT_EQ(got, ErrorsOf(::testing::TempDir() + "/no_such_dir/x.yaml"));
+}
+
+TEST(ScenarioReusedParse, ThreadsSharingOneParseGetTheirOwnOverrides) {
+  const std::string paper = quadsmc::testing::PaperConfig();
+  const ParsedScenario parsed = ParseScenario(paper);
+  std::vector<std::string> hashes(40), want(40);
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    want[i] = LoadScenario(paper, {"controller.gamma=" + std::to_string(i + 1)}).config_hash;
+  }
+  std::vector<std::thread> pool;
+  for (std::size_t t = 0; t < 2; ++t) {
+    pool.emplace_back([&, t] {
+      for (std::size_t i = t; i < hashes.size(); i += 2) {
+        hashes[i] = LoadScenarioReusingParse(parsed, {"controller.gamma=" + std::to_string(i + 1)})
+                        .config_hash;
+      }
+    });
+  }
+  for (std::thread& th : pool) th.join();
+  EXPECT_EQ(hashes, want);
 }
 
 }  // namespace

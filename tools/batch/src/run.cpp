@@ -138,8 +138,10 @@ int RunBatch(const BatchArgs& a, std::ostream& err) {
   Grid grid;
   Shard shard;
   std::optional<config::Scenario> base;
+  std::optional<config::ParsedScenario> parsed;  // the file, read and parsed once for every cell
   try {
-    base = config::LoadScenario(a.config, a.sets);
+    parsed.emplace(config::ParseScenario(a.config));
+    base = config::LoadScenarioReusingParse(*parsed, a.sets);
     grid = MakeGrid(a, *base);
     if (!a.shard.empty()) shard = ParseShard(a.shard);
   } catch (const ConfigError& e) {
@@ -163,10 +165,10 @@ int RunBatch(const BatchArgs& a, std::ostream& err) {
   std::vector<CellRun> runs(n);
 
   // 1. Every cell's config, checked before anything runs (the first one alone: a bad key then
-  // fails once, not once per cell).
+  // fails once, not once per cell); the file is not read or parsed again per cell.
   auto load = [&](std::size_t i) {
     try {
-      runs[i].sc = config::LoadScenario(a.config, CellOverrides(grid, cells[i], a.sets));
+      runs[i].sc = config::LoadScenarioReusingParse(*parsed, CellOverrides(grid, cells[i], a.sets));
       runs[i].sc->effective_yaml.clear();  // the hash is kept; the text is not needed
     } catch (const std::exception& e) {
       runs[i].error = e.what();

@@ -8,6 +8,7 @@
 
 #include "quadsmc/config/deployment.hpp"
 #include "quadsmc/config/sim_config.hpp"
+#include "quadsmc/config/yaml_reader.hpp"
 
 namespace quadsmc::config {
 
@@ -20,5 +21,17 @@ struct Scenario : SimConfig, Deployment {
 /// Loads, applies "key.path=value" overrides, decodes strictly and validates.
 /// Throws ConfigError whose what() holds every problem, one per line.
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// A scenario file read and parsed once (config/yaml_reader.hpp: ParsedFile), for loading it
+/// many times with different overrides (a batch's cells). Parsing throws the ConfigError
+/// LoadScenario throws for an unreadable file or a YAML syntax error.
+using ParsedScenario = ParsedFile;
+inline ParsedScenario ParseScenario(const std::string& path) { return ParsedFile::Parse(path); }
+
+/// Exactly LoadScenario(parsed.path(), overrides) (the same Scenario, config hash and effective
+/// YAML; the same errors, FILE:LINE:COL and key) without reading or parsing the file again.
+/// Safe to call from several threads on one ParsedScenario.
+Scenario LoadScenarioReusingParse(const ParsedScenario& parsed,
+                                  const std::vector<std::string>& overrides = {});
 
 }  // namespace quadsmc::config

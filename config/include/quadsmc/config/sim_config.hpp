@@ -175,8 +175,10 @@ void FinishSim(SimConfig* s);
 /// The events' parameter changes of a validated config read from `path` with `overrides`:
 /// each "set KEY=VALUE" is checked by reloading the simulation blocks with it (and the earlier
 /// changes) as overrides; problems go to `doc` at the event's key. Fills s->param_changes.
+/// With `parsed` (the same file, parsed once), the reloads reuse that parse.
 void ExpandParamEvents(const std::string& path, const std::vector<std::string>& overrides,
-                       config::Document* doc, SimConfig* s);
+                       config::Document* doc, SimConfig* s,
+                       const config::ParsedFile* parsed = nullptr);
 /// The controller.* keys a running controller can change ("set"), and why another key cannot
 /// (empty: it can). The Fourier basis sizes the adaptive state: it needs a restart.
 [[nodiscard]] std::string WhyNotLive(const std::string& key);

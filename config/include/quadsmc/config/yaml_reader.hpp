@@ -21,6 +21,7 @@
 namespace quadsmc::config {
 
 class MapReader;
+class ParsedFile;
 
 /// True for a struct with `template <class A> void Visit(A&)`.
 template <class T, class = void>
@@ -81,6 +82,9 @@ class Document {
   /// Reads `path` and applies the overrides. Throws ConfigError for an unreadable file or a YAML
   /// syntax error (FILE:LINE:COL); bad overrides are collected like every other problem.
   static Document Load(const std::string& path, const std::vector<std::string>& overrides = {});
+  /// The same as Load(parsed.path(), overrides) (the same blocks, the same problems with the same
+  /// FILE:LINE:COL, the same effective YAML), without reading or parsing the file again.
+  static Document Load(const ParsedFile& parsed, const std::vector<std::string>& overrides = {});
   Document(Document&&) noexcept;
   Document& operator=(Document&&) noexcept;
   ~Document();
@@ -114,6 +118,30 @@ class Document {
   [[nodiscard]] bool readable() const;
   MapReader::Cursor* root_cursor();
   std::unique_ptr<Impl> impl_;
+};
+
+/// One scenario file read and parsed once, for many Documents with different overrides (a batch:
+/// one parse, thousands of override sets). Each Document::Load(parsed, overrides) borrows a parsed
+/// tree from a pool (a new parse of the text read once if every tree is in use), applies the
+/// overrides in place and restores the tree when the Document is destroyed; an override that
+/// would create or reshape a node (a new key, a key inside a scalar, a bad value) is applied to a
+/// fresh parse instead, exactly as Document::Load(path) would. Safe to share between threads.
+class ParsedFile {
+ public:
+  /// Reads and parses `path`. Throws the ConfigError Document::Load(path) throws for an
+  /// unreadable file or a YAML syntax error.
+  static ParsedFile Parse(const std::string& path);
+  ParsedFile(ParsedFile&&) noexcept;
+  ParsedFile& operator=(ParsedFile&&) noexcept;
+  ~ParsedFile();
+  [[nodiscard]] const std::string& path() const;
+
+  struct Pool;  // yaml_reader.cpp
+
+ private:
+  friend class Document;
+  explicit ParsedFile(std::shared_ptr<Pool> pool);
+  std::shared_ptr<Pool> pool_;
 };
 
 }  // namespace quadsmc::config
