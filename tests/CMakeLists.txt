@@ -21,7 +21,8 @@ quadsmc_test(unit_tests unit LIBS quadsmc::config SOURCES
   unit/monitor/monitor_test.cpp
   unit/monitor/shadow_test.cpp
   unit/config/scenario_test.cpp
-  unit/config/yaml_reader_test.cpp)
+  unit/config/yaml_reader_test.cpp
+  unit/common/memo_math_test.cpp)
 
 # Its own executable: it replaces the global operator new to count allocations.
 quadsmc_test(allocation_tests unit LIBS quadsmc::sim SOURCES unit/alloc/step_allocation_test.cpp)

@@ -5,6 +5,7 @@
 
 #include "quadsmc/controller/chained.hpp"
 #include "surface_record.hpp"
+#include "quadsmc/memo_math.hpp"
 
 namespace quadsmc::controller {
 namespace {
@@ -84,12 +85,12 @@ void PitchAndAltitude(const AmsmcParams& p, const VehicleConstants& vehicle, con
   const double k_theta = p.pitch.gain_over_iy * vehicle.iy;
   const double ratio = p.pitch.zero_s / p.pitch.pole_s;
   cmd->tau3 = k_theta * (ratio * e_theta + (1.0 - ratio) * *pitch_q);
-  *pitch_q += (1.0 - std::exp(-dt / p.pitch.pole_s)) * (e_theta - *pitch_q);
+  *pitch_q += (1.0 - memo::Exp(-dt / p.pitch.pole_s)) * (e_theta - *pitch_q);
 
   // Altitude hold (not given by the paper; docs/reproduction.md#defaults).
   const double a_z = -p.altitude.kp * (in.measured.z - p.altitude.z_ref) -
                      p.altitude.kd * in.measured.vz;
-  cmd->tau1 = vehicle.mass * (vehicle.gravity + a_z) / std::cos(in.measured.theta);
+  cmd->tau1 = vehicle.mass * (vehicle.gravity + a_z) / memo::Cos(in.measured.theta);
 }
 
 double YawMoment(const AmsmcParams& p, const VehicleConstants& vehicle, const AmsmcInput& in,
@@ -349,7 +350,7 @@ AmsmcOutput AmsmcController::Step(const AmsmcInput& in, double dt, AmsmcState* s
   st->w2_hat += (dt * p.adaptation.gain2) * (b * s2 - p.adaptation.leakage * st->w2_hat);
   if (dsc) st->alpha1_filtered += dt * alpha_dot_known;
   st->alpha1_used = alpha_used;
-  if (st->alpha1_hold != 0.0) st->alpha1_hold *= std::exp(-dt / p.terminal.blend_s);
+  if (st->alpha1_hold != 0.0) st->alpha1_hold *= memo::Exp(-dt / p.terminal.blend_s);
 
   AmsmcOutput out;
   SlidingTelemetry& tel = out.surfaces;

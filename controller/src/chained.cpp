@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "quadsmc/memo_math.hpp"
+
 namespace quadsmc::controller {
 namespace {
 constexpr double kPi = 3.141592653589793;
@@ -18,14 +20,16 @@ Chained ToChained(const PlantState& s, const Reference& r, double drag) {
   c.x0 = WrapAngle(s.psi - r.psi);
   // eps = R(psi*)^T (v - v*). Written out so that psi* = 0 (cos = 1, sin = 0) reproduces the
   // paper's world-frame arithmetic exactly: 1 * e + 0 * e' == e.
-  const double cp = std::cos(r.psi);
-  const double sp = std::sin(r.psi);
+  const memo::SinCos ref = memo::SinCosOf(r.psi);
+  const double cp = ref.cos;
+  const double sp = ref.sin;
   const double ex = s.vx - r.vx;
   const double ey = s.vy - r.vy;
   const double ef = cp * ex + sp * ey;
   const double el = cp * ey - sp * ex;
-  const double sx0 = std::sin(c.x0);
-  const double cx0 = std::cos(c.x0);
+  const memo::SinCos x0 = memo::SinCosOf(c.x0);
+  const double sx0 = x0.sin;
+  const double cx0 = x0.cos;
   c.sx0 = sx0;
   c.cx0 = cx0;
   c.x1 = ef * sx0 - el * cx0;

@@ -5,6 +5,7 @@
 
 #include "quadsmc/controller/chained.hpp"
 #include "surface_record.hpp"
+#include "quadsmc/memo_math.hpp"
 
 namespace quadsmc::controller {
 namespace {
@@ -219,7 +220,7 @@ AmsmcOutput VariantController::Step(const AmsmcInput& in, double dt, VariantStat
       out.command.tau4 = YawMoment(p, vehicle, in, out.surfaces.u0, u0_dot_desired);
     }
   }
-  const double decay = std::exp(-dt / variants_.bumpless.offset_tau_s);
+  const double decay = memo::Exp(-dt / variants_.bumpless.offset_tau_s);
   st->u1_offset *= decay;
   st->yaw_offset *= decay;
   if (std::fabs(st->u1_offset) < kOffsetFloor) st->u1_offset = 0.0;

@@ -1,6 +1,7 @@
 #include "quadsmc/disturbance/disturbance.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -42,6 +43,12 @@ std::vector<FieldError> DisturbanceParams::Validate() const {
 
 Disturbance::Disturbance(DisturbanceParams params) : params_(std::move(params)) {
   ThrowIfAny(params_.Validate(), "disturbance");
+  for (int c = 0; c < kNumChannels; ++c) {
+    const std::vector<Sinusoid>& ch = params_.channel(c);
+    for (std::size_t i = 0; i < ch.size(); ++i) {
+      terms_.push_back({c, i, ch[i].amplitude, kTwoPi * ch[i].frequency_hz});
+    }
+  }
 }
 
 DisturbanceState Disturbance::MakeInitialState() const {
@@ -58,12 +65,20 @@ DisturbanceState Disturbance::MakeInitialState() const {
 }
 
 Wrench Disturbance::At(double t, const DisturbanceState& state) const {
+  // v[c] += a sin(2 pi f t + phi) over the terms in order; two terms with the same argument
+  // (the paper's tau_d1 and tau_d3: 0.1 Hz, phase 0) share one sin.
   double v[kNumChannels] = {};
-  for (int c = 0; c < kNumChannels; ++c) {
-    const std::vector<Sinusoid>& ch = params_.channel(c);
-    for (std::size_t i = 0; i < ch.size(); ++i) {
-      v[c] += ch[i].amplitude * std::sin(kTwoPi * ch[i].frequency_hz * t + state.phase[c][i]);
+  double last_arg = 0.0;
+  double last_sin = 0.0;
+  bool have_last = false;
+  for (const Term& term : terms_) {
+    const double arg = term.omega * t + state.phase[static_cast<std::size_t>(term.channel)][term.index];
+    if (!have_last || std::memcmp(&arg, &last_arg, sizeof arg) != 0) {
+      last_sin = std::sin(arg);
+      last_arg = arg;
+      have_last = true;
     }
+    v[term.channel] += term.amplitude * last_sin;
   }
   Wrench w;
   w.tau_d1 = v[kTauD1];
@@ -80,9 +95,15 @@ DisturbanceSample Disturbance::Step(const DisturbanceInput& in, double dt,
                                     DisturbanceState* state) const {
   DisturbanceSample d;
   d.tick = in.tick;
-  d.start = At(in.t, *state);
+  d.start = state->has_end && std::memcmp(&state->end_t, &in.t, sizeof in.t) == 0
+                ? state->end
+                : At(in.t, *state);
   d.mid = At(in.t + 0.5 * dt, *state);
-  d.end = At(in.t + dt, *state);
+  const double t_end = in.t + dt;
+  d.end = At(t_end, *state);
+  state->has_end = true;
+  state->end_t = t_end;
+  state->end = d.end;
   return d;
 }
 

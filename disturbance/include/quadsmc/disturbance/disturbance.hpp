@@ -6,6 +6,7 @@
 /// world-frame force, the case where the method's structural assumption delta1 = O(x0) fails.
 /// With random_phases every phi_i is drawn once from std::mt19937_64(seed) (deterministic).
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -57,6 +58,11 @@ struct DisturbanceInput {
 /// Resolved phases (drawn once at MakeInitialState); Step only reads them.
 struct DisturbanceState {
   std::array<std::vector<double>, kNumChannels> phase;
+  // The last step's end sample and its instant: the next step's start when that step's t has
+  // the very same bits (At is a function of t alone), so it is not computed twice.
+  bool has_end{false};
+  double end_t{0};
+  Wrench end{};
 };
 
 class Disturbance {
@@ -69,7 +75,15 @@ class Disturbance {
                                        DisturbanceState* state) const;
 
  private:
+  /// One sinusoid of one channel, in the order of At's sum (channels, then their terms).
+  struct Term {
+    int channel;
+    std::size_t index;  // in the channel (state.phase[channel][index])
+    double amplitude;
+    double omega;  // 2 pi f, as At's (2 pi * f) * t evaluates it
+  };
   DisturbanceParams params_;
+  std::vector<Term> terms_;
 };
 
 }  // namespace quadsmc::disturbance
