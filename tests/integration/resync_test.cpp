@@ -95,6 +95,24 @@ TEST(Resync, ReplayedStandbyAnswersItsFirstStepAsIfItHadRunSinceStepZero) {
   EXPECT_EQ(compared, 6);
 }
 
+TEST(Resync, TheDefaultHoverStandbyReplaysExactly) {
+  const config::Scenario sc = testing::Paper({"scenario.duration_s=4"});
+  const std::vector<Tick> joins = {1100, 1916, 2692};
+  AtSteps obs(joins);
+  sim::RunInProcess(sc, nullptr, {}, &obs);
+  const controller::VariantKind kind = controller::VariantKind::kHover;
+  for (const Tick k : joins) {
+    SCOPED_TRACE("hover joining at step " + std::to_string(k));
+    const AtSteps::Seen& s = obs.seen.at(k);
+    sim::Replayed r = sim::ReplayStandby(sc, kind, k);
+    const controller::VariantController law(kind, sc.controller, sc.variants.params, sc.vehicle());
+    const controller::AmsmcInput in{r.sensor.Measure(s.ps), s.ref, sc.TimeOf(k)};
+    const controller::AmsmcOutput out = law.StepHot(in, s.applied_prev, true, sc.dt(), &r.hot);
+    const controller::AmsmcOutput& want = s.out.at(controller::VariantId(kind));
+    EXPECT_TRUE(SameBits(out.command, want.command)) << "tau3 " << out.command.tau3 << " vs " << want.command.tau3;
+  }
+}
+
 TEST(Resync, AReplayOneStepShortDoesNotMatch) {
   // The test above can fail: the state of step k-1 does not answer step k.
   const config::Scenario sc = testing::Paper({"scenario.duration_s=3"});
