@@ -29,7 +29,8 @@ gtest_discover_tests(plant_alloc_tests PROPERTIES LABELS system RUN_SERIAL TRUE 
 # Trust and self-healing (label system): pinned sources against an injector of its own
 # participant, a refused second claimant, supervised controllers under a seeded chaos script.
 add_executable(trust_tests trust_test.cpp)
-target_link_libraries(trust_tests PRIVATE quadsmc::launch quadsmc::msg GTest::gtest_main quadsmc_warnings)
+target_link_libraries(trust_tests PRIVATE quadsmc::launch quadsmc::msg nlohmann_json::nlohmann_json
+                      GTest::gtest_main quadsmc_warnings)
 target_compile_definitions(trust_tests PRIVATE
   QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 gtest_discover_tests(trust_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 180

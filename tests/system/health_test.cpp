@@ -829,6 +829,51 @@ TEST(HealthAssess, APlantThatHeartbeatsWhileBlockedIsStalledOnlyPastTheBound) {
   }
 }
 
+TEST(HealthAssess, ARestartedControllerShowsItsRestartCountTimeAndCause) {
+  using namespace quadsmc::health;
+  Synthetic x;
+  x.Add(0, 10, 0.05, 5000);
+  x.Add(1, 11, 0.05, 5000);
+  x.Add(2, 12, 0.05, 5000);
+  auto& c = x.Add(3, 13, 0.05, 5000);
+  // As RestartNote writes it, with a pinned-sources note after it (Bus::PublishStatus).
+  const std::string note = "restarted 2/10 at 15:02:01.345 UTC: pid 811 was killed by signal 9 (Killed) at step 4608";
+  c.last.detail = note + "; rejected 3 sample(s) from 1 unpinned writer(s): Command 01:02 x3;";
+  x.Add(4, 14, 0.05, 5000);
+  const Report r = Assess(x.s, false);
+  bool seen = false;
+  for (const ProcessReport& p : r.processes) {
+    if (std::get<1>(p.key) != 3) {
+      EXPECT_FALSE(p.restart.has_value());
+      continue;
+    }
+    seen = true;
+    ASSERT_TRUE(p.restart.has_value()) << p.detail;
+    EXPECT_EQ(p.restart->count, 2);
+    EXPECT_EQ(p.restart->limit, 10);
+    EXPECT_EQ(p.restart->at_utc, "15:02:01.345 UTC");
+    EXPECT_EQ(p.restart->cause, "pid 811 was killed by signal 9 (Killed) at step 4608");
+    EXPECT_NE(std::find(p.reasons.begin(), p.reasons.end(), note), p.reasons.end());
+  }
+  EXPECT_TRUE(seen);
+  const nlohmann::json j = nlohmann::json::parse(ReportJson(x.s, r, 0));
+  bool in_json = false;
+  for (const auto& p : j["processes"]) {
+    if (p["role"] != "controller") {
+      EXPECT_TRUE(p["restart"].is_null()) << p.dump();
+      continue;
+    }
+    in_json = true;
+    EXPECT_EQ(p["restart"]["count"], 2) << p.dump();
+    EXPECT_EQ(p["restart"]["limit"], 10);
+    EXPECT_EQ(p["restart"]["at_utc"], "15:02:01.345 UTC");
+    EXPECT_EQ(p["restart"]["cause"], "pid 811 was killed by signal 9 (Killed) at step 4608");
+  }
+  EXPECT_TRUE(in_json);
+  EXPECT_FALSE(ParseRestartNote("rejoining: withholds its commands until another variant is applied"));
+  EXPECT_FALSE(ParseRestartNote(""));
+}
+
 TEST(HealthAssess, MissingRoleAndFrozenDisturbance) {
   using namespace quadsmc::health;
   Synthetic x;

@@ -1,6 +1,8 @@
 // Trust and self-healing (docs/faults.md): pinned sources against an independent injector,
 // a second claimant of a held role refused, supervised controllers under a seeded chaos script.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -9,6 +11,7 @@
 #include <map>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "../support/process.hpp"
@@ -151,6 +154,72 @@ TEST(Trust, ASecondControllerOfAHeldVariantIsRefusedNamingTheHolder) {
   EXPECT_NE(err.find("refused: controller amsmc-ssosm of vehicle"), std::string::npos) << err;
   EXPECT_NE(err.find("held by pid " + std::to_string(holder)), std::string::npos) << err;
   EXPECT_EQ(WaitExit(&p, 170), 0) << Slurp(out + ".log");
+}
+
+/// Supervision shown by status (docs/faults.md): a standby killed with -9 is restarted by the
+/// launcher, and `quadsmc status --json` shows the restarted process with its restart count,
+/// time and cause (and the table's REASON column names it). Waits on events only: the launcher's
+/// log lines and the restarted process appearing in status; the run's end fails the test.
+TEST(Trust, StatusShowsASupervisedRestartWithItsCountTimeAndCause) {
+  const std::string out = Tmp("restart");
+  const std::string tag = "trust-restart-" + std::to_string(::getpid());
+  const std::string log = out + ".log";
+  pid_t p = StartLogged({kBin, "launch", kPaper, "--out", out, "--tag", tag, "--set", "scenario.duration_s=90",
+                         "--set", "variants.standbys=[amsmc-sta]"},
+                        log);
+  KillOnExit guard{p};
+  auto running = [&] {
+    if (p > 0 && ::waitpid(p, nullptr, WNOHANG) == p) p = -1;  // reaped: it is done
+    return p > 0;
+  };
+  while (running() && Slurp(log).find("launch: step ") == std::string::npos) ::usleep(20000);
+  ASSERT_TRUE(running()) << Slurp(log);
+  const pid_t victim = PidOf(log, "quadsmc-controller[amsmc-sta]");
+  ASSERT_GT(victim, 0) << Slurp(log);
+  ASSERT_EQ(::kill(victim, SIGKILL), 0);
+  const std::regex restarted("launch: restarted quadsmc-controller\\[amsmc-sta\\] as pid ([0-9]+) \\(restart 1/");
+  std::smatch m;
+  std::string text;
+  while (running() && !std::regex_search(text = Slurp(log), m, restarted)) ::usleep(20000);
+  ASSERT_TRUE(running()) << text;
+  const int heir = std::stoi(m[1]);
+  const std::string cause = "pid " + std::to_string(victim) + " was killed by signal 9";
+  // status until it lists the restarted process with its restart (it announces it from its
+  // first Status on; status may answer before that Status has come)
+  nlohmann::json mine;
+  while (mine.is_null()) {
+    ASSERT_TRUE(running()) << "the run ended before status showed the restart\n" << Slurp(log);
+    const auto st = quadsmc::testing::Shell(kBin + " status --tag " + tag + " --json 2>/dev/null");
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(st.out);
+    } catch (const nlohmann::json::exception&) {
+      continue;
+    }
+    for (const auto& proc : j["processes"]) {
+      if (proc["pid"] == heir && !proc["restart"].is_null()) mine = proc;
+    }
+  }
+  EXPECT_EQ(mine["variant_name"], "amsmc-sta") << mine.dump();
+  EXPECT_EQ(mine["restart"]["count"], 1) << mine.dump();
+  EXPECT_EQ(mine["restart"]["limit"], 10) << mine.dump();
+  EXPECT_NE(mine["restart"]["cause"].get<std::string>().find(cause), std::string::npos) << mine.dump();
+  EXPECT_NE(mine["restart"]["at_utc"].get<std::string>().find(" UTC"), std::string::npos) << mine.dump();
+  // The table's REASON column says the same.
+  const auto table = quadsmc::testing::Shell(kBin + " status --tag " + tag + " 2>/dev/null");
+  bool row = false;
+  std::istringstream lines(table.out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find(" " + std::to_string(heir) + " ") == std::string::npos) continue;
+    row = true;
+    EXPECT_NE(line.find("restarted 1/10 at "), std::string::npos) << line;
+    EXPECT_NE(line.find(cause), std::string::npos) << line;
+  }
+  EXPECT_TRUE(row) << table.out;
+  if (running()) {
+    ::kill(p, SIGINT);  // the rest of the run is not this test's
+    EXPECT_GE(WaitExit(&p, 170), 0) << Slurp(log);
+  }
 }
 
 TEST(Trust, ChaosScriptIsReproducibleFromItsSeed) {

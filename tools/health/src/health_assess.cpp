@@ -358,6 +358,20 @@ std::pair<std::string, std::string> VendorOfGuid(const dds::Guid& guid) {
   return {id, it == kVendors.end() ? std::string() : it->second};
 }
 
+std::optional<RestartInfo> ParseRestartNote(const std::string& detail) {
+  // "restarted N/L at HH:MM:SS.mmm UTC: CAUSE[; more notes]" (the detail holds 127 characters:
+  // a long cause may be cut)
+  static const std::regex re(R"(^restarted ([0-9]+)/([0-9]+) at ([^:]+:[^:]+:[0-9.]+ UTC): ([^;]*))");
+  std::smatch m;
+  if (!std::regex_search(detail, m, re)) return std::nullopt;
+  RestartInfo r;
+  r.count = std::stoi(m[1]);
+  r.limit = std::stoi(m[2]);
+  r.at_utc = m[3];
+  r.cause = m[4];
+  return r;
+}
+
 Report Assess(const Snapshot& s, bool deep) {
   Report rep;
   std::map<std::string, double> local_delay;
@@ -527,8 +541,10 @@ Report Assess(const Snapshot& s, bool deep) {
       Add(&r, Level::kWarn, "rejected " + std::to_string(p.last.rejected) + " samples" +
                                 (at != std::string::npos ? " (" + r.detail.substr(at) + ")" : ""));
     }
-    if (!p.gone && r.detail.rfind("restarted ", 0) == 0) {
-      Add(&r, Level::kOk, r.detail.substr(0, r.detail.find("; rejected")));
+    r.restart = ParseRestartNote(r.detail);
+    if (!p.gone && r.restart) {
+      Add(&r, Level::kOk, "restarted " + std::to_string(r.restart->count) + "/" + std::to_string(r.restart->limit) +
+                              " at " + r.restart->at_utc + ": " + r.restart->cause);
     }
     if (r.reasons.empty()) r.reasons.push_back(StateLabel(r.state));
     reports[k] = std::move(r);

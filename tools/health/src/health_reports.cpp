@@ -87,6 +87,12 @@ json ProcessJson(const ProcessReport& r) {
   j["lag_steps"] = r.lag_steps ? json(*r.lag_steps) : json(nullptr);
   j["proc_state"] = std::string(1, r.proc_state);
   if (!r.detail.empty()) j["detail"] = r.detail;
+  // A supervision restart (docs/faults.md): this process is restart `count` of `limit`.
+  j["restart"] = r.restart ? json{{"count", r.restart->count},
+                                  {"limit", r.restart->limit},
+                                  {"at_utc", r.restart->at_utc},
+                                  {"cause", r.restart->cause}}
+                           : json(nullptr);
   return j;
 }
 

@@ -331,6 +331,18 @@ struct Convergence {
   int samples{0};
 };
 
+/// A supervision restart as the restarted process announces it at the start of its Status
+/// detail (QUADSMC_RESTART_NOTE, quadsmc/launch/supervisor.hpp RestartNote): "restarted 2/10 at
+/// 15:02:01.345 UTC: pid 811 was killed by signal 9 (Killed) at step 4608".
+struct RestartInfo {
+  int count{0};        // this process is restart number `count` of its role/variant
+  int limit{0};        // supervision.restart_limit
+  std::string at_utc;  // when it was started, "15:02:01.345 UTC"
+  std::string cause;   // what happened to its predecessor
+};
+/// The restart note at the start of `detail`; nullopt when the detail does not start with one.
+std::optional<RestartInfo> ParseRestartNote(const std::string& detail);
+
 struct ProcessReport {
   ProcessKey key;
   std::string role;
@@ -349,6 +361,7 @@ struct ProcessReport {
   std::optional<std::int64_t> lag_steps;  // > 0: behind the plant; feeders: < 0 ahead
   char proc_state{'?'};          // local /proc state, '?' remote/unknown, 'X' gone
   bool gone{false};
+  std::optional<RestartInfo> restart;  // restarted by supervision (from its detail)
   Level level{Level::kOk};
   std::vector<std::string> reasons;
 };
