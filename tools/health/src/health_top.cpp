@@ -216,12 +216,33 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
   return out;
 }
 
+/// Above this step rate top listens in slices (a lockstep run: 5-9 kHz on two cores), as hz does.
+constexpr double kSliceAboveHz = 2000.0;
+
+/// True when the data taps should stay on: a real-time run (its mode known from its config, or
+/// its step rate at most kSliceAboveHz). A reader per sample costs its writer one send per step,
+/// which a real-time run at 1 kHz does not feel but a lockstep run does (README: +34 % with
+/// --full); re-creating the readers every refresh instead grew every process of the run by
+/// ~0.5 KB per reader and refresh (Cyclone DDS 0.10.2 keeps some memory per reader and per
+/// proxy reader that it never frees: `quadsmc top` grew ~10 MB/h in a soak).
+bool KeepTapsOn(const Report& rep) {
+  bool realtime = false;
+  bool any = false;
+  for (const VehicleReport& v : rep.vehicles) {
+    if (v.mode == "lockstep") return false;
+    if (v.mode == "realtime") realtime = true;
+    if (v.rate_hz > kSliceAboveHz) return false;
+    any = any || v.rate_hz > 0;
+  }
+  return realtime || any;
+}
+
 }  // namespace
 
 int TopMain(const CommonArgs& a, int iterations, double period_s, double slice_s) {
   Observer::Options o;
   const bool with_data = slice_s > 0;
-  const bool always = slice_s >= period_s;
+  bool always = slice_s >= period_s;  // --full; or (below) a real-time run
   o.telemetry = with_data;
   o.all_topics = with_data;
   o.taps_on_start = always;
@@ -262,6 +283,12 @@ int TopMain(const CommonArgs& a, int iterations, double period_s, double slice_s
     const Report rep = Assess(s, false);
     step_rate = -1;
     for (const VehicleReport& v : rep.vehicles) step_rate = std::max(step_rate, v.rate_hz);
+    const bool sliced = with_data && !always;
+    if (sliced && KeepTapsOn(rep)) {
+      // From now on the taps stay: no reader is created or deleted per refresh.
+      always = true;
+      obs.SetTaps(true);
+    }
     if (a.json) {
       // Machine-readable frames: no terminal handling, one line each.
       nlohmann::json j = nlohmann::json::parse(ReportJson(s, rep, 0));
@@ -281,9 +308,11 @@ int TopMain(const CommonArgs& a, int iterations, double period_s, double slice_s
       continue;
     }
     std::string text = Render(s, rep, period_s, with_data);
-    if (with_data && !always) {
+    if (sliced) {
       text += Fmt("(data topics sampled up to %.0f ms per refresh: rate, jitter and lost over that slice; "
                   "--full listens always, --no-data never)\n", slice_s * 1e3);
+    } else if (with_data && slice_s < period_s) {
+      text += "(real-time run: data topics listened to all along; a lockstep run is sampled in slices)\n";
     }
     term_storage->Frame(text);
     ++frames;
