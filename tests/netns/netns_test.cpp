@@ -352,7 +352,8 @@ TEST(MultiHostConfig, LoopbackConfigIsUnchanged) {
             "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
             "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex><Peers><Peer "
             "Address=\"127.0.0.1\"/></Peers><Tag>t</Tag><LeaseDuration>2000 ms</LeaseDuration>"
-            "</Discovery><Tracing><Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile>"
+            "</Discovery><Sizing><ReceiveBufferSize>256 KiB</ReceiveBufferSize></Sizing>"
+            "<Tracing><Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile>"
             "</Tracing></Domain></CycloneDDS>");
 }
 

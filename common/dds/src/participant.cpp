@@ -34,6 +34,16 @@ std::string XmlEscape(const std::string& text) {
   return out;
 }
 
+namespace {
+/// Sizing/ReceiveBufferSize: each receive thread fills a buffer of this size message by message
+/// before it takes a new one, so its resident memory rises until the buffer is full. With the
+/// 1 MiB default, a thread that receives little (discovery) takes minutes to fill its buffer:
+/// every process's RSS rose steadily through a 10-minute soak (bench/soak.sh). 256 KiB bounds
+/// that; ReceiveBufferChunkSize keeps its default (128 KiB: room for any UDP datagram, e.g. Fast
+/// DDS's 64 kB ones), and the buffer must be a little larger than one chunk.
+constexpr const char* kSizingXml = "<Sizing><ReceiveBufferSize>256 KiB</ReceiveBufferSize></Sizing>";
+}  // namespace
+
 std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& options) {
   // Element names as in docs/manual/options.md of Cyclone DDS 0.10.2. ParticipantIndex must be
   // explicit: without multicast, unicast discovery needs predictable ports (the 0.10.2 default
@@ -53,6 +63,7 @@ std::string LoopbackConfigXml(const std::string& tag, const LoopbackOptions& opt
         "<ExternalDomainId>" + std::to_string(options.external_domain_id) + "</ExternalDomainId>";
   }
   xml += "</Discovery>";
+  xml += kSizingXml;
   xml += options.security_xml;
   xml += "<Tracing><Verbosity>" + XmlEscape(options.verbosity) +
          "</Verbosity><OutputFile>stderr</OutputFile></Tracing>";
@@ -88,6 +99,7 @@ std::string UnicastConfigXml(const UnicastOptions& o) {
   }
   if (!o.tag.empty()) xml += "<Tag>" + XmlEscape(o.tag) + "</Tag>";
   xml += "<LeaseDuration>" + std::to_string(o.lease.count()) + " ms</LeaseDuration></Discovery>";
+  xml += kSizingXml;
   xml += o.security_xml;
   if (o.fast_repair) {
     xml += "<Internal><NackDelay>1 ms</NackDelay><HeartbeatInterval min=\"1 ms\" "
