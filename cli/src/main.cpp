@@ -216,26 +216,54 @@ int main(int argc, char** argv) {
                     "host on this domain and tag), 3 DDS error.");
   launch_cmd->footer("Exit codes: 0 pass, 1 verdict fails, 2 bad input, 3 a role died or stalled "
                      "(named on stderr), 130 interrupted.");
+  // swap, start, stop: the same options to find the run (docs/control-room.md).
   quadsmc::launch::SwapArgs swap;
+  quadsmc::launch::SwapArgs start;
+  quadsmc::launch::SwapArgs stop;
+  auto run_options = [](CLI::App* cmd, quadsmc::launch::SwapArgs* x) {
+    cmd->add_option("--timeout", x->timeout_s, "seconds to wait for each answer (the plant's, the launcher's, "
+                    "the new standby's sync)");
+    cmd->add_option("--tag", x->tag, "the launch's discovery tag (printed by launch; with --config, "
+                    "the multi-host run's, default quadsmc)");
+    cmd->add_option("--config", x->config,
+                    "a multi-host run's config (hosts:): join it with this machine's generated DDS "
+                    "config (as launch --print-dds-config HOST); --tag is then the run's tag");
+    cmd->add_option("--host", x->host, "with --config: this machine's hosts[].name (default: by address)");
+    cmd->add_option("--set", x->sets, "with --config: override a config value as the run does");
+    CLI::Option* d = cmd->add_option("--domain", x->domain,
+                                     "DDS domain id; alone (no --tag, --config, "
+                                     "CYCLONEDDS_URI): the isolated loopback domain of a "
+                                     "launch with dds.isolation: domain");
+    cmd->add_option("--vehicle", x->vehicle, "vehicle id");
+    return d;
+  };
   CLI::App* swap_cmd = app.add_subcommand(
-      "swap", "Swap the active controller variant of a running launch at one definite step");
+      "swap", "Swap the active controller variant of a running launch at one definite step (a variant "
+              "that is not running is started first, as `quadsmc start`)");
   swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
       ->required();
   swap_cmd->add_option("--at-step", swap.at_step, "effective step (default: as soon as possible)");
-  swap_cmd->add_option("--timeout", swap.timeout_s, "seconds to wait for the plant's answer");
-  swap_cmd->add_option("--tag", swap.tag, "the launch's discovery tag (printed by launch; with --config, "
-                       "the multi-host run's, default quadsmc)");
-  swap_cmd->add_option("--config", swap.config,
-                       "a multi-host run's config (hosts:): join it with this machine's generated DDS "
-                       "config (as launch --print-dds-config HOST); --tag is then the run's tag");
-  swap_cmd->add_option("--host", swap.host, "with --config: this machine's hosts[].name (default: by address)");
-  swap_cmd->add_option("--set", swap.sets, "with --config: override a config value as the run does");
-  CLI::Option* swap_domain = swap_cmd->add_option("--domain", swap.domain,
-                                                  "DDS domain id; alone (no --tag, --config, "
-                                                  "CYCLONEDDS_URI): the isolated loopback domain of a "
-                                                  "launch with dds.isolation: domain");
-  swap_cmd->add_option("--vehicle", swap.vehicle, "vehicle id");
-  swap_cmd->footer("Exit codes: 0 done, 1 refused (reason printed), 2 bad arguments, 3 no answer.");
+  swap_cmd->add_flag("--force", swap.force, "a variant started for the swap: swap without waiting for its "
+                     "offer to be within the bumpless bound");
+  CLI::Option* swap_domain = run_options(swap_cmd, &swap);
+  swap_cmd->footer("Exit codes: 0 done, 1 refused (reason printed), 2 bad arguments (an unknown variant), "
+                   "3 no answer.");
+  CLI::App* start_cmd = app.add_subcommand(
+      "start", "Start a controller variant of a running launch as a hot standby (it re-syncs by "
+               "replay) and wait until its offer is in sync with the applied command");
+  start_cmd->add_option("variant", start.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
+      ->required();
+  start_cmd->add_flag("--force", start.force, "only wait for its first commands, not for the bumpless bound");
+  CLI::Option* start_domain = run_options(start_cmd, &start);
+  start_cmd->footer("Exit codes: 0 started and in sync, 1 refused or not in sync (reason printed), 2 bad "
+                    "arguments (an unknown variant), 3 no launcher or no answer.");
+  CLI::App* stop_cmd = app.add_subcommand(
+      "stop", "Stop a standby controller variant of a running launch (never the active one, never the "
+              "last controller)");
+  stop_cmd->add_option("variant", stop.variant, "the variant's name")->required();
+  CLI::Option* stop_domain = run_options(stop_cmd, &stop);
+  stop_cmd->footer("Exit codes: 0 stopping, 1 refused (reason printed), 2 bad arguments, 3 no launcher or "
+                   "no answer.");
   quadsmc::recorder::InspectArgs inspect;  // docs/recording.md
   CLI::App* inspect_cmd = app.add_subcommand(
       "inspect", "What an MCAP recording holds (topics, counts, time range, rates), after checking "
@@ -364,6 +392,14 @@ int main(int argc, char** argv) {
     if (*swap_cmd) {
       swap.domain_given = swap_domain->count() > 0;
       return quadsmc::launch::Swap(swap);
+    }
+    if (*start_cmd) {
+      start.domain_given = start_domain->count() > 0;
+      return quadsmc::launch::Start(start);
+    }
+    if (*stop_cmd) {
+      stop.domain_given = stop_domain->count() > 0;
+      return quadsmc::launch::Stop(stop);
     }
     if (*security.command) return quadsmc::cli::RunSecurity(security);
     if (*inspect_cmd) return quadsmc::recorder::Inspect(inspect, std::cout, std::cerr);

@@ -6,6 +6,7 @@
 // from that copy. VariantBank steps its members with the same call, so planned swaps stay
 // byte-identical to the in-process run.
 #include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 #include "quadsmc/controller/variants.hpp"
@@ -144,8 +145,12 @@ int main(int argc, char** argv) {
           // commands, so the plant fails over to a standby whose state ran all along, and it says
           // so (the plant does not wait for a rejoining process, runtime/pins.hpp).
           rejoining = m.active_variant == me;
-          std::fprintf(stderr, "quadsmc-controller: rejoined at step %lld as a standby, re-synced by "
-                       "replaying steps 0..%lld in %.3f s%s\n", static_cast<long long>(p.tick),
+          // Restarted by its supervisor (its note is set), or started during the run (`quadsmc
+          // start`, a swap to a variant that was not running: docs/control-room.md).
+          const bool restarted = std::getenv("QUADSMC_RESTART_NOTE") != nullptr;
+          std::fprintf(stderr, "quadsmc-controller: %s at step %lld as a standby, re-synced by "
+                       "replaying steps 0..%lld in %.3f s%s\n",
+                       restarted ? "rejoined" : "joined the running run", static_cast<long long>(p.tick),
                        static_cast<long long>(p.tick - 1), replay_wall.seconds(),
                        rejoining ? "; withholds its commands until another variant is applied" : "");
           if (rejoining) bus.PublishStatus({runtime::kRunning, p.tick, kRejoining});

@@ -18,6 +18,8 @@ QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapRequest)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_SwapResult)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentRequest)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentReport)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_ControlRequest)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_ControlResult)
 #undef QUADSMC_DDS_DESCRIPTOR
 
 }  // namespace quadsmc::dds

@@ -292,7 +292,10 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args, const Hooks& 
   const plant::Plant model(sc.plant);
   const sim::ControllerLineup lineup = sim::LineupOf(sc);
   const auto n_controllers = static_cast<std::uint32_t>(lineup.variants.size());
-  DdsTransport transport(&bus, lineup.variants);
+  // Commands of every variant the scenario knows are accepted (from the process that announced
+  // it): those started later (`quadsmc start`, docs/control-room.md) too.
+  const std::vector<std::int32_t> known = lineup.known();
+  DdsTransport transport(&bus, known);
   sim::PlantStepper stepper(model, sim::StepperConfigOf(sc, sc.scenario.mode == config::RunMode::kRealtime));
   stepper.set_on_step(hooks.on_step);
   auto fail_start = [&](const std::exception& e) {

@@ -36,10 +36,11 @@ std::optional<SwapEvent> Arbiter::BeginStep(Tick k) {
 
 Tick Arbiter::Request(std::int64_t request_id, std::int32_t variant, Tick at_step, Tick current,
                       const std::map<std::int32_t, Tick>& last_command_tick, std::string* refusal) {
-  const bool known = std::find(config_.priority.begin(), config_.priority.end(), variant) !=
-                     config_.priority.end();
-  if (!known) {
-    *refusal = "variant " + std::to_string(variant) + " is not among the running controllers";
+  const auto in = [variant](const std::vector<std::int32_t>& v) {
+    return std::find(v.begin(), v.end(), variant) != v.end();
+  };
+  if (!in(config_.priority) && !in(config_.joinable)) {
+    *refusal = "variant " + std::to_string(variant) + " is not a variant of this run";
     return -1;
   }
   const auto seen = last_command_tick.find(variant);
@@ -69,7 +70,9 @@ std::optional<std::int32_t> Arbiter::Choose(Tick k, const AnswerSet& have, doubl
                                             std::optional<SwapEvent>* failover) {
   if (have.Contains(active_)) return active_;
   if (waited_s < config_.failover_timeout_s) return std::nullopt;
-  for (std::int32_t v : config_.priority) {
+  for (std::size_t i = 0; i < config_.priority.size() + config_.joinable.size(); ++i) {
+    const std::int32_t v = i < config_.priority.size() ? config_.priority[i]
+                                                       : config_.joinable[i - config_.priority.size()];
     if (v == active_) continue;
     if (have.Contains(v)) {
       SwapEvent e;

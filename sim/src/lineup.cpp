@@ -1,5 +1,7 @@
 #include "quadsmc/sim/lineup.hpp"
 
+#include <algorithm>
+
 namespace quadsmc::sim {
 
 ControllerLineup LineupOf(const config::Scenario& sc) {
@@ -9,14 +11,34 @@ ControllerLineup LineupOf(const config::Scenario& sc) {
     l.names.emplace_back(controller::VariantName(k));
   }
   for (const config::SwapAt& s : sc.SwapSchedule()) l.schedule.push_back({s.step, controller::VariantId(s.to)});
+  for (const controller::VariantKind k : controller::kAllVariants) {
+    const std::int32_t id = controller::VariantId(k);
+    if (std::find(l.variants.begin(), l.variants.end(), id) != l.variants.end()) continue;
+    l.joinable.push_back(id);
+    l.joinable_names.emplace_back(controller::VariantName(k));
+  }
   return l;
 }
+
+std::vector<std::int32_t> ControllerLineup::known() const {
+  std::vector<std::int32_t> all = variants;
+  all.insert(all.end(), joinable.begin(), joinable.end());
+  return all;
+}
+
+std::int32_t VariantIdOf(const config::Scenario& /*sc*/, const std::string& name) {
+  const auto k = controller::ParseVariant(name);
+  return k ? controller::VariantId(*k) : -1;
+}
+
+std::string VariantNamesOf(const config::Scenario& /*sc*/) { return controller::VariantNameList(); }
 
 plant::ArbiterConfig ArbiterConfigOf(const config::Scenario& sc) {
   const ControllerLineup l = LineupOf(sc);
   plant::ArbiterConfig c;
   c.priority = l.variants;
   c.schedule = l.schedule;
+  c.joinable = l.joinable;
   c.failover_timeout_s = sc.dds.failover_timeout_s;
   return c;
 }

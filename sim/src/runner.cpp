@@ -1,5 +1,6 @@
 #include "quadsmc/sim/runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <stdexcept>
@@ -22,6 +23,15 @@ std::vector<std::int32_t> IdsOf(const controller::VariantBank& bank) {
   return ids;
 }
 
+/// The scenario's hot set, plus variant `extra` (an id; -1: none) when it is not in it: a variant
+/// started during a run (`quadsmc start`) replays as if it had been a hot standby from step 0.
+std::vector<controller::VariantKind> HotWith(const config::Scenario& sc, std::int32_t extra) {
+  std::vector<controller::VariantKind> hot = sc.HotVariants();
+  const auto kind = controller::VariantFromId(extra);
+  if (kind && std::find(hot.begin(), hot.end(), *kind) == hot.end()) hot.push_back(*kind);
+  return hot;
+}
+
 /// The other roles of a run, stepped in this process when PlantState(k) is published, in the
 /// order of a lockstep tick: guidance -> every hot controller -> disturbance -> monitor (logs
 /// step k). Their answers are in the inbox at the next Poll, so the stepper never waits.
@@ -32,7 +42,7 @@ class InProcessTransport final : public sim::PlantTransport {
                      monitor::ShadowWriter* shadow, std::int32_t always_step = -1)
       : sc_(sc),
         guid_(sc.guidance, sc.plant.drag),
-        bank_(sc.HotVariants(), sc.controller, sc.variants.params, sc.vehicle()),
+        bank_(HotWith(sc, always_step), sc.controller, sc.variants.params, sc.vehicle()),
         dist_(sc.disturbance),
         mon_(sc.monitor),
         sensor_(sc.uncertainty.sensor, sc.scenario.random_seed),

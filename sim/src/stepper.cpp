@@ -132,8 +132,9 @@ StepperConfig StepperConfigOf(const config::Scenario& sc, bool realtime) {
   c.protocol.watchdog_s = sc.dds.watchdog_s;
   c.protocol.invalid_hold_steps = sc.dds.invalid_hold_steps;
   c.arbiter = sim::ArbiterConfigOf(sc);
-  c.variants = lineup.variants;
+  c.variants = lineup.known();  // those started later too: a swap to one, a failover
   c.names = lineup.names;
+  c.names.insert(c.names.end(), lineup.joinable_names.begin(), lineup.joinable_names.end());
   c.last = sc.last_tick();
   c.dt = sc.dt();
   c.horizon = std::max<Tick>(3, static_cast<Tick>(sc.dds.window) + 2);

@@ -128,11 +128,33 @@ TEST(Resync, AReplayOneStepShortDoesNotMatch) {
   EXPECT_FALSE(SameBits(out.command, s.out.at(controller::VariantId(kind)).command));
 }
 
-TEST(Resync, RefusesAStepOutsideTheRunAndAVariantNotInTheLineup) {
+TEST(Resync, RefusesAStepOutsideTheRun) {
   const config::Scenario sc = testing::Paper({"scenario.duration_s=1"});
   EXPECT_THROW(sim::ReplayStandby(sc, sc.HotVariants().front(), 0), std::invalid_argument);
   EXPECT_THROW(sim::ReplayStandby(sc, sc.HotVariants().front(), sc.last_tick() + 1), std::invalid_argument);
-  EXPECT_THROW(sim::ReplayStandby(sc, controller::VariantKind::kPid, 10), std::invalid_argument);
+}
+
+TEST(Resync, AVariantStartedDuringTheRunReplaysAsAStandbyFromStepZero) {
+  // `quadsmc start pid` on the default lineup (ssosm + hover): pid was never hot, and its replay
+  // must give the state of a pid standby that ran since step 0, i.e. its offer in a run whose
+  // lineup has pid as a standby (a standby does not change the applied commands).
+  const config::Scenario sc = testing::Paper({"scenario.duration_s=4"});
+  const config::Scenario with_pid = testing::Paper({"scenario.duration_s=4", "variants.standbys=[hover, pid]"});
+  const Tick k = 2345;
+  AtSteps obs({k});
+  sim::RunInProcess(with_pid, nullptr, {}, &obs);
+  const AtSteps::Seen& s = obs.seen.at(k);
+  const controller::VariantKind kind = controller::VariantKind::kPid;
+  sim::Replayed r = sim::ReplayStandby(sc, kind, k);
+  const controller::VariantController law(kind, sc.controller, sc.variants.params, sc.vehicle());
+  const controller::AmsmcInput in{r.sensor.Measure(s.ps), s.ref, sc.TimeOf(k)};
+  const controller::AmsmcOutput out = law.StepHot(in, s.applied_prev, true, sc.dt(), &r.hot);
+  EXPECT_TRUE(SameBits(out.command, s.out.at(controller::VariantId(kind)).command))
+      << "u1 " << out.command.forward_accel << " vs " << s.out.at(controller::VariantId(kind)).command.forward_accel;
+  // And it is pid's state, not another variant's: hover's replay does not give pid's offer.
+  sim::Replayed h = sim::ReplayStandby(sc, controller::VariantKind::kHover, k);
+  const controller::AmsmcOutput other = law.StepHot(in, s.applied_prev, true, sc.dt(), &h.hot);
+  EXPECT_FALSE(SameBits(other.command, s.out.at(controller::VariantId(kind)).command));
 }
 
 }  // namespace

@@ -151,7 +151,7 @@ TEST(StepProtocol, PlannedSwapsTakeEffectAtTheirStepAndRequestsAreChecked) {
   EXPECT_EQ(p.Request(1, kHover, -1, 11, {{kSsosm, 11}, {kPid, 11}}, &why), -1);
   EXPECT_NE(why.find("not producing commands"), std::string::npos) << why;
   EXPECT_EQ(p.Request(2, 77, -1, 11, {}, &why), -1);
-  EXPECT_NE(why.find("not among the running controllers"), std::string::npos) << why;
+  EXPECT_NE(why.find("is not a variant of this run"), std::string::npos) << why;
   EXPECT_EQ(p.Request(3, kHover, -1, 11, {{kHover, 11}}, &why), 13);
   EXPECT_FALSE(p.BeginStep(12));
   const std::optional<SwapEvent> r = p.BeginStep(13);

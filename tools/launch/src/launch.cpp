@@ -19,6 +19,7 @@
 #include <map>
 #include <optional>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "quadsmc/sim/lineup.hpp"
@@ -46,6 +47,8 @@ struct Child {
   double started_s{0};             // launcher wall seconds of its (re)start
   int quick_deaths{0};             // deaths in a row that came soon after a start (back-off)
   bool hit{false};                 // the chaos script hit it: down from the fault until restarted
+  std::string variant;             // controllers: the variant's name
+  bool stop_requested{false};      // `quadsmc stop`: its exit is the end asked for, no restart
 };
 
 double SteadyS() {
@@ -266,7 +269,9 @@ int Launch(const LaunchArgs& a) {
   roles.push_back({runtime::kGuidance, ""});
   roles.push_back({runtime::kDisturbance, ""});
   roles.push_back({runtime::kPlant, ""});
-  for (const auto& [r, variant] : roles) {
+  std::set<std::int32_t> own_pids;  // every process this launcher started (restarts included)
+  // Starts one role's process (a controller: of `variant`), appended to kids.
+  auto start_child = [&](runtime::Role r, const std::string& variant) {
     const std::string exe = std::string("quadsmc-") + runtime::RoleName(r);
     const std::string name = variant.empty() ? exe : exe + "[" + variant + "]";
     std::vector<std::string> argv = {exe, a.config, join[0], join[1]};
@@ -285,23 +290,43 @@ int Launch(const LaunchArgs& a) {
       argv.push_back("--recorders");
       argv.push_back("1");
     } else if (parts) {
-      part_files.push_back(parts_dir + "/" + exe + (variant.empty() ? "" : "-" + variant) + ".part");
+      std::string part = parts_dir + "/" + exe + (variant.empty() ? "" : "-" + variant) + ".part";
+      // A variant started again after `quadsmc stop`: a part of its own.
+      for (int n = 2; std::find(part_files.begin(), part_files.end(), part) != part_files.end(); ++n) {
+        part = parts_dir + "/" + exe + "-" + variant + ".part.s" + std::to_string(n);
+      }
+      part_files.push_back(part);
       part_of_kid[kids.size()] = part_files.back();
       argv.push_back("--record-part");
       argv.push_back(part_files.back());
     }
     Child child{r, name, Subprocess::Start(bin + "/" + exe, argv, "launch: "), false, bin + "/" + exe,
                 argv, 0, -1, "", 0.0, 0};
+    child.variant = variant;
+    own_pids.insert(static_cast<std::int32_t>(child.process.pid()));
     kids.push_back(std::move(child));
     std::fprintf(stderr, "launch: started %s pid %d (%s)\n", name.c_str(),
                  static_cast<int>(kids.back().process.pid()),
                  by_domain ? ("domain " + join[1]).c_str() : ("tag " + tag).c_str());
-  }
+  };
+  for (const auto& [r, variant] : roles) start_child(r, variant);
+  const std::size_t plant_kid = kids.size() - 1;  // the clock owner, started last
 
   std::fprintf(stderr,
                "launch: watch it: quadsmc status %s (or top, doctor, list, echo, hz); swap: "
                "quadsmc swap VARIANT %s\n",
                join_text.c_str(), join_text.c_str());
+
+  // On-demand variants (docs/control-room.md): `quadsmc start|stop VARIANT` and a `quadsmc swap`
+  // to a variant that is not running ask this launcher to start or stop a controller process.
+  dds::Topic<quadsmc_msg_ControlRequest> ctl_request_topic(bus.participant);
+  dds::Topic<quadsmc_msg_ControlResult> ctl_result_topic(bus.participant);
+  dds::Reader<quadsmc_msg_ControlRequest> ctl_requests(
+      bus.participant, ctl_request_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll());
+  // Transient-local: the tool's reader may be discovered only after the answer is written.
+  dds::Writer<quadsmc_msg_ControlResult> ctl_results(
+      bus.participant, ctl_result_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(16));
+  std::vector<quadsmc_msg_ControlRequest> ctl_buf;
 
   const Tick last = sc.last_tick();
   const runtime::Stopwatch wall;
@@ -340,6 +365,89 @@ int Launch(const LaunchArgs& a) {
   auto plant_step = [&]() -> std::string {
     const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
     return plant ? " at step " + std::to_string(plant->tick) : "";
+  };
+  // The controller process of `variant` this launcher runs (alive, or dead with a restart
+  // pending), or null.
+  auto running_kid = [&](const std::string& variant) -> Child* {
+    for (Child& c : kids) {
+      if (c.role == runtime::kController && c.variant == variant && !c.stop_requested &&
+          (c.process.alive() || c.restart_at >= 0)) {
+        return &c;
+      }
+    }
+    return nullptr;
+  };
+  auto HandleControl = [&](const quadsmc_msg_ControlRequest& rq) {
+    quadsmc_msg_ControlResult res{};
+    res.vehicle_id = rq.vehicle_id;
+    res.request_id = rq.request_id;
+    const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
+    res.step = plant != nullptr ? plant->tick : -1;
+    const std::string name = msg::GetText(rq.variant);
+    const std::int32_t id = sim::VariantIdOf(sc, name);
+    res.variant_id = id;
+    const char* verb = rq.verb == 1 ? "start" : rq.verb == 2 ? "stop" : rq.verb == 3 ? "ensure" : "?";
+    auto answer = [&](bool ok, const std::string& why) {
+      res.ok = ok ? 1 : 0;
+      msg::SetText(res.reason, why);
+      ctl_results.Write(res);
+      std::fprintf(stderr, "launch: %s %s%s: %s%s (%s)\n", verb, name.c_str(), plant_step().c_str(),
+                   ok ? "" : "refused: ", why.c_str(), UtcNow().c_str());
+    };
+    if (rq.vehicle_id != bus.vehicle) return answer(false, "vehicle " + std::to_string(rq.vehicle_id) +
+                                                           " is not in this run (vehicle " +
+                                                           std::to_string(bus.vehicle) + ")");
+    if (rq.verb < 1 || rq.verb > 3) return answer(false, "unknown verb " + std::to_string(rq.verb));
+    if (id < 0) return answer(false, "unknown variant '" + name + "' (known: " + sim::VariantNamesOf(sc) + ")");
+    if (!msg::GetText(rq.host).empty()) {
+      return answer(false, "--host " + msg::GetText(rq.host) + ": this is a local launch (hosts: []); "
+                           "its processes run on this machine");
+    }
+    const bool plant_done = plant != nullptr && (plant->state >= runtime::kDone || plant->tick >= last);
+    Child* kid = running_kid(name);
+    // A controller of that variant this launcher did not start (by hand, an external one).
+    const quadsmc_msg_Status* other = nullptr;
+    for (const auto& [key, st] : bus.Peers()) {
+      if (key.first == runtime::kController && st.variant == id && st.state < runtime::kDone &&
+          !bus.Gone(key) && own_pids.count(key.second) == 0) {
+        other = &st;
+      }
+    }
+    if (rq.verb == 2) {  // stop
+      if (kid == nullptr) {
+        return answer(false, other != nullptr ? name + " runs as pid " + std::to_string(other->pid) +
+                                                    ", not started by this launcher: stop it there"
+                                              : name + " is not running");
+      }
+      int others = 0;
+      for (const Child& c : kids) {
+        others += (&c != kid && c.role == runtime::kController && !c.stop_requested && c.process.alive()) ? 1 : 0;
+      }
+      const auto& peers = bus.Peers();
+      const auto st = peers.find({runtime::kController, static_cast<std::int32_t>(kid->process.pid())});
+      if (st != peers.end() && st->second.active == 1) {
+        return answer(false, name + " is the active variant: swap to another one first");
+      }
+      if (others == 0) return answer(false, name + " is the only controller left");
+      res.pid = static_cast<std::int32_t>(kid->process.pid());
+      kid->stop_requested = true;
+      kid->restart_at = -1;
+      kid->process.Signal(SIGTERM);
+      return answer(true, "stopping " + kid->name + " pid " + std::to_string(res.pid));
+    }
+    if (kid != nullptr || other != nullptr) {
+      res.pid = 0;
+      const std::string holder = kid != nullptr ? std::to_string(kid->process.pid()) : std::to_string(other->pid);
+      if (rq.verb == 3) return answer(true, name + " is already running (pid " + holder + ")");
+      return answer(false, name + " is already running (pid " + holder + ")");
+    }
+    if (plant_done) return answer(false, "the run is over (the plant has stepped its last step)");
+    start_child(runtime::kController, name);
+    controllers.push_back(kids.size() - 1);
+    kids.back().started_s = wall.seconds();
+    res.pid = static_cast<std::int32_t>(kids.back().process.pid());
+    answer(true, "started " + kids.back().name + " pid " + std::to_string(res.pid) +
+                     "; it joins as a standby (re-sync by replay)");
   };
   while (true) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -390,6 +498,7 @@ int Launch(const LaunchArgs& a) {
         part_files.push_back(c.argv[i + 1]);
       }
       c.process = Subprocess::Start(c.exe, c.argv, "launch: ");
+      own_pids.insert(static_cast<std::int32_t>(c.process.pid()));
       c.started_s = wall.seconds();
       c.hit = false;
       ::unsetenv("QUADSMC_RESTART_NOTE");
@@ -397,6 +506,12 @@ int Launch(const LaunchArgs& a) {
       std::fprintf(stderr, "launch: restarted %s as pid %d (restart %d/%d, %s; %s)\n", c.name.c_str(),
                    static_cast<int>(c.process.pid()), c.restarts, sup.restart_limit, c.cause.c_str(),
                    UtcNow().c_str());
+    }
+    // Start / stop requests of the tools (on-demand variants).
+    while (ctl_requests.Take(&ctl_buf, 8) > 0) {
+      for (const quadsmc_msg_ControlRequest& rq : ctl_buf) {
+        HandleControl(rq);
+      }
     }
     // The chaos script: the next fault, once the plant is at its step, its target steps and so
     // does the first other controller in priority order (the one the plant fails over to when
@@ -423,7 +538,7 @@ int Launch(const LaunchArgs& a) {
     }
     // Every part has its end mark (or its process is gone): merge them while the monitor
     // writes its outputs and draws its figures.
-    const bool stepped = (plant_now != nullptr && plant_now->tick >= last) || !kids.back().process.alive();
+    const bool stepped = (plant_now != nullptr && plant_now->tick >= last) || !kids[plant_kid].process.alive();
     if (!merged && stepped && std::all_of(part_of_kid.begin(), part_of_kid.end(), [&](const auto& kp) {
           return !kids[kp.first].process.alive() || record::PartComplete(kp.second);
         })) {
@@ -460,7 +575,15 @@ int Launch(const LaunchArgs& a) {
         }
       }
       // A clean exit (code 0) of another role follows the monitor's or the plant's "done".
-      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && !c.stop_requested) continue;
+      if (c.stop_requested) {  // `quadsmc stop`: the end asked for
+        if (!c.reported) {
+          std::fprintf(stderr, "launch: %s (pid %d) stopped on request, %s%s (%s)\n", c.name.c_str(), pid,
+                       c.process.Describe().c_str(), plant_step().c_str(), UtcNow().c_str());
+        }
+        c.reported = true;
+        continue;
+      }
       // A controller may die while another one runs: the plant fails over to a standby.
       if (c.role == runtime::kController && !c.reported) {
         int left = 0;

@@ -46,6 +46,8 @@ constexpr const char* kSwapRequest = "quadsmc_SwapRequest";
 constexpr const char* kSwapResult = "quadsmc_SwapResult";
 constexpr const char* kAgentRequest = "quadsmc_AgentRequest";
 constexpr const char* kAgentReport = "quadsmc_AgentReport";
+constexpr const char* kControlRequest = "quadsmc_ControlRequest";
+constexpr const char* kControlResult = "quadsmc_ControlResult";
 
 // ------------------------------------------------------------------------------ running openssl
 
@@ -340,11 +342,12 @@ const std::vector<SecurityGrant>& SecurityGrants() {
       {"controller", {kCommand, kTelemetry, kStatus}, {kPlantState, kReference, kStatus}},
       {"monitor", {kStatus}, {kPlantState, kTelemetry, kDisturbance, kStatus}},
       // Also the multi-host launcher and `quadsmc agent` (docs/multihost.md): the launcher asks
-      // the agents to start and stop processes (AgentRequest), they answer (AgentReport).
+      // the agents to start and stop processes (AgentRequest), they answer (AgentReport); the
+      // tools ask the launcher to start and stop variants (ControlRequest, ControlResult).
       {"tool",
-       {kSwapRequest, kStatus, kAgentRequest, kAgentReport},
+       {kSwapRequest, kStatus, kAgentRequest, kAgentReport, kControlRequest, kControlResult},
        {kPlantState, kReference, kDisturbance, kCommand, kTelemetry, kSwapResult, kStatus,
-        kAgentRequest, kAgentReport}},
+        kAgentRequest, kAgentReport, kControlRequest, kControlResult}},
   };
   return grants;
 }

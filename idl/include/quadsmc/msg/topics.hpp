@@ -24,6 +24,8 @@ QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_SwapRequest, "quadsmc_SwapRequest")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_SwapResult, "quadsmc_SwapResult")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_AgentRequest, "quadsmc_AgentRequest")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_AgentReport, "quadsmc_AgentReport")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_ControlRequest, "quadsmc_ControlRequest")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_ControlResult, "quadsmc_ControlResult")
 #undef QUADSMC_DDS_TOPIC_TRAITS
 
 }  // namespace quadsmc::dds

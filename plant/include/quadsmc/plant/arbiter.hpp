@@ -34,6 +34,9 @@ class AnswerSet {
 
 struct ArbiterConfig {
   std::vector<std::int32_t> priority;               // variant ids; priority[0] is active at t0
+  /// Variants that may join the run later (`quadsmc start`, a start event, an external
+  /// controller): swap targets once they deliver commands, failover candidates after priority.
+  std::vector<std::int32_t> joinable;
   std::vector<std::pair<Tick, std::int32_t>> schedule;  // (effective step, variant), increasing
   double failover_timeout_s{0.1};                   // wait for the active's command before failover
 };

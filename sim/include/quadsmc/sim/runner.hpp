@@ -66,8 +66,8 @@ struct Replayed {
 /// controller process steps it, and returns its state at the start of step k. When the live run
 /// had no failover before k, this is bit for bit the state of a process that ran since step 0
 /// (a lockstep run is the in-process run); after a failover it is the state of the run without
-/// it. Throws std::invalid_argument for k outside 1 .. last or a variant that is not in the
-/// scenario's lineup.
+/// it. A variant that is not in the scenario's lineup (started during the run, `quadsmc start`)
+/// replays as a hot standby from step 0. Throws std::invalid_argument for k outside 1 .. last.
 Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind, Tick k);
 
 /// How a run was executed, for the summary.

@@ -20,10 +20,23 @@ struct SwapArgs {
   std::string config;
   std::string host;
   std::vector<std::string> sets;
+  /// swap, start: skip the wait for the new standby's offer to be within the bumpless bound of
+  /// the applied command (start: also skip waiting for it to be in sync at all).
+  bool force{false};
 };
 
+/// `quadsmc swap VARIANT`: when VARIANT is not running and a launcher runs the run, it is started
+/// first (as `quadsmc start`), then swapped to once in sync.
 /// Exit codes: 0 done, 1 refused (the reason is printed), 2 bad arguments (a bad --config or
 /// --host is named), 3 no answer in time.
 int Swap(const SwapArgs& args);
+
+/// `quadsmc start VARIANT`: the launcher starts a controller process of VARIANT, which joins as
+/// a hot standby (re-sync by replay); waits until its offer is in sync with the applied command
+/// (docs/control-room.md). `quadsmc stop VARIANT`: the launcher stops a standby (never the
+/// active variant, never the last controller). Exit codes as Swap; 3 also when no launcher
+/// answers (a run whose roles were started by hand has none).
+int Start(const SwapArgs& args);
+int Stop(const SwapArgs& args);
 
 }  // namespace quadsmc::launch
