@@ -16,6 +16,95 @@ std::string UnknownVariant(const std::string& name) {
   return "must be one of " + controller::VariantNameList() + " (got '" + name + "')";
 }
 
+/// The events' start and stop (docs/control-room.md): a variant is started at most once and
+/// stopped at most once (a started one after its start); it is not started while it runs (hot
+/// from t0: initial, standbys, the schedule) and not stopped while it does not run, while it is
+/// the active variant, or when it is the last controller; a swap goes to a variant that runs then.
+void ValidateStartStop(const SimConfig& s, std::vector<FieldError>* e) {
+  const std::vector<controller::VariantKind> hot = s.HotVariants();
+  std::map<controller::VariantKind, std::pair<double, std::string>> started, stopped;  // t_s, path
+  for (std::size_t i = 0; i < s.events.size(); ++i) {
+    const EventEntry& ev = s.events[i];
+    const std::string path = "events." + std::to_string(i) + ".action";
+    std::string name;
+    const bool start = ParseStartAction(ev.action, &name);
+    if (!start && !ParseStopAction(ev.action, &name)) continue;
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    if (!k) {
+      e->push_back({path, UnknownVariant(name)});
+      continue;
+    }
+    auto& seen = start ? started : stopped;
+    if (seen.count(*k) != 0) {
+      e->push_back({path, name + " is " + (start ? "started" : "stopped") + " a second time (" +
+                              seen[*k].second + "): a variant starts and stops at most once"});
+      continue;
+    }
+    const bool hot_at_t0 = std::find(hot.begin(), hot.end(), *k) != hot.end();
+    if (start && hot_at_t0) {
+      e->push_back({path, name + " runs from t0 (variants.initial, variants.standbys or a swap to it): "
+                              "it cannot be started"});
+      continue;
+    }
+    if (start && stopped.count(*k) != 0) {
+      e->push_back({path, name + " is started after its stop (" + stopped[*k].second +
+                              "): a variant starts and stops at most once"});
+      continue;
+    }
+    if (!start && !hot_at_t0 && started.count(*k) == 0) {
+      e->push_back({path, name + " is not running then (it is neither hot from t0 nor started before)"});
+      continue;
+    }
+    seen[*k] = {ev.t_s, "events." + std::to_string(i)};
+  }
+  auto runs_at = [&](controller::VariantKind k, double t) {
+    const bool hot_at_t0 = std::find(hot.begin(), hot.end(), k) != hot.end();
+    const auto st = started.find(k);
+    const auto sp = stopped.find(k);
+    if (!hot_at_t0 && (st == started.end() || t < st->second.first)) return false;
+    return sp == stopped.end() || t < sp->second.first;
+  };
+  // The swaps against the intervals: the target runs at the swap; nobody stops while active.
+  controller::VariantKind active = s.variants.initial;
+  const std::vector<SwapAt> swaps = s.SwapSchedule();
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < s.events.size(); ++i) {
+    const EventEntry& ev = s.events[i];
+    const Tick k = s.StepOf(ev.t_s);
+    while (next < swaps.size() && swaps[next].step <= k) active = swaps[next++].to;
+    std::string name;
+    const std::string path = "events." + std::to_string(i) + ".action";
+    if (ParseSwapAction(ev.action, &name)) {
+      const std::optional<controller::VariantKind> to = controller::ParseVariant(name);
+      if (to && !runs_at(*to, ev.t_s)) {
+        e->push_back({path, name + " is not running at t_s = " + Num(ev.t_s) + " (start it first: "
+                                "'start " + name + "' at or before it)"});
+      }
+    } else if (ParseStopAction(ev.action, &name)) {
+      const std::optional<controller::VariantKind> v = controller::ParseVariant(name);
+      if (!v || stopped.count(*v) == 0 || stopped[*v].second != "events." + std::to_string(i)) continue;
+      if (*v == active) {
+        e->push_back({path, name + " is the active variant at t_s = " + Num(ev.t_s) + ": swap to another one first"});
+      }
+      int others = 0;
+      for (const controller::VariantKind o : controller::kAllVariants) {
+        others += (o != *v && runs_at(o, ev.t_s)) ? 1 : 0;
+      }
+      if (others == 0) e->push_back({path, name + " is the last controller at t_s = " + Num(ev.t_s)});
+    }
+  }
+  // The schedule's swaps (variants.schedule) go to variants hot from t0, so only a stop can end
+  // them: a scheduled swap to a stopped variant is refused.
+  for (std::size_t i = 0; i < s.variants.schedule.size(); ++i) {
+    const ScheduleEntry& se = s.variants.schedule[i];
+    const std::optional<controller::VariantKind> to = controller::ParseVariant(se.variant);
+    if (to && !runs_at(*to, se.t_s)) {
+      e->push_back({"variants.schedule." + std::to_string(i) + ".variant",
+                    se.variant + " is stopped before t_s = " + Num(se.t_s) + " (" + stopped[*to].second + ")"});
+    }
+  }
+}
+
 /// Names known, standbys distinct from each other and from `initial`, schedule times inside the
 /// run on whole steps and strictly increasing, no swap to the variant already active.
 void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
@@ -82,9 +171,12 @@ void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
     } else if (ParseSetAction(ev.action, &key, &value)) {
       const std::string why = WhyNotLive(key);
       if (!why.empty()) e->push_back({path + ".action", "'" + ev.action + "': " + why});
+    } else if (ParseStartAction(ev.action, &name) || ParseStopAction(ev.action, &name)) {
+      // Checked below, against the variants' running intervals (ValidateStartStop).
     } else {
       e->push_back({path + ".action",
-                    "must be 'swap VARIANT' or 'set KEY=VALUE' (got '" + ev.action + "')"});
+                    "must be 'swap VARIANT', 'set KEY=VALUE', 'start VARIANT' or 'stop VARIANT' (got '" +
+                        ev.action + "')"});
     }
   }
   std::stable_sort(swaps.begin(), swaps.end(),
@@ -108,6 +200,7 @@ void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
     active = *k;
     active_from = sw.origin;
   }
+  ValidateStartStop(s, e);
 }
 
 }  // namespace
@@ -145,6 +238,14 @@ bool ActionOf(const std::string& action, const char* verb, std::string* rest) {
 
 bool ParseSwapAction(const std::string& action, std::string* variant) {
   return ActionOf(action, "swap", variant) && variant->find(' ') == std::string::npos;
+}
+
+bool ParseStartAction(const std::string& action, std::string* variant) {
+  return ActionOf(action, "start", variant) && variant->find(' ') == std::string::npos;
+}
+
+bool ParseStopAction(const std::string& action, std::string* variant) {
+  return ActionOf(action, "stop", variant) && variant->find(' ') == std::string::npos;
 }
 
 bool ParseSetAction(const std::string& action, std::string* key, std::string* value) {
@@ -336,8 +437,43 @@ std::vector<controller::VariantKind> SimConfig::HotVariants() const {
   };
   for (const std::string& n : variants.standbys) add(n);
   for (const ScheduleEntry& e : variants.schedule) add(e.variant);
-  for (const SwapAt& sw : SwapSchedule()) add(controller::VariantName(sw.to));
+  // A swap event's target is hot from t0, unless an event starts it (StartedVariants).
+  const std::vector<controller::VariantKind> started = StartedVariants();
+  for (const SwapAt& sw : SwapSchedule()) {
+    if (std::find(started.begin(), started.end(), sw.to) == started.end()) add(controller::VariantName(sw.to));
+  }
   return hot;
+}
+
+std::vector<controller::VariantKind> SimConfig::StartedVariants() const {
+  std::vector<controller::VariantKind> out;
+  for (const EventEntry& e : events) {
+    std::string name;
+    if (!ParseStartAction(e.action, &name)) continue;
+    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    if (k && *k != variants.initial &&
+        std::find(variants.standbys.begin(), variants.standbys.end(), name) == variants.standbys.end() &&
+        std::find(out.begin(), out.end(), *k) == out.end()) {
+      out.push_back(*k);
+    }
+  }
+  return out;
+}
+
+Tick SimConfig::StartStepOf(controller::VariantKind k) const {
+  for (const EventEntry& e : events) {
+    std::string name;
+    if (ParseStartAction(e.action, &name) && controller::ParseVariant(name) == k) return StepOf(e.t_s);
+  }
+  return 0;
+}
+
+Tick SimConfig::StopStepOf(controller::VariantKind k) const {
+  for (const EventEntry& e : events) {
+    std::string name;
+    if (ParseStopAction(e.action, &name) && controller::ParseVariant(name) == k) return StepOf(e.t_s);
+  }
+  return last_tick() + 1;
 }
 
 const controller::AmsmcParams* SimConfig::ParamsDueAt(Tick k, std::size_t* next) const {

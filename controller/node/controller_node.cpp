@@ -33,6 +33,11 @@ int main(int argc, char** argv) {
     controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
     std::size_t next_param = 0;  // the next of sc.param_changes (the events' "set", in order)
     const std::int32_t me = args.variant;
+    // The steps this variant answers: [from, until) (the events' "start"/"stop" of it; else the
+    // whole run). Before `from` it steps withholding its commands (a launch starts its process
+    // ahead of its start step); at `until` it ends (docs/control-room.md).
+    const Tick from = sc.StartStepOf(*kind);
+    const Tick until = sc.StopStepOf(*kind);
     sim::Sensor sensor(sc.uncertainty.sensor, sc.scenario.random_seed);  // what this law measures
     dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic(),
                                                runtime::Bus::DataQos());
@@ -166,7 +171,7 @@ int main(int argc, char** argv) {
         if (rejoining && m.active_variant != me) rejoining = false;  // a standby now
         // Telemetry first: a command that reaches the plant then always has its telemetry at
         // the monitor, even if this process dies right after (failover keeps the log whole).
-        if (!rejoining) {
+        if (!rejoining && p.tick >= from && p.tick < until) {
           const quadsmc_msg_Telemetry tel = msg::Encode(out.surfaces, out.command, bus.vehicle, me, t);
           telemetry.Write(tel);
           const quadsmc_msg_Command cmd = msg::Encode(out.command, bus.vehicle, me, t);
@@ -174,7 +179,7 @@ int main(int argc, char** argv) {
           bus.Record(p.tick, tel);
           bus.Record(p.tick, cmd);
         }
-        if (p.tick == sc.last_tick()) bus.CloseRecording();
+        if (p.tick == sc.last_tick() || p.tick + 1 == until) bus.CloseRecording();
         bus.set_active(m.active_variant == me);
         done = p.tick;
         references.DropBefore(done + 1);
@@ -183,6 +188,12 @@ int main(int argc, char** argv) {
           head = 0;
         }
         waiting.Reset();
+        if (done + 1 >= until && until <= sc.last_tick()) break;  // stopped by an event
+      }
+      if (done + 1 >= until && until <= sc.last_tick()) {
+        std::fprintf(stderr, "quadsmc-controller: stopped at step %lld (a stop event)\n",
+                     static_cast<long long>(until));
+        break;
       }
       const bool stalled = head < pending.size() && waiting.seconds() > liveness::kStalledHeartbeatS;
       if (heartbeat.seconds() > liveness::kHeartbeatS ||

@@ -225,6 +225,11 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
     shadow_writer = std::make_unique<monitor::ShadowWriter>(args.out + "/shadow.csv", lineup.names);
   }
   monitor::ShadowTracker shadow(lineup.variants, monitor::ShadowWindowSteps(sc.scenario.tick_ns));
+  std::vector<Tick> stop_of;  // per lineup variant: its stop event's step (else past the end)
+  for (const std::int32_t v : lineup.variants) {
+    const auto kind = controller::VariantFromId(v);
+    stop_of.push_back(kind ? sc.StopStepOf(*kind) : last + 1);
+  }
   Offers offers;
   struct Logged {
     Tick k;
@@ -240,10 +245,12 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
       bool ready = all || unshadowed.size() > kShadowBacklog;
       if (!ready) {
         ready = true;
-        for (const std::int32_t v : lineup.variants) {
+        for (std::size_t i = 0; i < lineup.variants.size(); ++i) {
+          const std::int32_t v = lineup.variants[i];
           const auto latest = offers.latest.find(v);
           ready = ready && (v == r.variant || offers.command.count({r.k, v}) != 0 ||
-                            (latest != offers.latest.end() && latest->second > r.k));
+                            (latest != offers.latest.end() && latest->second > r.k) ||
+                            r.k >= stop_of[i]);  // stopped by an event: it will not come
         }
       }
       if (!ready) break;

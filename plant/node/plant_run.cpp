@@ -93,9 +93,18 @@ class DdsTransport final : public sim::PlantTransport {
   // One absolute sleep to the step's due time (the node set a 1 us timer slack, and SCHED_FIFO
   // where permitted): polling with 50 us sleeps woke up to ~100 us late and cost a wake-up each.
   void SleepUntil(double t_s) override { std::this_thread::sleep_until(clock_.At(t_s)); }
+  /// The events' "start VARIANT" (lockstep): PlantState(step) goes out only once a process of
+  /// that variant has joined, so that it answers every step from its start step on, as in `sim`.
+  void set_starts(std::vector<std::pair<Tick, std::int32_t>> starts, double timeout_s) {
+    starts_ = std::move(starts);
+    start_timeout_s_ = timeout_s;
+  }
   void Publish(Tick k, const PlantState& ps, std::int32_t active,
                const AppliedCommand& applied_prev) override {
     Join(k);
+    for (const auto& [step, variant] : starts_) {
+      if (step == k) HoldFor(k, variant);
+    }
     quadsmc_msg_PlantState msg = msg::Encode(ps, bus_.vehicle, bus_.sc.TimeOf(k));
     msg.active_variant = active;
     msg::SetApplied(applied_prev, &msg);
@@ -254,6 +263,44 @@ class DdsTransport final : public sim::PlantTransport {
     }
   }
 
+  // Waits until a controller of `variant` that can answer step k (its PlantState reader matched)
+  // is ready; throws after the start timeout, naming it.
+  void HoldFor(Tick k, std::int32_t variant) {
+    const runtime::Stopwatch held;
+    runtime::Stopwatch beat;
+    while (true) {
+      bus_.Peers();
+      Join(k);
+      for (const auto& [key, st] : bus_.cached_peers()) {
+        if (key.first == runtime::kController && st.variant == variant && st.state >= runtime::kReady &&
+            st.state < runtime::kDone && !bus_.Gone(key) && joined_.count(key) != 0) {
+          if (held.seconds() > 0.01) {
+            std::fprintf(stderr, "quadsmc-plant: step %lld held %.3f s for the start of variant %d (pid %d)\n",
+                         static_cast<long long>(k), held.seconds(), static_cast<int>(variant),
+                         static_cast<int>(key.second));
+          }
+          return;
+        }
+      }
+      if (dds::ShutdownRequested()) throw std::runtime_error("interrupted at step " + std::to_string(k));
+      if (held.seconds() > start_timeout_s_) {
+        throw std::runtime_error("step " + std::to_string(k) + ": no controller of variant " +
+                                 std::to_string(variant) + " joined within " +
+                                 quadsmc::Num(start_timeout_s_) + " s of its start event");
+      }
+      if (beat.seconds() > liveness::kHeartbeatS) {
+        beat.Reset();
+        runtime::StatusReport r(runtime::kRunning, k,
+                                "waiting for variant " + std::to_string(variant) + " to join (a start event)");
+        r.waiting_tick = k;
+        r.waiting_role = runtime::kController;
+        r.waiting_s = held.seconds();
+        bus_.PublishStatus(r);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+
   void Reject(const std::string& reason) {
     ++rejected_;
     if (rejected_ <= 5) std::fprintf(stderr, "quadsmc-plant: rejected %s\n", reason.c_str());
@@ -275,6 +322,8 @@ class DdsTransport final : public sim::PlantTransport {
   runtime::SourcePins pins_;
   std::map<std::pair<std::int32_t, std::int32_t>, Tick> joined_;  // controller -> first step it gets
   Tick published_{-1};
+  std::vector<std::pair<Tick, std::int32_t>> starts_;  // (step, variant) of the start events
+  double start_timeout_s_{10};
   runtime::Stopwatch clock_;
   runtime::Stopwatch heartbeat_;
   std::int64_t rejected_{0};
@@ -296,6 +345,13 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args, const Hooks& 
   // it): those started later (`quadsmc start`, docs/control-room.md) too.
   const std::vector<std::int32_t> known = lineup.known();
   DdsTransport transport(&bus, known);
+  if (sc.scenario.mode == config::RunMode::kLockstep) {
+    std::vector<std::pair<Tick, std::int32_t>> starts;
+    for (const controller::VariantKind k : sc.StartedVariants()) {
+      starts.push_back({sc.StartStepOf(k), controller::VariantId(k)});
+    }
+    transport.set_starts(std::move(starts), sc.dds.discovery_timeout_s);
+  }
   sim::PlantStepper stepper(model, sim::StepperConfigOf(sc, sc.scenario.mode == config::RunMode::kRealtime));
   stepper.set_on_step(hooks.on_step);
   auto fail_start = [&](const std::exception& e) {

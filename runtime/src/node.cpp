@@ -128,7 +128,8 @@ std::int32_t RecordRank(const config::Scenario& sc, Role role, std::int32_t vari
     case kPlant: return 0;
     case kGuidance: return 1;
     case kController: {
-      const std::vector<controller::VariantKind> hot = sc.HotVariants();
+      std::vector<controller::VariantKind> hot = sc.HotVariants();
+      for (const controller::VariantKind k : sc.StartedVariants()) hot.push_back(k);  // as sim's bank
       for (std::size_t i = 0; i < hot.size(); ++i) {
         if (controller::VariantId(hot[i]) == variant) return 2 + static_cast<std::int32_t>(i);
       }

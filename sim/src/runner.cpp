@@ -17,9 +17,10 @@
 namespace quadsmc::sim {
 namespace {
 
-std::vector<std::int32_t> IdsOf(const controller::VariantBank& bank) {
+/// The ids of the variants a launch starts with (the shadow comparison's columns).
+std::vector<std::int32_t> LineupIds(const config::Scenario& sc) {
   std::vector<std::int32_t> ids;
-  for (const controller::VariantKind k : bank.hot()) ids.push_back(controller::VariantId(k));
+  for (const controller::VariantKind k : sc.HotVariants()) ids.push_back(controller::VariantId(k));
   return ids;
 }
 
@@ -27,6 +28,8 @@ std::vector<std::int32_t> IdsOf(const controller::VariantBank& bank) {
 /// started during a run (`quadsmc start`) replays as if it had been a hot standby from step 0.
 std::vector<controller::VariantKind> HotWith(const config::Scenario& sc, std::int32_t extra) {
   std::vector<controller::VariantKind> hot = sc.HotVariants();
+  // Those the events start: stepped from t0 (their process re-syncs by replay when it joins).
+  for (const controller::VariantKind k : sc.StartedVariants()) hot.push_back(k);
   const auto kind = controller::VariantFromId(extra);
   if (kind && std::find(hot.begin(), hot.end(), *kind) == hot.end()) hot.push_back(*kind);
   return hot;
@@ -56,8 +59,12 @@ class InProcessTransport final : public sim::PlantTransport {
         outputs_(bank_.hot().size()),
         stepped_(bank_.hot().size(), true),
         shadow_writer_(shadow),
-        shadow_(IdsOf(bank_), monitor::ShadowWindowSteps(sc.scenario.tick_ns)) {
-    for (std::size_t i = 0; i < ids_.size(); ++i) ids_[i] = controller::VariantId(bank_.hot()[i]);
+        shadow_(LineupIds(sc), monitor::ShadowWindowSteps(sc.scenario.tick_ns)) {
+    for (std::size_t i = 0; i < ids_.size(); ++i) {
+      ids_[i] = controller::VariantId(bank_.hot()[i]);
+      from_.push_back(sc.StartStepOf(bank_.hot()[i]));
+      until_.push_back(sc.StopStepOf(bank_.hot()[i]));
+    }
     // In process every active variant answers at once, so nothing fails over: a standby that is
     // neither initial nor scheduled is never applied. Without an observer (which records what
     // each controller process would publish) or a shadow comparison (which needs every
@@ -111,7 +118,8 @@ class InProcessTransport final : public sim::PlantTransport {
       const bool taking_over = ids_[i] == active && ids_[i] != applied_prev.variant;
       outputs_[i] = bank_.member(i).StepHot(cin, applied_prev, taking_over || offer_all, h,
                                             &hot_[i]);
-      if (observer_ != nullptr) observer_->ControllerOut(k, ids_[i], outputs_[i]);
+      // What its process publishes: only while it runs (the events' start and stop).
+      if (observer_ != nullptr && Runs(i, k)) observer_->ControllerOut(k, ids_[i], outputs_[i]);
       if (ids_[i] == active) applied_index = i;
     }
     disturbance_ = dist_.Step({k, t}, h, &ds_);
@@ -121,7 +129,9 @@ class InProcessTransport final : public sim::PlantTransport {
     const controller::AmsmcOutput& out = outputs_[applied_index];
     if (shadow_writer_ != nullptr) {
       shadow_.Begin(k, active, out.command);
-      for (std::size_t i = 0; i < ids_.size(); ++i) shadow_.Offer(ids_[i], outputs_[i].command);
+      for (std::size_t i = 0; i < ids_.size(); ++i) {
+        if (Runs(i, k)) shadow_.Offer(ids_[i], outputs_[i].command);
+      }
       shadow_.End();
       shadow_writer_->Write(t, shadow_);
     }
@@ -149,7 +159,7 @@ class InProcessTransport final : public sim::PlantTransport {
   void Poll(sim::Inbox* inbox) override {
     if (pending_ < 0) return;
     for (std::size_t i = 0; i < ids_.size(); ++i) {
-      if (stepped_[i]) inbox->AddCommand(ids_[i], outputs_[i].command);
+      if (stepped_[i] && Runs(i, pending_)) inbox->AddCommand(ids_[i], outputs_[i].command);
     }
     inbox->AddDisturbance(disturbance_);
     pending_ = -1;
@@ -183,6 +193,10 @@ class InProcessTransport final : public sim::PlantTransport {
   std::vector<std::int32_t> ids_;
   std::vector<controller::AmsmcOutput> outputs_;
   std::vector<bool> stepped_;  // per hot variant: stepped in this run (see the constructor)
+  // Per hot variant: the steps its process answers, [from, until) (the events' start and stop).
+  std::vector<Tick> from_;
+  std::vector<Tick> until_;
+  [[nodiscard]] bool Runs(std::size_t i, Tick k) const { return k >= from_[i] && k < until_[i]; }
   DisturbanceSample disturbance_;
   Tick pending_{-1};
   monitor::ShadowWriter* shadow_writer_;

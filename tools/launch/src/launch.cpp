@@ -311,6 +311,13 @@ int Launch(const LaunchArgs& a) {
   };
   for (const auto& [r, variant] : roles) start_child(r, variant);
   const std::size_t plant_kid = kids.size() - 1;  // the clock owner, started last
+  // The events' "start VARIANT": its process is started kStartLead steps ahead of its step (the
+  // plant holds that step until it has joined, in lockstep); it re-syncs by replay.
+  constexpr Tick kStartLead = 2000;
+  std::vector<std::pair<Tick, std::string>> start_events;
+  for (const controller::VariantKind k : sc.StartedVariants()) {
+    start_events.push_back({sc.StartStepOf(k), controller::VariantName(k)});
+  }
 
   std::fprintf(stderr,
                "launch: watch it: quadsmc status %s (or top, doctor, list, echo, hz); swap: "
@@ -506,6 +513,20 @@ int Launch(const LaunchArgs& a) {
       std::fprintf(stderr, "launch: restarted %s as pid %d (restart %d/%d, %s; %s)\n", c.name.c_str(),
                    static_cast<int>(c.process.pid()), c.restarts, sup.restart_limit, c.cause.c_str(),
                    UtcNow().c_str());
+    }
+    // The events' starts that are due.
+    for (auto& [step, name] : start_events) {
+      if (step < 0 || name.empty()) continue;
+      const Tick at = plant_now != nullptr && plant_now->state >= runtime::kRunning ? plant_now->tick : 0;
+      if (at + kStartLead < step || plant_done) continue;
+      if (running_kid(name) == nullptr) {
+        std::fprintf(stderr, "launch: start event: %s at step %lld%s\n", name.c_str(),
+                     static_cast<long long>(step), plant_step().c_str());
+        start_child(runtime::kController, name);
+        controllers.push_back(kids.size() - 1);
+        kids.back().started_s = wall.seconds();
+      }
+      name.clear();
     }
     // Start / stop requests of the tools (on-demand variants).
     while (ctl_requests.Take(&ctl_buf, 8) > 0) {

@@ -106,8 +106,9 @@ struct VariantsBlock {
 };
 
 /// One entry of the `events:` block (docs/control-room.md): at t_s, `action` happens, spelled
-/// as the live command that would do it: "swap VARIANT" (as `quadsmc swap VARIANT`) or
-/// "set KEY=VALUE" (as `quadsmc param set KEY=VALUE`; KEY a live-settable controller.* key).
+/// as the live command that would do it: "swap VARIANT" (as `quadsmc swap VARIANT`),
+/// "set KEY=VALUE" (as `quadsmc param set KEY=VALUE`; KEY a live-settable controller.* key),
+/// "start VARIANT" / "stop VARIANT" (as `quadsmc start|stop VARIANT`).
 struct EventEntry {
   double t_s{0};       // (0, duration_s], a whole number of tick_ns steps, non-decreasing
   std::string action;  // "swap pid", "set controller.gamma=200"
@@ -154,8 +155,17 @@ struct SimConfig {
   /// The controllers' model of the vehicle: the plant's, times uncertainty.model's factors.
   [[nodiscard]] controller::VehicleConstants vehicle() const;
   [[nodiscard]] PlantState InitialPlantState() const;
-  /// initial, the standbys, then the scheduled variants not among them (validated: no repeats).
+  /// initial, the standbys, then the scheduled variants not among them (validated: no repeats):
+  /// the controllers a launch starts with. A swap event's target is among them unless an event
+  /// starts it.
   [[nodiscard]] std::vector<controller::VariantKind> HotVariants() const;
+  /// The variants the events start ("start VARIANT"), in event order: not hot from t0; a launch
+  /// starts their process before their step (docs/control-room.md).
+  [[nodiscard]] std::vector<controller::VariantKind> StartedVariants() const;
+  /// The first step variant k runs (answers PlantState): its start event's, else 0.
+  [[nodiscard]] Tick StartStepOf(controller::VariantKind k) const;
+  /// The first step variant k no longer runs: its stop event's, else last_tick() + 1.
+  [[nodiscard]] Tick StopStepOf(controller::VariantKind k) const;
   /// The schedule and the events' swaps as steps, in order.
   [[nodiscard]] std::vector<SwapAt> SwapSchedule() const;
   /// The controller parameters that take effect at or before step k among param_changes from
@@ -194,6 +204,9 @@ struct ParamRow {
 /// "set KEY=VALUE" -> key, value; "swap NAME" -> NAME. False if `action` is not of that verb.
 bool ParseSetAction(const std::string& action, std::string* key, std::string* value);
 bool ParseSwapAction(const std::string& action, std::string* variant);
+/// "start NAME" / "stop NAME" -> NAME (events: a standby started or stopped at t_s).
+bool ParseStartAction(const std::string& action, std::string* variant);
+bool ParseStopAction(const std::string& action, std::string* variant);
 /// Only the simulation blocks of a scenario file, strictly (other top-level blocks are not read).
 /// Throws ConfigError listing every problem.
 SimConfig LoadSimConfig(const std::string& path, const std::vector<std::string>& overrides = {});
