@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
     runtime::TickWindow<Reference> references(sc.dds.window + 64);
     controller::HotState hot;
     bool rejoining = false;  // restarted while its variant was the active one (see below)
+    bool was_active = false;
     Tick done = -1;
     runtime::Stopwatch heartbeat;
     runtime::Stopwatch waiting;
@@ -180,7 +181,14 @@ int main(int argc, char** argv) {
           bus.Record(p.tick, cmd);
         }
         if (p.tick == sc.last_tick() || p.tick + 1 == until) bus.CloseRecording();
-        bus.set_active(m.active_variant == me);
+        // Whether its commands are the applied ones: announced at once when it changes (the
+        // launcher refuses to stop the active variant by its Status, docs/control-room.md).
+        const bool active_now = m.active_variant == me;
+        if (active_now != was_active) {
+          was_active = active_now;
+          bus.set_active(active_now);
+          bus.PublishStatus({runtime::kRunning, p.tick, rejoining ? kRejoining : ""});
+        }
         done = p.tick;
         references.DropBefore(done + 1);
         if (++head == pending.size()) {  // all taken: start over, keeping the capacity

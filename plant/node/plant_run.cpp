@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -134,9 +135,13 @@ class DdsTransport final : public sim::PlantTransport {
     while (dds::TakeWithMeta(commands_, &cmd_buf_, &meta_, 64) > 0) {
       for (std::size_t i = 0; i < cmd_buf_.size(); ++i) {
         const quadsmc_msg_Command& m = cmd_buf_[i];
-        if (!meta_[i].valid || m.tick < k) continue;  // a late answer to a step already integrated
+        if (!meta_[i].valid) continue;
         // Only the writer of the process that announced this variant (pinned sources).
         if (!pins_.Accept(commands_, meta_[i].publication, runtime::kController, m.variant, "Command")) continue;
+        if (m.tick < k) {  // a late answer to a step already integrated: proof of life only
+          if (m.vehicle_id == bus_.vehicle && std::isfinite(m.forward_accel)) inbox->NoteLate(m.variant, m.tick);
+          continue;
+        }
         Command c;
         const std::string why = msg::ValidateCommand(m, cmd_expect, variants_, &c);
         if (!why.empty()) {

@@ -69,6 +69,13 @@ bool Inbox::AddCommand(std::int32_t variant, const Command& c) {
   return true;
 }
 
+void Inbox::NoteLate(std::int32_t variant, Tick tick) {
+  const int i = IndexOf(variant);
+  if (i < 0) return;
+  Tick& last = last_[static_cast<std::size_t>(i)];
+  last = std::max(last, tick);
+}
+
 bool Inbox::AddInvalid(std::int32_t variant, Tick tick, const std::string& why) {
   const int i = IndexOf(variant);
   Slot* s = i < 0 ? nullptr : SlotFor(tick);

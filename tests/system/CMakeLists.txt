@@ -39,3 +39,11 @@ gtest_discover_tests(trust_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOU
 add_executable(realtime_tests realtime_test.cpp)
 target_link_libraries(realtime_tests PRIVATE quadsmc::runtime GTest::gtest_main quadsmc_warnings)
 gtest_discover_tests(realtime_tests PROPERTIES LABELS unit TIMEOUT 60 DISCOVERY_TIMEOUT 30)
+# On-demand variants (label system): quadsmc start|stop, a swap to a variant that is not running,
+# the events' start/stop, against real launches.
+add_executable(ondemand_tests ondemand_test.cpp)
+target_link_libraries(ondemand_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main quadsmc_warnings)
+target_compile_definitions(ondemand_tests PRIVATE
+  QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+gtest_discover_tests(ondemand_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 300
+                     DISCOVERY_TIMEOUT 30)

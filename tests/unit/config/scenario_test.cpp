@@ -428,6 +428,44 @@ TEST(ScenarioEvents, RefusedValuesAndBadActionsNameTheEventAndTheRule) {
   EXPECT_EQ(err.find("events.2"), std::string::npos) << err;  // a valid change after refused ones
 }
 
+TEST(ScenarioEvents, StartAndStopMakeRunningIntervalsThatSwapsAndStopsMustRespect) {
+  // A valid sequence: pid starts, is swapped to, hover stops, back to the paper's law, pid stops.
+  const Scenario ok = LoadScenario(
+      quadsmc::testing::PaperConfig(),
+      {"events=[{t_s: 2.0, action: 'start pid'}, {t_s: 4.0, action: 'swap pid'}, "
+       "{t_s: 4.5, action: 'stop hover'}, {t_s: 6.0, action: 'swap amsmc-ssosm'}, "
+       "{t_s: 7.0, action: 'stop pid'}]"});
+  const std::vector<controller::VariantKind> hot = ok.HotVariants();
+  EXPECT_EQ(std::find(hot.begin(), hot.end(), controller::VariantKind::kPid), hot.end());  // not at t0
+  ASSERT_EQ(ok.StartedVariants().size(), 1u);
+  EXPECT_EQ(ok.StartedVariants()[0], controller::VariantKind::kPid);
+  EXPECT_EQ(ok.StartStepOf(controller::VariantKind::kPid), 2000);
+  EXPECT_EQ(ok.StopStepOf(controller::VariantKind::kPid), 7000);
+  EXPECT_EQ(ok.StartStepOf(controller::VariantKind::kHover), 0);
+  EXPECT_EQ(ok.StopStepOf(controller::VariantKind::kHover), 4500);
+  EXPECT_EQ(ok.StopStepOf(controller::VariantKind::kAmsmcSsosm), ok.last_tick() + 1);
+  // Every rule broken once.
+  const std::string err = ErrorsOf(
+      quadsmc::testing::PaperConfig(),
+      {"events=[{t_s: 1.0, action: 'start hover'}, {t_s: 1.2, action: 'stop amsmc-ssosm'}, "
+       "{t_s: 1.5, action: 'swap pid'}, {t_s: 2.5, action: 'stop amsmc-sta'}, "
+       "{t_s: 3.0, action: 'start pid'}, {t_s: 3.5, action: 'start pid'}, {t_s: 4.0, action: 'start warp'}]"});
+  EXPECT_NE(err.find("events.0.action: hover runs from t0"), std::string::npos) << err;
+  EXPECT_NE(err.find("events.1.action: amsmc-ssosm is the active variant at t_s = 1.2"), std::string::npos) << err;
+  EXPECT_NE(err.find("events.2.action: pid is not running at t_s = 1.5 (start it first"), std::string::npos) << err;
+  EXPECT_NE(err.find("events.3.action: amsmc-sta is not running then"), std::string::npos) << err;
+  EXPECT_NE(err.find("events.5.action: pid is started a second time (events.4)"), std::string::npos) << err;
+  EXPECT_NE(err.find("events.6.action: must be one of"), std::string::npos) << err;
+  // The last controller cannot stop.
+  const std::string last = ErrorsOf(
+      quadsmc::testing::PaperConfig(),
+      {"variants.standbys=[]", "events=[{t_s: 1.0, action: 'start pid'}, {t_s: 2.0, action: 'swap pid'}, "
+       "{t_s: 3.0, action: 'stop amsmc-ssosm'}, {t_s: 4.0, action: 'stop pid'}]"});
+  EXPECT_NE(last.find("events.3.action: pid is the active variant at t_s = 4"), std::string::npos) << last;
+  EXPECT_NE(last.find("events.3.action: pid is the last controller at t_s = 4"), std::string::npos) << last;
+  EXPECT_EQ(last.find("events.2"), std::string::npos) << last;
+}
+
 TEST(ScenarioEvents, BadTimesActionsAndKeysNameTheEvent) {
   const std::string err = ErrorsOf(
       quadsmc::testing::PaperConfig(),
@@ -441,7 +479,8 @@ TEST(ScenarioEvents, BadTimesActionsAndKeysNameTheEvent) {
             std::string::npos) << err;
   EXPECT_NE(err.find("events.3.action: 'set plant.mass=1': only controller.* keys are live-settable"),
             std::string::npos) << err;
-  EXPECT_NE(err.find("events.4.action: must be 'swap VARIANT' or 'set KEY=VALUE' (got 'warp 9')"),
+  EXPECT_NE(err.find("events.4.action: must be 'swap VARIANT', 'set KEY=VALUE', 'start VARIANT' or "
+                     "'stop VARIANT' (got 'warp 9')"),
             std::string::npos) << err;
   EXPECT_NE(err.find("events.5.t_s: must not be before the previous event's t_s = 3 (got 2)"),
             std::string::npos) << err;

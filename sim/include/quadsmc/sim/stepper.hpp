@@ -37,6 +37,9 @@ class Inbox {
   /// variant that is not running. A variant's valid command wins over an invalid one.
   bool AddCommand(std::int32_t variant, const Command& c);
   bool AddInvalid(std::int32_t variant, Tick tick, const std::string& why);
+  /// A valid command of a step already integrated (a standby that lags, e.g. one that just
+  /// joined and works off its backlog): stored nowhere, but it counts for last_command_tick.
+  void NoteLate(std::int32_t variant, Tick tick);
   bool AddDisturbance(const DisturbanceSample& d);  // the first one of a step is kept
   [[nodiscard]] bool HasDisturbance(Tick k) const;
   [[nodiscard]] const DisturbanceSample* DisturbanceAt(Tick k) const;  // null if none
