@@ -30,6 +30,8 @@ if [ -x "$BUILD/bench/dds/bench_dds_roundtrip" ]; then
   target "failover and real-time pacing (3 trials; more: bench/failover.sh BUILD N)" "$HERE/failover.sh" "$BUILD" 3
   target "real time on 2 cores: misses alone and with top attached (3 pairs; more: bench/realtime.sh BUILD N)" \
     "$HERE/realtime.sh" "$BUILD" 3
+  target "on-demand swap pid in real time: started, in sync and active within 1 s, bumpless (3 runs; more: bench/ondemand.sh BUILD N)" \
+    "$HERE/ondemand.sh" "$BUILD" 3
   pki="$(mktemp -d)"
   if "$BUILD/bin/quadsmc" security init "$pki/pki" > /dev/null 2>&1; then
     target "DDS Security: secured vs plain round trip" "$BUILD/bench/dds/bench_security_roundtrip" "$pki/pki"
