@@ -39,9 +39,12 @@ struct SimArgs {
   bool print_config{false};
   bool no_mcap{false};
   std::string mcap_compression{"zstd"};
+  std::string events_from;  // a run's summary.json: its events_as_run replace the events
 };
 
-int RunSim(const SimArgs& a) {
+int RunSim(const SimArgs& a_in) {
+  SimArgs a = a_in;
+  if (!a.events_from.empty()) a.sets.push_back(quadsmc::sim::EventsOverrideOf(a.events_from));
   config::Scenario sc = quadsmc::config::LoadScenario(a.config, a.sets);
   if (a.print_config) {
     std::cout << sc.effective_yaml << '\n';
@@ -157,6 +160,9 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--out", sim.out, "output directory (telemetry.csv, summary.json, run.mcap, figures)");
   sim_cmd->add_option("--set", sim.sets, "override a config value: key.path=value (repeatable)");
   sim_cmd->add_flag("--no-figures", sim.no_figures, "skip rendering fig2..fig5");
+  sim_cmd->add_option("--events-from", sim.events_from,
+                      "a run's summary.json: run its events as run (the scenario's and the live ones: "
+                      "swaps, starts, stops) in place of the file's events (docs/control-room.md)");
   sim_cmd->add_flag("--print-config", sim.print_config, "print the effective config and exit");
   ParamArgs param;
   CLI::App* param_cmd = app.add_subcommand(

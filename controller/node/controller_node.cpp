@@ -140,7 +140,7 @@ int main(int argc, char** argv) {
           // those of a process that never died (bit for bit when nothing failed over before k;
           // docs/faults.md). Then it steps on the live inputs as any hot member.
           const runtime::Stopwatch replay_wall;
-          sim::Replayed r = sim::ReplayStandby(sc, *kind, p.tick);
+          sim::Replayed r = sim::ReplayStandby(sc, *kind, p.tick, args.replay_swaps);
           hot = r.hot;
           sensor = std::move(r.sensor);
           // The last of the events' parameter changes before k, as the replay applied them.

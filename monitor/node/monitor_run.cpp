@@ -64,6 +64,7 @@ struct Inputs {
 struct Offers {
   std::map<std::pair<Tick, std::int32_t>, Command> command;
   std::map<std::int32_t, Tick> latest;
+  std::map<std::int32_t, Tick> first;  // the first step each variant sent
 };
 
 /// Takes every sample that arrived into the row assembler (and the offers).
@@ -102,6 +103,7 @@ void Drain(Inputs* in, monitor::RowAssembler* rows_out, Offers* offers) {
       offers->command[{m.tick, m.variant}] = c;
       Tick& latest = offers->latest[m.variant];
       latest = std::max(latest, static_cast<Tick>(m.tick));
+      if (offers->first.count(m.variant) == 0) offers->first[m.variant] = m.tick;
     }
   }
   while (dds::TakeWithMeta(in->dist, &b3, &meta, 512) > 0) {
@@ -117,7 +119,8 @@ void Drain(Inputs* in, monitor::RowAssembler* rows_out, Offers* offers) {
 
 /// The end of the run: summary.json, the figures and the report, as `quadsmc sim` writes them.
 void WriteOutputs(runtime::Bus* bus_in, const config::Scenario& sc, const runtime::NodeArgs& args,
-                  const sim::RunResult& res, const monitor::RowAssembler& rows) {
+                  const sim::RunResult& res, const monitor::RowAssembler& rows,
+                  std::vector<std::pair<Tick, std::string>> live_events) {
   runtime::Bus& bus = *bus_in;
   const Tick last = sc.last_tick();
   sim::RunStats stats;
@@ -136,6 +139,7 @@ void WriteOutputs(runtime::Bus* bus_in, const config::Scenario& sc, const runtim
     stats.misses = -1;
   }
   stats.rows_without_telemetry = rows.rows_without_telemetry();
+  stats.live_events = std::move(live_events);
   for (const monitor::StepRange& r : rows.ranges_without_telemetry()) {
     stats.steps_without_telemetry.emplace_back(r.first, r.last);
   }
@@ -365,7 +369,31 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
   }
   res.verdict = judge.Judge(res.monitor);
   res.wall_s = wall.seconds();
-  WriteOutputs(&bus, sc, args, res, rows);
+  // What started and stopped live (docs/control-room.md): a variant outside the lineup and the
+  // events' starts from the first step it answered; a variant whose processes all ended done
+  // (a `quadsmc stop`, not a crash) before the last step, from the step after its last answer.
+  std::vector<std::pair<Tick, std::string>> live;
+  const std::vector<controller::VariantKind> started = sc.StartedVariants();
+  for (const auto& [v, first] : offers.first) {
+    const auto kind = controller::VariantFromId(v);
+    if (!kind || std::find(lineup.variants.begin(), lineup.variants.end(), v) != lineup.variants.end() ||
+        std::find(started.begin(), started.end(), *kind) != started.end()) {
+      continue;
+    }
+    live.push_back({first, std::string("start ") + controller::VariantName(*kind)});
+  }
+  for (const auto& [v, latest] : offers.latest) {
+    const auto kind = controller::VariantFromId(v);
+    if (!kind || latest >= last || sc.StopStepOf(*kind) <= last) continue;
+    bool stopped = false, running = false;
+    for (const auto& [key, st] : bus.Peers()) {
+      if (key.first != runtime::kController || st.variant != v) continue;
+      stopped = stopped || st.state == runtime::kDone;
+      running = running || (st.state < runtime::kDone && !bus.Gone(key));
+    }
+    if (stopped && !running) live.push_back({latest + 1, std::string("stop ") + controller::VariantName(*kind)});
+  }
+  WriteOutputs(&bus, sc, args, res, rows, std::move(live));
   // The verdict, and its first failure for a launcher on another host (Status.detail).
   runtime::StatusReport done(runtime::kDone, last,
                           res.verdict.failures.empty() ? std::string()

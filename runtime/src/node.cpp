@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cstdlib>
 
 #include <CLI/CLI.hpp>
@@ -348,9 +349,13 @@ int Main(int argc, char** argv, Role role, const char* description,
                    "writer before the first sample");
   }
   std::string variant_name = "amsmc-ssosm";
+  std::string replay_swaps;
   if (role == kController) {
     app.add_option("--variant", variant_name,
                    "controller variant: amsmc-ssosm (default), amsmc-fosm, amsmc-sta, pid, hover");
+    app.add_option("--replay-swaps", replay_swaps,
+                   "STEP:VARIANT_ID,...: the swaps that took effect before this process joined "
+                   "(launch passes them; the re-sync by replay applies them)");
   }
   app.footer("Exit codes: 0 ok (monitor: verdict passes), 1 verdict fails (monitor), 2 bad input, "
              "3 runtime failure (DDS, stall, peer lost).");
@@ -368,6 +373,23 @@ int Main(int argc, char** argv, Role role, const char* description,
       return 2;
     }
     a.variant = controller::VariantId(*kind);
+    std::size_t pos = 0;
+    while (pos < replay_swaps.size()) {
+      const std::size_t end = std::min(replay_swaps.find(',', pos), replay_swaps.size());
+      const std::string item = replay_swaps.substr(pos, end - pos);
+      const std::size_t colon = item.find(':');
+      char* e1 = nullptr;
+      char* e2 = nullptr;
+      const long long step = colon == std::string::npos ? -1 : std::strtoll(item.c_str(), &e1, 10);
+      const long id = colon == std::string::npos ? -1 : std::strtol(item.c_str() + colon + 1, &e2, 10);
+      if (colon == std::string::npos || e1 != item.c_str() + colon || *e2 != '\0' || step < 0 ||
+          !controller::VariantFromId(static_cast<std::int32_t>(id))) {
+        std::cerr << name << ": --replay-swaps: '" << item << "' is not STEP:VARIANT_ID\n";
+        return 2;
+      }
+      a.replay_swaps.push_back({step, static_cast<std::int32_t>(id)});
+      pos = end + 1;
+    }
   }
   try {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);

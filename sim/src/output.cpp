@@ -2,6 +2,7 @@
 #include <sys/wait.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -185,6 +186,32 @@ void WriteSummary(const std::string& path, const config::Scenario& sc, const Run
     }
     j["events"] = events;
   }
+  // The events as run (docs/control-room.md): the scenario's, the swaps that were neither
+  // scheduled nor events (live `quadsmc swap`, failovers: a take-over at a step is the same
+  // command as a planned swap there) and what the monitor saw start and stop live; `quadsmc sim
+  // CONFIG --events-from summary.json` runs them again.
+  {
+    std::vector<std::pair<Tick, std::string>> as_run;
+    std::vector<Tick> planned;
+    for (const config::SwapAt& sw : sc.SwapSchedule()) planned.push_back(sw.step);
+    for (const config::EventEntry& e : sc.events) as_run.push_back({sc.StepOf(e.t_s), e.action});
+    bool live = !stats.live_events.empty();
+    for (const monitor::SwapTransient& w : m.swaps) {
+      if (std::find(planned.begin(), planned.end(), w.step) != planned.end()) continue;
+      as_run.push_back({w.step, "swap " + name_of(w.to)});
+      live = true;
+    }
+    for (const auto& le : stats.live_events) as_run.push_back(le);
+    std::stable_sort(as_run.begin(), as_run.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    if (live) {
+      nlohmann::ordered_json events = nlohmann::ordered_json::array();
+      for (const auto& [step, action] : as_run) {
+        events.push_back({{"step", step}, {"t_s", sc.TimeOf(step)}, {"action", action}});
+      }
+      j["events_as_run"] = events;
+    }
+  }
   if (sc.guidance.law == guidance::GuidanceLaw::kWaypoints) {  // for the top view (figures.py)
     nlohmann::ordered_json points = nlohmann::ordered_json::array();
     for (const guidance::Waypoint& w : sc.guidance.waypoints.points) points.push_back({w.x, w.y});
@@ -259,5 +286,39 @@ std::vector<std::string> RenderFigures(const std::string& out_dir) {
   }
   return figs;
 }
+
+/// `--events-from SUMMARY`: the run's events as run (summary.json "events_as_run", else
+/// "events") as one `events=[...]` override. Throws ConfigError naming the file.
+std::string EventsOverrideOf(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("--events-from " + path + ": cannot be read\n");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw ConfigError("--events-from " + path + ": not JSON: " + e.what() + "\n");
+  }
+  const char* key = j.contains("events_as_run") ? "events_as_run" : "events";
+  std::string out = "events=[";
+  if (j.contains(key)) {
+    if (!j[key].is_array()) throw ConfigError("--events-from " + path + ": " + key + " is not a list\n");
+    for (std::size_t i = 0; i < j[key].size(); ++i) {
+      const nlohmann::json& e = j[key][i];
+      if (!e.contains("t_s") || !e["t_s"].is_number() || !e.contains("action") || !e["action"].is_string()) {
+        throw ConfigError("--events-from " + path + ": " + key + "." + std::to_string(i) +
+                                   ": needs a number t_s and a text action\n");
+      }
+      const std::string action = e["action"].get<std::string>();
+      if (action.find('\'') != std::string::npos) {
+        throw ConfigError("--events-from " + path + ": " + key + "." + std::to_string(i) +
+                                   ".action: a quote in '" + action + "'\n");
+      }
+      out += std::string(i > 0 ? ", " : "") + "{t_s: " + Num(e["t_s"].get<double>()) +
+             ", action: '" + action + "'}";
+    }
+  }
+  return out + "]";
+}
+
 
 }  // namespace quadsmc::sim

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <stdexcept>
 #include <vector>
 
@@ -26,12 +27,17 @@ std::vector<std::int32_t> LineupIds(const config::Scenario& sc) {
 
 /// The scenario's hot set, plus variant `extra` (an id; -1: none) when it is not in it: a variant
 /// started during a run (`quadsmc start`) replays as if it had been a hot standby from step 0.
-std::vector<controller::VariantKind> HotWith(const config::Scenario& sc, std::int32_t extra) {
+std::vector<controller::VariantKind> HotWith(const config::Scenario& sc, std::int32_t extra,
+                                             const std::vector<std::int32_t>& applied = {}) {
   std::vector<controller::VariantKind> hot = sc.HotVariants();
   // Those the events start: stepped from t0 (their process re-syncs by replay when it joins).
   for (const controller::VariantKind k : sc.StartedVariants()) hot.push_back(k);
-  const auto kind = controller::VariantFromId(extra);
-  if (kind && std::find(hot.begin(), hot.end(), *kind) == hot.end()) hot.push_back(*kind);
+  std::vector<std::int32_t> more = applied;
+  more.push_back(extra);
+  for (const std::int32_t id : more) {
+    const auto kind = controller::VariantFromId(id);
+    if (kind && std::find(hot.begin(), hot.end(), *kind) == hot.end()) hot.push_back(*kind);
+  }
   return hot;
 }
 
@@ -42,10 +48,11 @@ class InProcessTransport final : public sim::PlantTransport {
  public:
   InProcessTransport(const config::Scenario& sc, monitor::TelemetryWriter* writer,
                      const ProgressFn& progress, SampleObserver* observer, RunResult* result,
-                     monitor::ShadowWriter* shadow, std::int32_t always_step = -1)
+                     monitor::ShadowWriter* shadow, std::int32_t always_step = -1,
+                     const std::vector<std::int32_t>& also_applied = {})
       : sc_(sc),
         guid_(sc.guidance, sc.plant.drag),
-        bank_(HotWith(sc, always_step), sc.controller, sc.variants.params, sc.vehicle()),
+        bank_(HotWith(sc, always_step, also_applied), sc.controller, sc.variants.params, sc.vehicle()),
         dist_(sc.disturbance),
         mon_(sc.monitor),
         sensor_(sc.uncertainty.sensor, sc.scenario.random_seed),
@@ -74,6 +81,7 @@ class InProcessTransport final : public sim::PlantTransport {
         const controller::VariantKind kind = bank_.hot()[i];
         bool applied = kind == sc.variants.initial;
         for (const config::SwapAt& s : sc.SwapSchedule()) applied = applied || s.to == kind;
+        applied = applied || std::find(also_applied.begin(), also_applied.end(), ids_[i]) != also_applied.end();
         stepped_[i] = applied || ids_[i] == always_step;
       }
     }
@@ -219,7 +227,8 @@ RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* wri
   return res;
 }
 
-Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind, Tick k) {
+Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind, Tick k,
+                       const std::vector<std::pair<Tick, std::int32_t>>& swaps) {
   if (k < 1 || k > sc.last_tick()) {
     throw std::invalid_argument("ReplayStandby: step " + std::to_string(k) + " is outside 1.." +
                                 std::to_string(sc.last_tick()));
@@ -227,8 +236,19 @@ Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind,
   const std::int32_t id = controller::VariantId(kind);
   RunResult res;
   const plant::Plant plant(sc.plant);
-  InProcessTransport transport(sc, nullptr, {}, nullptr, &res, nullptr, id);
+  // The swaps that took effect before k (the launcher's record of the plant's SwapResults:
+  // planned ones, live ones, failovers; a take-over at a step gives the same command either way).
+  std::map<Tick, std::int32_t> schedule;
   sim::StepperConfig cfg = sim::StepperConfigOf(sc, false);
+  for (const auto& [step, to] : cfg.arbiter.schedule) schedule[step] = to;
+  std::vector<std::int32_t> applied;
+  for (const auto& [step, to] : swaps) {
+    if (step <= 0 || step >= k || !controller::VariantFromId(to)) continue;
+    schedule[step] = to;
+    applied.push_back(to);
+  }
+  cfg.arbiter.schedule.assign(schedule.begin(), schedule.end());
+  InProcessTransport transport(sc, nullptr, {}, nullptr, &res, nullptr, id, applied);
   cfg.last = k - 1;  // PlantState(k-1) published and answered: every variant has stepped k-1
   sim::PlantStepper stepper(plant, cfg);
   stepper.Run(sc.InitialPlantState(), &transport);

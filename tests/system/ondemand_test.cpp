@@ -33,7 +33,6 @@ std::vector<std::string> WithSets(std::vector<std::string> args, const std::vect
   return args;
 }
 
-std::string Quoted(const std::string& s) { return "'" + s + "'"; }
 
 nlohmann::json Summary(const std::string& dir) { return nlohmann::json::parse(Slurp(dir + "/summary.json")); }
 
@@ -118,17 +117,27 @@ TEST(OnDemand, SwapToAVariantThatIsNotRunningStartsItAndTheRunEqualsSimWithThatS
   EXPECT_EQ(s["swaps"][0]["step"], step);
   ASSERT_TRUE(s["swaps"][0]["du1_ratio"].is_number()) << s.dump(1);
   EXPECT_LE(s["swaps"][0]["du1_ratio"].get<double>(), 10.0) << s.dump(1);
-  // The same swap as an event of `sim`: byte-identical telemetry (pid's replayed state is that of
-  // a standby that ran since step 0; hover's stop changes nothing that is applied).
+  // The events as run: pid started at its first answered step, the swap at the announced step,
+  // hover stopped after its last answer.
+  ASSERT_TRUE(s.contains("events_as_run")) << s.dump(1);
+  const nlohmann::json& ev = s["events_as_run"];
+  ASSERT_EQ(ev.size(), 3U) << ev.dump(1);
+  EXPECT_EQ(ev[0]["action"], "start pid");
+  EXPECT_LT(ev[0]["step"].get<long long>(), step);
+  EXPECT_EQ(ev[1]["action"], "swap pid");
+  EXPECT_EQ(ev[1]["step"], step);
+  EXPECT_EQ(ev[2]["action"], "stop hover");
+  // Replayed by `sim` from that log: byte-identical telemetry and shadow (pid's replayed state
+  // is that of a standby that ran since step 0; hover's stop changes nothing that is applied).
   const std::string in = Tmp("swap_in");
-  const std::string t = std::to_string(step / 1000) + "." + std::to_string(step % 1000 / 100) +
-                        std::to_string(step % 100 / 10) + std::to_string(step % 10);
-  pid_t sim = StartLogged(WithSets({kBin, "sim", kPaper, "--out", in, "--no-figures", "--no-mcap"},
-                                   {"events=[{t_s: " + t + ", action: 'swap pid'}]"}),
+  pid_t sim = StartLogged({kBin, "sim", kPaper, "--out", in, "--no-figures", "--events-from", out + "/summary.json"},
                           in + ".log");
   EXPECT_EQ(WaitExit(&sim, 150), launch_rc) << Slurp(in + ".log");
-  EXPECT_TRUE(Slurp(in + "/telemetry.csv") == Slurp(out + "/telemetry.csv")) << "telemetry.csv differs (swap at " << t << ")";
+  EXPECT_TRUE(Slurp(in + "/telemetry.csv") == Slurp(out + "/telemetry.csv")) << "telemetry.csv differs";
+  EXPECT_TRUE(Slurp(in + "/shadow.csv") == Slurp(out + "/shadow.csv")) << "shadow.csv differs";
   EXPECT_EQ(Summary(in)["verdict"], s["verdict"]);
+  // The replay is the run's, not any run's: without the stop of hover its shadow differs.
+  EXPECT_NE(Slurp(in + "/shadow.csv").find(",nan"), std::string::npos);
 }
 
 /// In real time (the must-hold's setting): pid is started, in sync and active; the swap is

@@ -269,9 +269,53 @@ int Launch(const LaunchArgs& a) {
   roles.push_back({runtime::kGuidance, ""});
   roles.push_back({runtime::kDisturbance, ""});
   roles.push_back({runtime::kPlant, ""});
+  // On-demand variants (docs/control-room.md): `quadsmc start|stop VARIANT` and a `quadsmc swap`
+  // to a variant that is not running ask this launcher to start or stop a controller process.
+  dds::Topic<quadsmc_msg_ControlRequest> ctl_request_topic(bus.participant);
+  dds::Topic<quadsmc_msg_ControlResult> ctl_result_topic(bus.participant);
+  dds::Reader<quadsmc_msg_ControlRequest> ctl_requests(
+      bus.participant, ctl_request_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll());
+  // Transient-local: the tool's reader may be discovered only after the answer is written.
+  dds::Writer<quadsmc_msg_ControlResult> ctl_results(
+      bus.participant, ctl_result_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(16));
+  std::vector<quadsmc_msg_ControlRequest> ctl_buf;
+  // Every swap that took effect (planned, requested, failovers), from the plant's SwapResults: a
+  // controller started during the run replays them (--replay-swaps), so that its re-synced state
+  // is that of the run as it happened (docs/faults.md, docs/control-room.md).
+  dds::Reader<quadsmc_msg_SwapResult> swap_results(bus.participant, bus.swap_result_topic(),
+                                                   runtime::Bus::DataQos().TransientLocal(1));
+  std::vector<quadsmc_msg_SwapResult> swap_buf;
+  std::map<Tick, std::int32_t> swaps_seen;
+  auto take_swaps = [&] {
+    while (swap_results.Take(&swap_buf, 32) > 0) {
+      for (const quadsmc_msg_SwapResult& r : swap_buf) {
+        if (r.ok == 1 && r.vehicle_id == bus.vehicle && r.effective_step > 0) swaps_seen[r.effective_step] = r.to_variant;
+      }
+    }
+  };
+  // argv with --replay-swaps set to the swaps so far (none: the option is left out).
+  auto with_swaps = [&](std::vector<std::string> argv) {
+    take_swaps();
+    for (std::size_t i = 0; i + 1 < argv.size(); ++i) {
+      if (argv[i] == "--replay-swaps") {
+        argv.erase(argv.begin() + static_cast<std::ptrdiff_t>(i), argv.begin() + static_cast<std::ptrdiff_t>(i) + 2);
+        break;
+      }
+    }
+    std::string list;
+    for (const auto& [step, to] : swaps_seen) {
+      list += (list.empty() ? "" : ",") + std::to_string(step) + ":" + std::to_string(to);
+    }
+    if (!list.empty()) {
+      argv.push_back("--replay-swaps");
+      argv.push_back(list);
+    }
+    return argv;
+  };
+
   std::set<std::int32_t> own_pids;  // every process this launcher started (restarts included)
   // Starts one role's process (a controller: of `variant`), appended to kids.
-  auto start_child = [&](runtime::Role r, const std::string& variant) {
+  auto start_child = [&](runtime::Role r, const std::string& variant, bool during_run = false) {
     const std::string exe = std::string("quadsmc-") + runtime::RoleName(r);
     const std::string name = variant.empty() ? exe : exe + "[" + variant + "]";
     std::vector<std::string> argv = {exe, a.config, join[0], join[1]};
@@ -300,6 +344,7 @@ int Launch(const LaunchArgs& a) {
       argv.push_back("--record-part");
       argv.push_back(part_files.back());
     }
+    if (during_run) argv = with_swaps(argv);  // it re-syncs by replay
     Child child{r, name, Subprocess::Start(bin + "/" + exe, argv, "launch: "), false, bin + "/" + exe,
                 argv, 0, -1, "", 0.0, 0};
     child.variant = variant;
@@ -323,17 +368,6 @@ int Launch(const LaunchArgs& a) {
                "launch: watch it: quadsmc status %s (or top, doctor, list, echo, hz); swap: "
                "quadsmc swap VARIANT %s\n",
                join_text.c_str(), join_text.c_str());
-
-  // On-demand variants (docs/control-room.md): `quadsmc start|stop VARIANT` and a `quadsmc swap`
-  // to a variant that is not running ask this launcher to start or stop a controller process.
-  dds::Topic<quadsmc_msg_ControlRequest> ctl_request_topic(bus.participant);
-  dds::Topic<quadsmc_msg_ControlResult> ctl_result_topic(bus.participant);
-  dds::Reader<quadsmc_msg_ControlRequest> ctl_requests(
-      bus.participant, ctl_request_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll());
-  // Transient-local: the tool's reader may be discovered only after the answer is written.
-  dds::Writer<quadsmc_msg_ControlResult> ctl_results(
-      bus.participant, ctl_result_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(16));
-  std::vector<quadsmc_msg_ControlRequest> ctl_buf;
 
   const Tick last = sc.last_tick();
   const runtime::Stopwatch wall;
@@ -449,7 +483,7 @@ int Launch(const LaunchArgs& a) {
       return answer(false, name + " is already running (pid " + holder + ")");
     }
     if (plant_done) return answer(false, "the run is over (the plant has stepped its last step)");
-    start_child(runtime::kController, name);
+    start_child(runtime::kController, name, true);
     controllers.push_back(kids.size() - 1);
     kids.back().started_s = wall.seconds();
     res.pid = static_cast<std::int32_t>(kids.back().process.pid());
@@ -504,6 +538,7 @@ int Launch(const LaunchArgs& a) {
         part_of_kid[kid] = c.argv[i + 1];
         part_files.push_back(c.argv[i + 1]);
       }
+      c.argv = with_swaps(c.argv);
       c.process = Subprocess::Start(c.exe, c.argv, "launch: ");
       own_pids.insert(static_cast<std::int32_t>(c.process.pid()));
       c.started_s = wall.seconds();
@@ -514,6 +549,7 @@ int Launch(const LaunchArgs& a) {
                    static_cast<int>(c.process.pid()), c.restarts, sup.restart_limit, c.cause.c_str(),
                    UtcNow().c_str());
     }
+    take_swaps();
     // The events' starts that are due.
     for (auto& [step, name] : start_events) {
       if (step < 0 || name.empty()) continue;
@@ -522,7 +558,7 @@ int Launch(const LaunchArgs& a) {
       if (running_kid(name) == nullptr) {
         std::fprintf(stderr, "launch: start event: %s at step %lld%s\n", name.c_str(),
                      static_cast<long long>(step), plant_step().c_str());
-        start_child(runtime::kController, name);
+        start_child(runtime::kController, name, true);
         controllers.push_back(kids.size() - 1);
         kids.back().started_s = wall.seconds();
       }

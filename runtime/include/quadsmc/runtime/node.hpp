@@ -60,6 +60,9 @@ struct NodeArgs {
   /// Readers of a launch's recorder (USER_DATA kRecorderUserData) each data writer waits for
   /// besides the roles' before its first sample (`launch --record`: the recording starts at 0).
   std::uint32_t recorders{0};
+  /// Controllers started during a run (restarted, `quadsmc start`): the swaps that took effect
+  /// so far, (effective step, variant id), for the re-sync by replay (--replay-swaps S:V,...).
+  std::vector<std::pair<Tick, std::int32_t>> replay_swaps;
 };
 
 /// Wall-clock helper for timeouts in node loops (never used inside component libraries).

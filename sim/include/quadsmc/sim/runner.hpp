@@ -68,7 +68,11 @@ struct Replayed {
 /// (a lockstep run is the in-process run); after a failover it is the state of the run without
 /// it. A variant that is not in the scenario's lineup (started during the run, `quadsmc start`)
 /// replays as a hot standby from step 0. Throws std::invalid_argument for k outside 1 .. last.
-Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind, Tick k);
+/// `swaps`: (effective step, variant id) of the swaps that took effect in the live run (planned,
+/// requested, failovers; those at or after k are ignored): the replay applies them, so after a
+/// live swap or a failover the state is still that of the run as it happened.
+Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind, Tick k,
+                       const std::vector<std::pair<Tick, std::int32_t>>& swaps = {});
 
 /// How a run was executed, for the summary.
 struct RunStats {
@@ -80,6 +84,10 @@ struct RunStats {
   /// their steps as [first, last] ranges (-1: not recorded, as in-process).
   std::int64_t rows_without_telemetry{-1};
   std::vector<std::pair<Tick, Tick>> steps_without_telemetry;
+  /// Distributed runs: what the monitor saw happen live besides the scenario's events, as event
+  /// actions at their steps ("start pid" at the first step a variant outside the lineup
+  /// answered, "stop hover" at the step after the last one a stopped variant answered).
+  std::vector<std::pair<Tick, std::string>> live_events;
 };
 
 /// The numeric metrics of summary.json's "metrics" object (all_finite aside), by name, in a fixed
@@ -104,6 +112,11 @@ void PrintReport(const config::Scenario& sc, const RunResult& r, const RunStats&
 /// Renders DIR/fig2.png ... DIR/fig5.png from DIR/telemetry.csv (python3-matplotlib).
 /// Returns the figure paths; throws std::runtime_error naming the failure.
 std::vector<std::string> RenderFigures(const std::string& out_dir);
+
+/// `quadsmc sim --events-from SUMMARY`: a run's events as run (summary.json "events_as_run", else
+/// "events") as one `events=[...]` override (docs/control-room.md). Throws ConfigError naming
+/// the file and the entry.
+std::string EventsOverrideOf(const std::string& summary_json);
 
 /// Creates the directory (and parents); throws std::runtime_error.
 void MakeDirs(const std::string& dir);
