@@ -249,6 +249,8 @@ int main(int argc, char** argv) {
   swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
       ->required();
   swap_cmd->add_option("--at-step", swap.at_step, "effective step (default: as soon as possible)");
+  swap_cmd->add_option("--on", swap.place, "multi-host run, a variant that is not running: the host whose agent "
+                       "starts it (default: the host of the lineup's first controller)");
   swap_cmd->add_flag("--force", swap.force, "a variant started for the swap: swap without waiting for its "
                      "offer to be within the bumpless bound");
   CLI::Option* swap_domain = run_options(swap_cmd, &swap);
@@ -259,6 +261,8 @@ int main(int argc, char** argv) {
                "replay) and wait until its offer is in sync with the applied command");
   start_cmd->add_option("variant", start.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
       ->required();
+  start_cmd->add_option("--on", start.place, "multi-host run: the host whose agent starts it (default: the "
+                        "host of the lineup's first controller)");
   start_cmd->add_flag("--force", start.force, "only wait for its first commands, not for the bumpless bound");
   CLI::Option* start_domain = run_options(start_cmd, &start);
   start_cmd->footer("Exit codes: 0 started and in sync, 1 refused or not in sync (reason printed), 2 bad "

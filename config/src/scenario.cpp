@@ -11,14 +11,7 @@ namespace {
 std::vector<FieldError> ValidatePlacement(const Scenario& s) {
   std::vector<FieldError> e;
   if (s.hosts.empty()) return e;  // the deployment's own check: placement must be empty
-  for (std::size_t i = 0; i < s.events.size(); ++i) {
-    std::string name;
-    if (ParseStartAction(s.events[i].action, &name)) {
-      e.push_back({"events." + std::to_string(i) + ".action",
-                   "'" + s.events[i].action + "': start events need a local launch (hosts: []); "
-                   "in a multi-host run, place the variant as a standby"});
-    }
-  }
+
   const std::vector<controller::VariantKind> hot = s.HotVariants();
   std::map<controller::VariantKind, std::string> placed;
   for (std::size_t i = 0; i < s.placement.controllers.size(); ++i) {

@@ -797,6 +797,46 @@ TEST(Netns, AStandbyKilledOnItsHostIsRestartedByItsAgentAndSwappedInAsIfItHadNev
   EXPECT_EQ(lab.Leftovers(), 0);
 }
 
+TEST(Netns, SwapToAVariantThatIsNotRunningStartsItOnTheChosenHostThroughItsAgent) {
+  REQUIRE_LAB(lab);
+  Lab lab;
+  ASSERT_TRUE(lab.ok());
+  // Lockstep, 30 s, ssosm on b and hover on c: from host c, `swap pid --on b` asks the
+  // launcher, whose AgentRequest has b's agent start pid; it re-syncs by replay, the tool waits
+  // until its offer is in sync, then swaps. `stop hover` then has c's agent stop hover. The
+  // run is replayed by `sim --events-from` byte-identically.
+  const pid_t launch = lab.LaunchAsync(lab.dir() + "/od", {});
+  ASSERT_TRUE(WaitFor([&] { return lab.LaunchLog().find("launch: step") != std::string::npos; }, 90))
+      << lab.LaunchLog();
+  const std::string tool = "ip netns exec " + Ns("c") + " " + kBin;
+  const std::string join = " --config " + lab.config() + " --host c --tag " + lab.tag() + " --timeout 30";
+  const std::string f = lab.dir() + "/od_swap.out";
+  const int rc = Sh(tool + " swap pid --on b" + join + " >" + f + " 2>&1");
+  const std::string swap = Read(f);
+  ASSERT_EQ(rc, 0) << swap << lab.LaunchLog();
+  EXPECT_NE(swap.find("starting quadsmc-controller[pid] on b through its agent"), std::string::npos) << swap;
+  EXPECT_NE(swap.find("in sync as a standby"), std::string::npos) << swap;
+  const int stop_rc = Sh(tool + " stop hover" + join + " >" + f + " 2>&1");
+  EXPECT_EQ(stop_rc, 0) << Read(f);
+  const int launch_rc = Reap(launch, 150);
+  const std::string log = lab.LaunchLog();
+  EXPECT_TRUE(launch_rc == 0 || launch_rc == 1) << log;
+  EXPECT_NE(Read(lab.AgentLog("b")).find("agent: started quadsmc-controller[pid]"), std::string::npos)
+      << Read(lab.AgentLog("b"));
+  EXPECT_NE(Read(lab.AgentLog("c")).find("agent: stopping quadsmc-controller[hover]"), std::string::npos)
+      << Read(lab.AgentLog("c"));
+  ASSERT_EQ(log.find("failover"), std::string::npos) << log;
+  const std::string summary = Read(lab.dir() + "/od/summary.json");
+  EXPECT_NE(summary.find("\"action\": \"start pid\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"action\": \"swap pid\""), std::string::npos) << summary;
+  const int sim_rc = Sh(kBin + " sim " + lab.config() + " --out " + lab.dir() + "/od_sim --no-figures --no-mcap" +
+                        " --events-from " + lab.dir() + "/od/summary.json >/dev/null 2>&1");
+  EXPECT_EQ(sim_rc, launch_rc);
+  EXPECT_TRUE(Read(lab.dir() + "/od/telemetry.csv") == Read(lab.dir() + "/od_sim/telemetry.csv"))
+      << "the replay's telemetry differs";
+  EXPECT_EQ(lab.Leftovers(), 0);
+}
+
 TEST(Netns, LinkDownWithoutStandbyNamesTheLostHost) {
   REQUIRE_LAB(lab);
   Lab lab;

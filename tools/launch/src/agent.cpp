@@ -245,6 +245,11 @@ int RunAgent(const AgentArgs& a) {
         argv.push_back(s.substr(11));
         continue;
       }
+      if (s.rfind("@replay-swaps ", 0) == 0) {  // a controller started during the run
+        argv.push_back("--replay-swaps");
+        argv.push_back(s.substr(14));
+        continue;
+      }
       argv.push_back("--set");
       argv.push_back(s);
     }
@@ -279,6 +284,18 @@ int RunAgent(const AgentArgs& a) {
       runs[r.run_id] = Clock::now();
       if (r.kind == 1) start(r);
       if (r.kind == 2) stop_run(r.run_id, "the launcher asked");
+      if (r.kind == 3) {  // stop one process (`quadsmc stop VARIANT`): not restarted
+        for (Proc& p : procs) {
+          if (p.run_id != r.run_id || p.proc != r.proc || !p.child.alive() ||
+              p.kill_at != Clock::time_point::max()) {
+            continue;
+          }
+          p.child.Signal(SIGTERM);
+          p.kill_at = Clock::now() + std::chrono::milliseconds(1500);
+          std::fprintf(stderr, "agent: stopping %s (pid %d): the launcher asked (quadsmc stop)\n",
+                       p.name.c_str(), static_cast<int>(p.child.pid()));
+        }
+      }
     }
     for (auto it = runs.begin(); it != runs.end();) {
       if (Since(it->second) > kLauncherSilentS) {

@@ -441,7 +441,7 @@ int Launch(const LaunchArgs& a) {
     if (rq.verb < 1 || rq.verb > 3) return answer(false, "unknown verb " + std::to_string(rq.verb));
     if (id < 0) return answer(false, "unknown variant '" + name + "' (known: " + sim::VariantNamesOf(sc) + ")");
     if (!msg::GetText(rq.host).empty()) {
-      return answer(false, "--host " + msg::GetText(rq.host) + ": this is a local launch (hosts: []); "
+      return answer(false, "--on " + msg::GetText(rq.host) + ": this is a local launch (hosts: []); "
                            "its processes run on this machine");
     }
     const bool plant_done = plant != nullptr && (plant->state >= runtime::kDone || plant->tick >= last);

@@ -347,6 +347,16 @@ class Remote {
 }  // namespace
 
 int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
+  // The events' start: a local launch's (its launcher starts the process ahead of its step);
+  // here the variant is placed as a standby, or started live (`quadsmc start VARIANT --on HOST`).
+  for (std::size_t i = 0; i < sc.events.size(); ++i) {
+    std::string name;
+    if (config::ParseStartAction(sc.events[i].action, &name)) {
+      throw ConfigError(sc.source + ": events." + std::to_string(i) + ".action: '" + sc.events[i].action +
+                        "': start events need a local launch (hosts: []); in a multi-host run place the "
+                        "variant as a standby, or start it live (quadsmc start " + name + " --on HOST)\n");
+    }
+  }
   const std::string host = a.host.empty() ? LocalHostName(sc) : a.host;
   if (!host.empty() && sc.HostNamed(host) == nullptr) {
     std::string list;
@@ -401,6 +411,15 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
   Remote remote(&bus, run_id);
   dds::Reader<quadsmc_msg_SwapResult> swaps(bus.participant, bus.swap_result_topic(),
                                             runtime::Bus::DataQos());
+  // On-demand variants (docs/control-room.md): start / stop requests of the tools.
+  dds::Topic<quadsmc_msg_ControlRequest> ctl_request_topic(bus.participant);
+  dds::Topic<quadsmc_msg_ControlResult> ctl_result_topic(bus.participant);
+  dds::Reader<quadsmc_msg_ControlRequest> ctl_requests(
+      bus.participant, ctl_request_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll());
+  dds::Writer<quadsmc_msg_ControlResult> ctl_results(
+      bus.participant, ctl_result_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(16));
+  std::vector<quadsmc_msg_ControlRequest> ctl_buf;
+  std::map<Tick, std::int32_t> swaps_seen;  // every swap that took effect (--replay-swaps)
 
   // The processes, in the local launcher's order: consumers first, the clock owner last.
   std::vector<RemoteProc> procs;
@@ -658,12 +677,103 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
     poll_reports(on_event);
     swaps.Take(&swap_buf, 16);
     for (const quadsmc_msg_SwapResult& s : swap_buf) {
+      if (s.ok == 1 && s.effective_step > 0) swaps_seen[s.effective_step] = s.to_variant;
       if (s.request_id != -1 || s.ok != 1) continue;
       const auto from = controller::VariantFromId(s.from_variant);
       const auto to = controller::VariantFromId(s.to_variant);
       std::fprintf(stderr, "launch: failover %s -> %s at step %lld (detection %.0f ms)\n",
                    from ? controller::VariantName(*from) : "?", to ? controller::VariantName(*to) : "?",
                    static_cast<long long>(s.effective_step), s.detection_s * 1e3);
+    }
+    while (ctl_requests.Take(&ctl_buf, 8) > 0) {
+      for (const quadsmc_msg_ControlRequest& rq : ctl_buf) {
+        quadsmc_msg_ControlResult res{};
+        res.vehicle_id = rq.vehicle_id;
+        res.request_id = rq.request_id;
+        const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
+        res.step = plant != nullptr ? plant->tick : -1;
+        const std::string name = msg::GetText(rq.variant);
+        res.variant_id = sim::VariantIdOf(sc, name);
+        auto answer = [&](bool ok, const std::string& why) {
+          res.ok = ok ? 1 : 0;
+          msg::SetText(res.reason, why);
+          ctl_results.Write(res);
+          std::fprintf(stderr, "launch: %s %s: %s%s\n", rq.verb == 2 ? "stop" : "start", name.c_str(),
+                       ok ? "" : "refused: ", why.c_str());
+        };
+        if (res.variant_id < 0) {
+          answer(false, "unknown variant '" + name + "' (known: " + sim::VariantNamesOf(sc) + ")");
+          continue;
+        }
+        if (rq.verb < 1 || rq.verb > 3) {
+          answer(false, "unknown verb " + std::to_string(rq.verb));
+          continue;
+        }
+        RemoteProc* kid = nullptr;
+        int alive_controllers = 0;
+        for (RemoteProc& p : procs) {
+          const bool up = p.role == runtime::kController && (p.alive || !p.started) && !p.reported;
+          alive_controllers += up ? 1 : 0;
+          if (up && p.variant == name) kid = &p;
+        }
+        if (rq.verb == 2) {
+          if (kid == nullptr) {
+            answer(false, name + " is not running");
+            continue;
+          }
+          const auto& peers = bus.Peers();
+          const auto st = peers.find({runtime::kController, kid->pid});
+          if (st != peers.end() && st->second.active == 1) {
+            answer(false, name + " is the active variant: swap to another one first");
+            continue;
+          }
+          if (alive_controllers <= 1) {
+            answer(false, name + " is the only controller left");
+            continue;
+          }
+          res.pid = kid->pid;
+          kid->reported = true;  // its exit is the end asked for
+          remote.Send(3, kid->host, static_cast<int>(kid - procs.data()));
+          answer(true, "stopping " + kid->name + " pid " + std::to_string(kid->pid) + " on " + kid->host);
+          continue;
+        }
+        if (kid != nullptr) {
+          answer(rq.verb == 3, name + " is already running (pid " + std::to_string(kid->pid) + " on " + kid->host + ")");
+          continue;
+        }
+        // The host: the one asked for, else the host of the lineup's first controller.
+        std::string on = msg::GetText(rq.host);
+        if (on.empty()) {
+          for (const RemoteProc& p : procs) {
+            if (on.empty() && p.role == runtime::kController) on = p.host;
+          }
+        }
+        const auto ag = agents.find(on);
+        if (sc.HostNamed(on) == nullptr) {
+          answer(false, "--on " + on + ": not a host of this run's config");
+          continue;
+        }
+        if (ag == agents.end() || ag->second.lost || Since(ag->second.last) > kHostLostS) {
+          answer(false, "--on " + on + ": its agent is not answering");
+          continue;
+        }
+        if (plant != nullptr && (plant->state >= runtime::kDone || plant->tick >= last)) {
+          answer(false, "the run is over (the plant has stepped its last step)");
+          continue;
+        }
+        add(runtime::kController, name, on);
+        needed.insert(on);
+        std::vector<std::string> sets = a.sets;
+        std::string list;
+        for (const auto& [step, to] : swaps_seen) {
+          list += (list.empty() ? "" : ",") + std::to_string(step) + ":" + std::to_string(to);
+        }
+        if (!list.empty()) sets.push_back("@replay-swaps " + list);
+        remote.Send(1, on, static_cast<int>(procs.size() - 1), &procs.back(), "", sets);
+        res.pid = -1;  // started; its pid comes with the agent's report
+        answer(true, "starting " + procs.back().name + " on " + on +
+                         " through its agent; it joins as a standby (re-sync by replay)");
+      }
     }
     // Lost hosts: a host of controllers only may go while another controller runs.
     for (auto& [h, seen] : agents) {

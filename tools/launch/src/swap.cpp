@@ -124,6 +124,7 @@ int Ask(LauncherLink* link, const SwapArgs& a, const char* tool, std::int32_t ve
   r.request_id = NewRequestId();
   r.verb = verb;
   msg::SetText(r.variant, a.variant);
+  msg::SetText(r.host, a.place);
   link->writer.Write(r);
   std::vector<quadsmc_msg_ControlResult> buf;
   const double deadline = clock.s() + a.timeout_s;
@@ -283,14 +284,13 @@ int Swap(const SwapArgs& a) {
       return 1;
     }
     target = res.variant_id;
-    if (res.pid > 0) {
+    if (res.pid != 0) {  // started now (-1: on another host, its pid not known yet)
       std::printf("swap: %s was not running: %s\n", a.variant.c_str(), msg::GetText(res.reason).c_str());
       std::fflush(stdout);
       Sync s;
       std::string why;
       if (WaitInSync(participant, a, target, a.timeout_s, &s, &why) != 0) {
-        std::printf("swap: refused: %s was started (pid %d) but is not in sync: %s\n", a.variant.c_str(),
-                    static_cast<int>(res.pid), why.c_str());
+        std::printf("swap: refused: %s was started but is not in sync: %s\n", a.variant.c_str(), why.c_str());
         return 1;
       }
       PrintSync("swap", a.variant, s, 1e3 * clock.s(), a.force);
@@ -370,8 +370,7 @@ int StartOrStop(const SwapArgs& a, bool start) {
   Sync s;
   std::string why;
   if (WaitInSync(participant, a, res.variant_id, a.timeout_s, &s, &why) != 0) {
-    std::printf("start: %s was started (pid %d) but is not in sync: %s\n", a.variant.c_str(),
-                static_cast<int>(res.pid), why.c_str());
+    std::printf("start: %s was started but is not in sync: %s\n", a.variant.c_str(), why.c_str());
     return 1;
   }
   PrintSync("start", a.variant, s, 1e3 * clock.s(), a.force);

@@ -23,6 +23,9 @@ struct SwapArgs {
   /// swap, start: skip the wait for the new standby's offer to be within the bumpless bound of
   /// the applied command (start: also skip waiting for it to be in sync at all).
   bool force{false};
+  /// start, swap: a multi-host run's host whose agent starts the variant (`--on HOST`; "": the
+  /// host of the lineup's first controller).
+  std::string place;
 };
 
 /// `quadsmc swap VARIANT`: when VARIANT is not running and a launcher runs the run, it is started
