@@ -4,6 +4,7 @@ add_library(quadsmc_launch STATIC
   src/launch.cpp
   src/multihost.cpp
   src/agent.cpp
+  src/control_desk.cpp
   src/subprocess.cpp
   src/supervisor.cpp
   src/swap.cpp)

@@ -23,6 +23,7 @@
 #include <thread>
 
 #include "quadsmc/sim/lineup.hpp"
+#include "quadsmc/launch/control_desk.hpp"
 #include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/sim/runner.hpp"
 #include "quadsmc/launch/subprocess.hpp"
@@ -270,42 +271,18 @@ int Launch(const LaunchArgs& a) {
   roles.push_back({runtime::kDisturbance, ""});
   roles.push_back({runtime::kPlant, ""});
   // On-demand variants (docs/control-room.md): `quadsmc start|stop VARIANT` and a `quadsmc swap`
-  // to a variant that is not running ask this launcher to start or stop a controller process.
-  dds::Topic<quadsmc_msg_ControlRequest> ctl_request_topic(bus.participant);
-  dds::Topic<quadsmc_msg_ControlResult> ctl_result_topic(bus.participant);
-  dds::Reader<quadsmc_msg_ControlRequest> ctl_requests(
-      bus.participant, ctl_request_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll());
-  // Transient-local: the tool's reader may be discovered only after the answer is written.
-  dds::Writer<quadsmc_msg_ControlResult> ctl_results(
-      bus.participant, ctl_result_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(16));
-  std::vector<quadsmc_msg_ControlRequest> ctl_buf;
-  // Every swap that took effect (planned, requested, failovers), from the plant's SwapResults: a
-  // controller started during the run replays them (--replay-swaps), so that its re-synced state
-  // is that of the run as it happened (docs/faults.md, docs/control-room.md).
-  dds::Reader<quadsmc_msg_SwapResult> swap_results(bus.participant, bus.swap_result_topic(),
-                                                   runtime::Bus::DataQos().TransientLocal(1));
-  std::vector<quadsmc_msg_SwapResult> swap_buf;
-  std::map<Tick, std::int32_t> swaps_seen;
-  auto take_swaps = [&] {
-    while (swap_results.Take(&swap_buf, 32) > 0) {
-      for (const quadsmc_msg_SwapResult& r : swap_buf) {
-        if (r.ok == 1 && r.vehicle_id == bus.vehicle && r.effective_step > 0) swaps_seen[r.effective_step] = r.to_variant;
-      }
-    }
-  };
+  // to a variant that is not running ask this launcher to start or stop a controller process; a
+  // controller started during the run replays the swaps that took effect (--replay-swaps).
+  ControlDesk desk(&bus);
   // argv with --replay-swaps set to the swaps so far (none: the option is left out).
   auto with_swaps = [&](std::vector<std::string> argv) {
-    take_swaps();
     for (std::size_t i = 0; i + 1 < argv.size(); ++i) {
       if (argv[i] == "--replay-swaps") {
         argv.erase(argv.begin() + static_cast<std::ptrdiff_t>(i), argv.begin() + static_cast<std::ptrdiff_t>(i) + 2);
         break;
       }
     }
-    std::string list;
-    for (const auto& [step, to] : swaps_seen) {
-      list += (list.empty() ? "" : ",") + std::to_string(step) + ":" + std::to_string(to);
-    }
+    const std::string list = desk.ReplaySwaps();
     if (!list.empty()) {
       argv.push_back("--replay-swaps");
       argv.push_back(list);
@@ -420,8 +397,6 @@ int Launch(const LaunchArgs& a) {
   };
   auto HandleControl = [&](const quadsmc_msg_ControlRequest& rq) {
     quadsmc_msg_ControlResult res{};
-    res.vehicle_id = rq.vehicle_id;
-    res.request_id = rq.request_id;
     const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
     res.step = plant != nullptr ? plant->tick : -1;
     const std::string name = msg::GetText(rq.variant);
@@ -429,9 +404,7 @@ int Launch(const LaunchArgs& a) {
     res.variant_id = id;
     const char* verb = rq.verb == 1 ? "start" : rq.verb == 2 ? "stop" : rq.verb == 3 ? "ensure" : "?";
     auto answer = [&](bool ok, const std::string& why) {
-      res.ok = ok ? 1 : 0;
-      msg::SetText(res.reason, why);
-      ctl_results.Write(res);
+      desk.Answer(rq, res, ok, why);
       std::fprintf(stderr, "launch: %s %s%s: %s%s (%s)\n", verb, name.c_str(), plant_step().c_str(),
                    ok ? "" : "refused: ", why.c_str(), UtcNow().c_str());
     };
@@ -549,7 +522,7 @@ int Launch(const LaunchArgs& a) {
                    static_cast<int>(c.process.pid()), c.restarts, sup.restart_limit, c.cause.c_str(),
                    UtcNow().c_str());
     }
-    take_swaps();
+    desk.TakeSwaps();
     // The events' starts that are due.
     for (auto& [step, name] : start_events) {
       if (step < 0 || name.empty()) continue;
@@ -565,11 +538,7 @@ int Launch(const LaunchArgs& a) {
       name.clear();
     }
     // Start / stop requests of the tools (on-demand variants).
-    while (ctl_requests.Take(&ctl_buf, 8) > 0) {
-      for (const quadsmc_msg_ControlRequest& rq : ctl_buf) {
-        HandleControl(rq);
-      }
-    }
+    for (const quadsmc_msg_ControlRequest& rq : desk.TakeRequests()) HandleControl(rq);
     // The chaos script: the next fault, once the plant is at its step, its target steps and so
     // does the first other controller in priority order (the one the plant fails over to when
     // the target is the active one; earlier victims may still be restarting). None fires in the

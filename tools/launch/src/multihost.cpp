@@ -27,6 +27,7 @@
 
 #include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/sim/runner.hpp"
+#include "quadsmc/launch/control_desk.hpp"
 #include "quadsmc/launch/subprocess.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/msg/codec.hpp"
@@ -412,14 +413,7 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
   dds::Reader<quadsmc_msg_SwapResult> swaps(bus.participant, bus.swap_result_topic(),
                                             runtime::Bus::DataQos());
   // On-demand variants (docs/control-room.md): start / stop requests of the tools.
-  dds::Topic<quadsmc_msg_ControlRequest> ctl_request_topic(bus.participant);
-  dds::Topic<quadsmc_msg_ControlResult> ctl_result_topic(bus.participant);
-  dds::Reader<quadsmc_msg_ControlRequest> ctl_requests(
-      bus.participant, ctl_request_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll());
-  dds::Writer<quadsmc_msg_ControlResult> ctl_results(
-      bus.participant, ctl_result_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(16));
-  std::vector<quadsmc_msg_ControlRequest> ctl_buf;
-  std::map<Tick, std::int32_t> swaps_seen;  // every swap that took effect (--replay-swaps)
+  ControlDesk desk(&bus);
 
   // The processes, in the local launcher's order: consumers first, the clock owner last.
   std::vector<RemoteProc> procs;
@@ -677,7 +671,6 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
     poll_reports(on_event);
     swaps.Take(&swap_buf, 16);
     for (const quadsmc_msg_SwapResult& s : swap_buf) {
-      if (s.ok == 1 && s.effective_step > 0) swaps_seen[s.effective_step] = s.to_variant;
       if (s.request_id != -1 || s.ok != 1) continue;
       const auto from = controller::VariantFromId(s.from_variant);
       const auto to = controller::VariantFromId(s.to_variant);
@@ -685,19 +678,15 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
                    from ? controller::VariantName(*from) : "?", to ? controller::VariantName(*to) : "?",
                    static_cast<long long>(s.effective_step), s.detection_s * 1e3);
     }
-    while (ctl_requests.Take(&ctl_buf, 8) > 0) {
-      for (const quadsmc_msg_ControlRequest& rq : ctl_buf) {
+    {
+      for (const quadsmc_msg_ControlRequest& rq : desk.TakeRequests()) {
         quadsmc_msg_ControlResult res{};
-        res.vehicle_id = rq.vehicle_id;
-        res.request_id = rq.request_id;
         const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
         res.step = plant != nullptr ? plant->tick : -1;
         const std::string name = msg::GetText(rq.variant);
         res.variant_id = sim::VariantIdOf(sc, name);
         auto answer = [&](bool ok, const std::string& why) {
-          res.ok = ok ? 1 : 0;
-          msg::SetText(res.reason, why);
-          ctl_results.Write(res);
+          desk.Answer(rq, res, ok, why);
           std::fprintf(stderr, "launch: %s %s: %s%s\n", rq.verb == 2 ? "stop" : "start", name.c_str(),
                        ok ? "" : "refused: ", why.c_str());
         };
@@ -764,10 +753,7 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
         add(runtime::kController, name, on);
         needed.insert(on);
         std::vector<std::string> sets = a.sets;
-        std::string list;
-        for (const auto& [step, to] : swaps_seen) {
-          list += (list.empty() ? "" : ",") + std::to_string(step) + ":" + std::to_string(to);
-        }
+        const std::string list = desk.ReplaySwaps();
         if (!list.empty()) sets.push_back("@replay-swaps " + list);
         remote.Send(1, on, static_cast<int>(procs.size() - 1), &procs.back(), "", sets);
         res.pid = -1;  // started; its pid comes with the agent's report
