@@ -20,6 +20,7 @@
 #include "quadsmc/launch/multihost.hpp"
 #include "security_command.hpp"
 #include "quadsmc/launch/swap.hpp"
+#include "quadsmc/launch/param_live.hpp"
 #include "quadsmc/recorder/inspect.hpp"
 #include "quadsmc/recorder/play.hpp"
 #include "quadsmc/recorder/record.hpp"
@@ -160,17 +161,46 @@ int main(int argc, char** argv) {
   sim_cmd->add_flag("--print-config", sim.print_config, "print the effective config and exit");
   ParamArgs param;
   CLI::App* param_cmd = app.add_subcommand(
-      "param", "The controller parameters of a scenario at a step, and which can change live");
-  param_cmd->add_option("action", param.action, "list (every controller.* key) or get KEY")
-      ->required()->check(CLI::IsMember({"list", "get"}));
-  param_cmd->add_option("key_or_config", param.key, "get: the key (controller.gamma); list: the config");
-  param_cmd->add_option("config", param.config, "scenario YAML (after the key for get)");
-  param_cmd->add_option("--set", param.sets, "override a config value: key.path=value (repeatable)");
-  param_cmd->add_option("--at-step", param.at_step,
-                        "the values from this step on (the events' set changes up to it applied)");
+      "param", "The controller parameters of a scenario file or of a running launch, and which can "
+               "change live; set one on a running launch at one definite step");
+  param_cmd->add_option("action", param.action,
+                        "list (every controller.* key), get KEY, set KEY=VALUE (a running launch)")
+      ->required()->check(CLI::IsMember({"list", "get", "set"}));
+  param_cmd->add_option("key_or_config", param.key,
+                        "get: the key (controller.gamma); set: KEY=VALUE; list: the scenario file");
+  param_cmd->add_option("CONFIG", param.config,
+                        "a scenario YAML: read the file (after the key for get); without it (or "
+                        "with --live) ask the running launch");
+  param_cmd->add_option("--set", param.sets, "override a config value: key.path=value (repeatable; "
+                        "live: with --config, as the run does)");
+  CLI::Option* param_at = param_cmd->add_option(
+      "--at-step", param.at_step,
+      "file: the values from this step on (default 0); live get/list: the same for the running "
+      "launch (default: its current step); set: the effective step (default: as soon as possible)");
+#ifdef QUADSMC_HAVE_DDS
+  quadsmc::launch::ParamLiveArgs param_live;
+  bool param_live_flag = false;
+  param_cmd->add_flag("--live", param_live_flag, "ask the running launch (the default without CONFIG)");
+  CLI::Option* param_tag = param_cmd->add_option("--tag", param_live.tag, "live: the launch's discovery tag (printed by launch)");
+  CLI::Option* param_domain = param_cmd->add_option(
+      "--domain", param_live.domain, "live: DDS domain id; alone: the isolated loopback domain of a "
+                                     "launch with dds.isolation: domain");
+  CLI::Option* param_vehicle = param_cmd->add_option("--vehicle", param_live.vehicle, "live: vehicle id");
+  CLI::Option* param_timeout = param_cmd->add_option(
+      "--timeout", param_live.timeout_s, "live: seconds to find the plant and for its answer");
+  CLI::Option* param_config = param_cmd->add_option(
+      "--config", param_live.config, "live: a multi-host run's config (hosts:), as quadsmc swap --config");
+  CLI::Option* param_host = param_cmd->add_option("--host", param_live.host,
+                                                  "live, with --config: this machine's hosts[].name");
+#endif
   param_cmd->footer("Prints `KEY = VALUE  live` or `restart: why` per key (list), the value (get). "
-                    "Changing one during a run: an event {t_s, action: \"set KEY=VALUE\"} "
-                    "(docs/control-room.md). Exit codes: 0 ok, 2 bad input (config, key, step).");
+                    "A scenario file: `param list CONFIG`, `param get KEY CONFIG`. A running launch: "
+                    "`param list|get KEY|set KEY=VALUE --tag T [--at-step S]`; set validates the "
+                    "change by the file's rules, applies it at one step and prints the step, the "
+                    "latency and the |du1| transient (docs/control-room.md). In a scenario: an event "
+                    "{t_s, action: \"set KEY=VALUE\"}. Exit codes: 0 ok, 1 refused by the running "
+                    "launch (reason printed), 2 bad input (arguments, config, key, step), 3 no "
+                    "launch found or no answer.");
 #ifdef QUADSMC_HAVE_DDS
   sim_cmd->add_flag("--no-mcap", sim.no_mcap, "do not write run.mcap (docs/recording.md)");
   sim_cmd->add_option("--mcap-compression", sim.mcap_compression,
@@ -333,6 +363,52 @@ int main(int argc, char** argv) {
   }
   try {
     if (*param_cmd) {
+#ifdef QUADSMC_HAVE_DDS
+      // Live (a running launch): set always; list without CONFIG; get KEY without CONFIG; --live.
+      const bool live = param.action == "set" || param_live_flag ||
+                        (param.action == "list" && param.key.empty()) ||
+                        (param.action == "get" && param.config.empty());
+      const CLI::Option* live_only[] = {param_tag, param_domain, param_vehicle, param_timeout,
+                                        param_config, param_host};
+      if (live) {
+        const bool file_given = param.action == "list" ? !param.key.empty() : !param.config.empty();
+        if (file_given) {
+          std::cerr << "quadsmc param " << param.action << ": a running launch takes no scenario file"
+                    << (param.action == "set"
+                            ? " (to change a parameter in a scenario write an event {t_s, action: "
+                              "\"set KEY=VALUE\"} or pass --set to sim/launch)\n"
+                            : "; without --live, `param list CONFIG` / `param get KEY CONFIG` read the file\n");
+          return 2;
+        }
+        if (param.action != "list" && param.key.empty()) {
+          std::cerr << "quadsmc param " << param.action << ": usage: param "
+                    << (param.action == "set" ? "set KEY=VALUE" : "get KEY") << " --tag T\n";
+          return 2;
+        }
+        if (!param.sets.empty() && param_live.config.empty()) {
+          std::cerr << "quadsmc param: --set with a running launch needs --config FILE (a multi-host run)\n";
+          return 2;
+        }
+        param_live.action = param.action;
+        param_live.arg = param.key;
+        param_live.at_step = param_at->count() > 0 ? param.at_step : -1;
+        param_live.sets = param.sets;
+        param_live.domain_given = param_domain->count() > 0;
+        return quadsmc::launch::ParamLive(param_live);
+      }
+      for (const CLI::Option* o : live_only) {
+        if (o->count() > 0) {
+          std::cerr << "quadsmc param: " << o->get_name() << " is for a running launch (param list, "
+                    << "param get KEY, param set KEY=VALUE without CONFIG)\n";
+          return 2;
+        }
+      }
+#else
+      if (param.action == "set") {
+        std::cerr << "quadsmc param set: this build has no DDS (a running launch is needed)\n";
+        return 2;
+      }
+#endif
       if (param.action == "list" && param.config.empty()) std::swap(param.key, param.config);
       if (param.config.empty() || (param.action == "list" && !param.key.empty())) {
         std::cerr << "quadsmc param: usage: param list CONFIG | param get KEY CONFIG\n";

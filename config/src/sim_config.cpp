@@ -225,6 +225,50 @@ void ExpandParamEvents(const std::string& path, const std::vector<std::string>& 
 }
 
 
+std::string MergeLiveParams(const config::ParsedFile& parsed, const std::vector<std::string>& overrides,
+                            const SimConfig& s, const std::vector<LiveParam>& live,
+                            std::vector<ParamAt>* out) {
+  struct Change {
+    Tick step;
+    std::string key;
+    std::string value;
+  };
+  std::vector<Change> all;
+  for (const EventEntry& e : s.events) {
+    std::string key, value;
+    if (ParseSetAction(e.action, &key, &value)) all.push_back({s.StepOf(e.t_s), key, value});
+  }
+  for (const LiveParam& l : live) all.push_back({l.step, l.key, l.value});
+  // Step order; at one step the events (already in file order), then the live ones.
+  std::stable_sort(all.begin(), all.end(), [](const Change& a, const Change& b) { return a.step < b.step; });
+  std::vector<ParamAt> timeline;
+  std::vector<std::string> sets = overrides;
+  for (const Change& c : all) {
+    const std::string action = "set " + c.key + "=" + c.value;
+    const std::string why_not = WhyNotLive(c.key);
+    if (!why_not.empty()) return "'" + action + "': " + why_not;
+    sets.push_back(c.key + "=" + c.value);
+    try {
+      config::Document changed_doc = config::Document::Load(parsed, sets);
+      const SimConfig changed = ReadValidSim(&changed_doc);
+      timeline.push_back({c.step, c.key, c.value, changed.controller});
+    } catch (const ConfigError& ex) {
+      std::string why = ex.what();
+      while (!why.empty() && why.back() == '\n') why.pop_back();
+      for (char& ch : why) ch = ch == '\n' ? ';' : ch;
+      return "'" + action + "' is refused: " + why;
+    }
+  }
+  *out = std::move(timeline);
+  return "";
+}
+
+std::int32_t ParamEpochAt(const std::vector<ParamAt>& changes, Tick k) {
+  std::int32_t n = 0;
+  for (const ParamAt& c : changes) n += c.step <= k ? 1 : 0;
+  return n;
+}
+
 std::vector<FieldError> ValidateSim(const SimConfig& s) {
   std::vector<FieldError> e;
   AppendPrefixed(&e, "plant", s.plant.Validate());

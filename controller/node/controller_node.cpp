@@ -6,6 +6,7 @@
 // from that copy. VariantBank steps its members with the same call, so planned swaps stay
 // byte-identical to the in-process run.
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "quadsmc/controller/variants.hpp"
@@ -30,7 +31,19 @@ int main(int argc, char** argv) {
     runtime::Bus bus(sc, args, runtime::kController);
     const auto kind = controller::VariantFromId(args.variant);
     controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
-    std::size_t next_param = 0;  // the next of sc.param_changes (the events' "set", in order)
+    // The parameter timeline: the events' "set" changes and the live ones (`quadsmc param set`,
+    // ParamChange from the plant) in step order, each with its whole block (docs/control-room.md).
+    std::vector<config::ParamAt> timeline = sc.param_changes;
+    std::vector<config::LiveParam> live;
+    std::size_t next_param = 0;  // the next of timeline
+    auto params_due = [&](Tick k) -> const controller::AmsmcParams* {
+      const controller::AmsmcParams* due = nullptr;
+      while (next_param < timeline.size() && timeline[next_param].step <= k) {
+        due = &timeline[next_param++].controller;
+      }
+      return due;
+    };
+    std::unique_ptr<config::ParsedFile> parsed;  // the file, parsed on the first live change
     const std::int32_t me = args.variant;
     sim::Sensor sensor(sc.uncertainty.sensor, sc.scenario.random_seed);  // what this law measures
     dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic(),
@@ -43,6 +56,10 @@ int main(int argc, char** argv) {
                                               runtime::Bus::DataQos());
     dds::Writer<quadsmc_msg_Telemetry> telemetry(bus.participant, bus.telemetry_topic(),
                                                  runtime::Bus::DataQos());
+    // Reliable, transient-local, every change kept: a restarted controller gets them all.
+    dds::Reader<quadsmc_msg_ParamChange> param_changes(bus.participant, bus.param_change_topic(),
+                                                       runtime::Bus::ParamChangeQos());
+    bus.Watch(param_changes);
     bus.Watch(states);
     bus.Watch(refs);
     bus.Watch(commands);
@@ -58,10 +75,12 @@ int main(int argc, char** argv) {
     dds::WaitSet ws;
     ws.AttachReadCondition(states);
     ws.AttachReadCondition(refs);
+    ws.AttachReadCondition(param_changes);
     ws.AttachShutdown();
     std::vector<dds::Handle> fired;
     std::vector<quadsmc_msg_PlantState> state_buf;
     std::vector<quadsmc_msg_Reference> ref_buf;
+    std::vector<quadsmc_msg_ParamChange> change_buf;
     std::vector<dds::SampleMeta> meta;
     meta.reserve(256);
     runtime::SourcePins pins(&bus, "quadsmc-controller");
@@ -73,6 +92,7 @@ int main(int argc, char** argv) {
     runtime::TickWindow<Reference> references(sc.dds.window + 64);
     controller::HotState hot;
     bool rejoining = false;  // restarted while its variant was the active one (see below)
+    bool waiting_change = false;  // PlantState(k) says a ParamChange due by k is missing
     Tick done = -1;
     runtime::Stopwatch heartbeat;
     runtime::Stopwatch waiting;
@@ -89,6 +109,32 @@ int main(int argc, char** argv) {
           if (r.tick > done && references.Find(r.tick) == nullptr) references.Put(r.tick, r);
         }
       }
+      // Live parameter changes: the new timeline is computed now, before their step (the step
+      // loop neither parses nor allocates for them).
+      while (dds::TakeWithMeta(param_changes, &change_buf, &meta, 16) > 0) {
+        for (std::size_t i = 0; i < change_buf.size(); ++i) {
+          const quadsmc_msg_ParamChange& c = change_buf[i];
+          if (!meta[i].valid || c.vehicle_id != bus.vehicle ||
+              !pins.Accept(param_changes, meta[i].publication, runtime::kPlant, -1, "ParamChange") ||
+              c.epoch != static_cast<std::int32_t>(live.size()) + 1) {
+            continue;
+          }
+          if (c.step <= done) {
+            throw std::runtime_error("ParamChange " + std::to_string(c.epoch) + " for step " +
+                                     std::to_string(c.step) + " came after that step was answered");
+          }
+          if (!parsed) parsed = std::make_unique<config::ParsedFile>(config::ParsedFile::Parse(sc.source));
+          live.push_back({c.step, msg::GetText(c.key), msg::GetText(c.value)});
+          std::vector<config::ParamAt> merged;
+          const std::string bad = config::MergeLiveParams(*parsed, args.sets, sc, live, &merged);
+          if (!bad.empty()) throw std::runtime_error("ParamChange the plant accepted does not load: " + bad);
+          timeline = std::move(merged);
+          next_param = 0;
+          while (next_param < timeline.size() && timeline[next_param].step <= done) ++next_param;
+          std::fprintf(stderr, "quadsmc-controller: param set %s=%s from step %lld\n",
+                       live.back().key.c_str(), live.back().value.c_str(), static_cast<long long>(c.step));
+        }
+      }
       if (head > 0) {  // drop what was taken (shifts, keeps the capacity)
         pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(head));
         head = 0;
@@ -103,7 +149,11 @@ int main(int argc, char** argv) {
       while (head < pending.size()) {
         const quadsmc_msg_PlantState& m = pending[head];
         const Reference* ref = references.Find(m.tick);
+        waiting_change = false;
         if (ref == nullptr) break;  // guidance is behind: wait for Reference(k)
+        // A live parameter change due at or before k that has not arrived yet: wait for it.
+        waiting_change = m.param_epoch > config::ParamEpochAt(timeline, m.tick);
+        if (waiting_change) break;
         PlantState p;
         if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
         const double t = sc.TimeOf(p.tick);
@@ -133,11 +183,17 @@ int main(int argc, char** argv) {
           // those of a process that never died (bit for bit when nothing failed over before k;
           // docs/faults.md). Then it steps on the live inputs as any hot member.
           const runtime::Stopwatch replay_wall;
-          sim::Replayed r = sim::ReplayStandby(sc, *kind, p.tick);
+          // With live changes, the replay runs the run's timeline (transient-local: all of them).
+          std::unique_ptr<config::Scenario> with_live;
+          if (!live.empty()) {
+            with_live = std::make_unique<config::Scenario>(sc);
+            with_live->param_changes = timeline;
+          }
+          sim::Replayed r = sim::ReplayStandby(with_live ? *with_live : sc, *kind, p.tick);
           hot = r.hot;
           sensor = std::move(r.sensor);
           // The last of the events' parameter changes before k, as the replay applied them.
-          if (const controller::AmsmcParams* c = sc.ParamsDueAt(p.tick - 1, &next_param)) {
+          if (const controller::AmsmcParams* c = params_due(p.tick - 1)) {
             law.SetAmsmcParams(*c);
           }
           // Its own variant still the active one (it died as the active): it withholds its
@@ -151,7 +207,7 @@ int main(int argc, char** argv) {
           if (rejoining) bus.PublishStatus({runtime::kRunning, p.tick, kRejoining});
         }
         // The events' parameter changes take effect at their step, as in the in-process run.
-        if (const controller::AmsmcParams* c = sc.ParamsDueAt(p.tick, &next_param)) {
+        if (const controller::AmsmcParams* c = params_due(p.tick)) {
           law.SetAmsmcParams(*c);
         }
         const PlantState& measured = sensor.Measure(p);  // uncertainty.sensor, as in `sim`
@@ -185,9 +241,10 @@ int main(int argc, char** argv) {
         heartbeat.Reset();
         bus.set_rejected(pins.rejected());
         if (stalled) {
-          runtime::StatusReport r(runtime::kRunning, done, "waiting for Reference");
+          runtime::StatusReport r(runtime::kRunning, done,
+                                  waiting_change ? "waiting for ParamChange" : "waiting for Reference");
           r.waiting_tick = pending[head].tick;
-          r.waiting_role = runtime::kGuidance;
+          r.waiting_role = waiting_change ? runtime::kPlant : runtime::kGuidance;
           bus.PublishStatus(r);
         } else {
           bus.PublishStatus({runtime::kRunning, done, rejoining ? kRejoining : ""});

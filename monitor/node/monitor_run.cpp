@@ -42,6 +42,7 @@ struct Inputs {
       : states(bus->participant, bus->plant_state_topic(), runtime::Bus::DataQos()),
         tel(bus->participant, bus->telemetry_topic(), runtime::Bus::DataQos()),
         dist(bus->participant, bus->disturbance_topic(), runtime::Bus::DataQos()),
+        changes(bus->participant, bus->param_change_topic(), runtime::Bus::ParamChangeQos()),
         pins(bus, "quadsmc-monitor") {
     meta.reserve(512);
     bus->Watch(states);
@@ -51,6 +52,7 @@ struct Inputs {
   dds::Reader<quadsmc_msg_PlantState> states;
   dds::Reader<quadsmc_msg_Telemetry> tel;
   dds::Reader<quadsmc_msg_Disturbance> dist;
+  dds::Reader<quadsmc_msg_ParamChange> changes;  // live parameter changes, for summary.json
   std::vector<quadsmc_msg_PlantState> b1;
   std::vector<quadsmc_msg_Telemetry> b2;
   std::vector<quadsmc_msg_Disturbance> b3;
@@ -116,8 +118,9 @@ void Drain(Inputs* in, monitor::RowAssembler* rows_out, Offers* offers) {
 }
 
 /// The end of the run: summary.json, the figures and the report, as `quadsmc sim` writes them.
-void WriteOutputs(runtime::Bus* bus_in, const config::Scenario& sc, const runtime::NodeArgs& args,
-                  const sim::RunResult& res, const monitor::RowAssembler& rows) {
+void WriteOutputs(runtime::Bus* bus_in, Inputs* in, const config::Scenario& sc,
+                  const runtime::NodeArgs& args, const sim::RunResult& res,
+                  const monitor::RowAssembler& rows) {
   runtime::Bus& bus = *bus_in;
   const Tick last = sc.last_tick();
   sim::RunStats stats;
@@ -135,6 +138,21 @@ void WriteOutputs(runtime::Bus* bus_in, const config::Scenario& sc, const runtim
   } catch (const std::exception&) {
     stats.misses = -1;
   }
+  // The live parameter changes (transient-local, reliable: every one the plant accepted).
+  std::vector<quadsmc_msg_ParamChange> changes;
+  std::vector<dds::SampleMeta> meta;
+  std::map<std::int32_t, std::pair<Tick, std::string>> by_epoch;
+  while (dds::TakeWithMeta(in->changes, &changes, &meta, 64) > 0) {
+    for (std::size_t i = 0; i < changes.size(); ++i) {
+      const quadsmc_msg_ParamChange& c = changes[i];
+      if (!meta[i].valid || c.vehicle_id != bus.vehicle ||
+          !in->pins.Accept(in->changes, meta[i].publication, runtime::kPlant, -1, "ParamChange")) {
+        continue;
+      }
+      by_epoch[c.epoch] = {c.step, "set " + msg::GetText(c.key) + "=" + msg::GetText(c.value)};
+    }
+  }
+  for (const auto& [epoch, change] : by_epoch) stats.live_events.push_back(change);
   stats.rows_without_telemetry = rows.rows_without_telemetry();
   for (const monitor::StepRange& r : rows.ranges_without_telemetry()) {
     stats.steps_without_telemetry.emplace_back(r.first, r.last);
@@ -358,7 +376,7 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
   }
   res.verdict = judge.Judge(res.monitor);
   res.wall_s = wall.seconds();
-  WriteOutputs(&bus, sc, args, res, rows);
+  WriteOutputs(&bus, &in, sc, args, res, rows);
   // The verdict, and its first failure for a launcher on another host (Status.detail).
   runtime::StatusReport done(runtime::kDone, last,
                           res.verdict.failures.empty() ? std::string()

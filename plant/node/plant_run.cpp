@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -37,7 +38,8 @@ quadsmc_msg_SwapResult Result(std::int32_t vehicle, const plant::SwapEvent& e, b
 /// counted and never integrated; the Status heartbeat while stepping and while waiting.
 class DdsTransport final : public sim::PlantTransport {
  public:
-  DdsTransport(runtime::Bus* bus, const std::vector<std::int32_t>& variants)
+  DdsTransport(runtime::Bus* bus, const std::vector<std::int32_t>& variants,
+               const runtime::NodeArgs& args)
       : bus_(*bus),
         variants_(variants),
         out_(bus->participant, bus->plant_state_topic(), runtime::Bus::DataQos()),
@@ -47,7 +49,17 @@ class DdsTransport final : public sim::PlantTransport {
         // Transient-local: a `quadsmc swap` whose reader the plant's writer has not discovered
         // yet when the result is written (discovery is per direction) still receives it.
         results_(bus->participant, bus->swap_result_topic(), runtime::Bus::DataQos().TransientLocal(1)),
+        overrides_(args.sets),
+        parsed_(config::ParsedFile::Parse(bus->sc.source)),
+        timeline_(bus->sc.param_changes),
+        param_requests_(bus->participant, bus->param_request_topic(), runtime::Bus::DataQos()),
+        param_changes_(bus->participant, bus->param_change_topic(), runtime::Bus::ParamChangeQos()),
+        param_results_(bus->participant, bus->param_result_topic(),
+                       runtime::Bus::DataQos().TransientLocal(1)),
         pins_(bus, "quadsmc-plant") {
+    bus_.Watch(param_requests_);
+    bus_.Watch(param_changes_);
+    bus_.Watch(param_results_);
     bus_.Watch(commands_);
     bus_.Watch(disturbances_);
     bus_.Watch(requests_);
@@ -60,7 +72,16 @@ class DdsTransport final : public sim::PlantTransport {
     dist_buf_.reserve(64);
     meta_.reserve(64);
     req_buf_.reserve(16);
+    param_buf_.reserve(16);
+    pending_sets_.reserve(16);
     fired_.reserve(4);
+    const double wall_per_step = bus_.sc.dt() / bus_.sc.scenario.speed_factor;
+    // As soon as possible: 2 steps ahead in lockstep (a controller that has not got the change
+    // yet waits for it); in real time about 50 ms of wall time, so that every controller has
+    // the change and its new parameter block before the step is due.
+    param_margin_ = bus_.sc.scenario.mode == config::RunMode::kRealtime
+                        ? std::max<Tick>(2, static_cast<Tick>(std::ceil(0.05 / wall_per_step)))
+                        : 2;
   }
 
   // Every reader has matched (controllers + monitor on PlantState, no tool), every writer too.
@@ -99,13 +120,22 @@ class DdsTransport final : public sim::PlantTransport {
     quadsmc_msg_PlantState msg = msg::Encode(ps, bus_.vehicle, bus_.sc.TimeOf(k));
     msg.active_variant = active;
     msg::SetApplied(applied_prev, &msg);
+    while (epoch_ < timeline_.size() && timeline_[epoch_].step <= k) ++epoch_;
+    msg.param_epoch = static_cast<std::int32_t>(epoch_);
     out_.Write(msg);
     published_s_ = clock_.seconds();
     bus_.Record(k, msg);
+    if (!pending_sets_.empty()) Settle(k, applied_prev);
   }
   void TakeSwapRequests(std::vector<sim::SwapRequestIn>* out) override {
     while (requests_.Take(&req_buf_, 16) > 0) {
       for (const quadsmc_msg_SwapRequest& r : req_buf_) out->push_back({r.request_id, r.variant, r.at_step});
+    }
+    // Live parameters (docs/control-room.md): one Take per step while nothing is asked.
+    while (dds::TakeWithMeta(param_requests_, &param_buf_, &meta_, 16) > 0) {
+      for (std::size_t i = 0; i < param_buf_.size(); ++i) {
+        if (meta_[i].valid && param_buf_[i].vehicle_id == bus_.vehicle) Answer(param_buf_[i]);
+      }
     }
   }
   void Announce(const plant::SwapEvent& e, bool ok, const std::string& what) override {
@@ -223,6 +253,155 @@ class DdsTransport final : public sim::PlantTransport {
   }
 
  private:
+  /// An accepted `param set` whose result is not out yet (it goes out once the transient is in).
+  struct PendingSet {
+    std::int64_t request_id{0};
+    Tick request_step{0};
+    Tick step{0};
+    double received_s{0};
+    double latency_s{-1};
+    std::string key;
+    std::string value;
+  };
+
+  quadsmc_msg_ParamResult ResultOf(std::int64_t request_id, bool ok, const std::string& reason) const {
+    quadsmc_msg_ParamResult r{};
+    r.vehicle_id = bus_.vehicle;
+    r.request_id = request_id;
+    r.count = 1;
+    r.ok = ok ? 1 : 0;
+    r.effective_step = -1;
+    r.request_step = published_;
+    r.latency_s = -1;
+    msg::SetText(r.reason, reason);
+    return r;
+  }
+
+  void Refuse(const quadsmc_msg_ParamRequest& q, const std::string& reason) {
+    quadsmc_msg_ParamResult r = ResultOf(q.request_id, false, reason);
+    std::memcpy(r.key, q.key, sizeof r.key);
+    std::memcpy(r.value, q.value, sizeof r.value);
+    param_results_.Write(r);
+    std::fprintf(stderr, "quadsmc-plant: param request refused: %s\n", reason.c_str());
+  }
+
+  /// A ParamRequest: set (validated as the events' changes: the scenario reloaded with it and
+  /// every other change as overrides), get or list (the values from a step on).
+  void Answer(const quadsmc_msg_ParamRequest& q) {
+    const Tick now = published_;
+    const Tick last = bus_.sc.last_tick();
+    const std::string key = msg::GetText(q.key);
+    const std::string value = msg::GetText(q.value);
+    if (q.kind == 1 || q.kind == 2) {
+      const Tick step = q.at_step >= 0 ? q.at_step : now;
+      if (step > last) {
+        Refuse(q, "step " + std::to_string(step) + " is after the run's last step " + std::to_string(last));
+        return;
+      }
+      config::SimConfig s = bus_.sc;
+      s.param_changes = timeline_;
+      const std::vector<config::ParamRow> rows = config::ParamTable(s, step);
+      std::vector<const config::ParamRow*> chosen;
+      for (const config::ParamRow& row : rows) {
+        if (q.kind == 2 || row.key == key) chosen.push_back(&row);
+      }
+      if (chosen.empty()) {
+        Refuse(q, "unknown key '" + key + "' (quadsmc param list shows the keys)");
+        return;
+      }
+      for (std::size_t i = 0; i < chosen.size(); ++i) {
+        quadsmc_msg_ParamResult r = ResultOf(q.request_id, true, chosen[i]->why_not_live);
+        r.index = static_cast<std::int32_t>(i);
+        r.count = static_cast<std::int32_t>(chosen.size());
+        r.effective_step = step;
+        msg::SetText(r.key, chosen[i]->key);
+        msg::SetText(r.value, chosen[i]->value);
+        param_results_.Write(r);
+      }
+      return;
+    }
+    if (q.kind != 0) {
+      Refuse(q, "unknown request kind " + std::to_string(q.kind));
+      return;
+    }
+    if (key.empty() || value.empty()) {
+      Refuse(q, "a set needs KEY=VALUE (got '" + key + "=" + value + "')");
+      return;
+    }
+    const Tick step = q.at_step >= 0 ? q.at_step : now + param_margin_;
+    if (step <= now) {
+      Refuse(q, "step " + std::to_string(step) + " has passed (now " + std::to_string(now) + ")");
+      return;
+    }
+    if (step > last) {
+      Refuse(q, "step " + std::to_string(step) + " is after the run's last step " + std::to_string(last));
+      return;
+    }
+    std::vector<config::LiveParam> live = live_;
+    live.push_back({step, key, value});
+    std::vector<config::ParamAt> timeline;
+    const std::string why = config::MergeLiveParams(parsed_, overrides_, bus_.sc, live, &timeline);
+    if (!why.empty()) {
+      Refuse(q, why);
+      return;
+    }
+    live_ = std::move(live);
+    timeline_ = std::move(timeline);
+    epoch_ = 0;
+    while (epoch_ < timeline_.size() && timeline_[epoch_].step <= now) ++epoch_;
+    quadsmc_msg_ParamChange c{};
+    c.vehicle_id = bus_.vehicle;
+    c.epoch = static_cast<std::int32_t>(live_.size());
+    c.step = step;
+    c.request_id = q.request_id;
+    msg::SetText(c.key, key);
+    msg::SetText(c.value, value);
+    param_changes_.Write(c);
+    pending_sets_.push_back({q.request_id, now, step, clock_.seconds(), -1, key, value});
+    std::fprintf(stderr, "quadsmc-plant: param set %s=%s accepted at step %lld, effective at step %lld\n",
+                 key.c_str(), value.c_str(), static_cast<long long>(now), static_cast<long long>(step));
+  }
+
+  /// PlantState(k) is out with the command applied at step k-1: the latency of a change due at
+  /// k, and the results whose transient window (kAfterSteps after the step) is complete.
+  void Settle(Tick k, const AppliedCommand& applied_prev) {
+    if (k >= 1) u1_[static_cast<std::size_t>((k - 1) % kRing)] = applied_prev.command.forward_accel;
+    const Tick known = k - 1;  // u1 of steps <= known are in the ring
+    const bool end = k == bus_.sc.last_tick();
+    for (std::size_t i = 0; i < pending_sets_.size();) {
+      PendingSet& p = pending_sets_[i];
+      if (p.step == k) p.latency_s = clock_.seconds() - p.received_s;
+      if (known < p.step + kAfterSteps && !end) {
+        ++i;
+        continue;
+      }
+      auto u1 = [&](Tick j) { return u1_[static_cast<std::size_t>(j % kRing)]; };
+      auto du1 = [&](Tick j) { return std::fabs(u1(j) - u1(j - 1)); };
+      quadsmc_msg_ParamResult r = ResultOf(p.request_id, true, "");
+      r.effective_step = p.step;
+      r.request_step = p.request_step;
+      r.latency_s = p.latency_s;
+      r.du1_at_change = p.step >= 1 && p.step <= known ? du1(p.step) : std::nan("");
+      for (Tick j = std::max<Tick>(1, p.step - kAfterSteps); j < p.step && j <= known; ++j) {
+        r.max_du1_before = std::max(r.max_du1_before, du1(j));
+      }
+      for (Tick j = p.step + 1; j <= std::min(known, p.step + kAfterSteps); ++j) {
+        r.max_du1_after = std::max(r.max_du1_after, du1(j));
+        ++r.after_steps;
+      }
+      msg::SetText(r.key, p.key);
+      msg::SetText(r.value, p.value);
+      param_results_.Write(r);
+      std::fprintf(stderr,
+                   "quadsmc-plant: param set %s=%s effective at step %lld (latency %.1f ms): |du1| "
+                   "%.6g at the step, max %.6g over the %lld before, %.6g over the %d after\n",
+                   p.key.c_str(), p.value.c_str(), static_cast<long long>(p.step), 1e3 * p.latency_s,
+                   r.du1_at_change, r.max_du1_before, static_cast<long long>(kAfterSteps),
+                   r.max_du1_after, r.after_steps);
+      pending_sets_.erase(pending_sets_.begin() + static_cast<std::ptrdiff_t>(i));
+    }
+  }
+
   // Records, for each controller process not seen yet, the first step whose PlantState it
   // receives: the first one written while the writer has matched a reader of its participant.
   // Steady state (every process joined) costs one map walk and no DDS call.
@@ -266,6 +445,22 @@ class DdsTransport final : public sim::PlantTransport {
   dds::Reader<quadsmc_msg_Disturbance> disturbances_;
   dds::Reader<quadsmc_msg_SwapRequest> requests_;
   dds::Writer<quadsmc_msg_SwapResult> results_;
+  // Live parameters: the run's --set overrides and the file parsed once (each change reloads the
+  // scenario from it), the accepted changes and the whole timeline (events + live, step order).
+  std::vector<std::string> overrides_;
+  config::ParsedFile parsed_;
+  std::vector<config::LiveParam> live_;
+  std::vector<config::ParamAt> timeline_;
+  std::size_t epoch_{0};  // changes of timeline_ effective at or before the last published step
+  Tick param_margin_{2};
+  dds::Reader<quadsmc_msg_ParamRequest> param_requests_;
+  dds::Writer<quadsmc_msg_ParamChange> param_changes_;
+  dds::Writer<quadsmc_msg_ParamResult> param_results_;
+  std::vector<quadsmc_msg_ParamRequest> param_buf_;
+  std::vector<PendingSet> pending_sets_;
+  static constexpr Tick kAfterSteps = 100;  // the transient window, as the monitor's for swaps
+  static constexpr Tick kRing = 256;
+  std::array<double, kRing> u1_{};
   dds::WaitSet ws_;
   std::vector<dds::Handle> fired_;
   std::vector<quadsmc_msg_Command> cmd_buf_;
@@ -292,7 +487,7 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args, const Hooks& 
   const plant::Plant model(sc.plant);
   const sim::ControllerLineup lineup = sim::LineupOf(sc);
   const auto n_controllers = static_cast<std::uint32_t>(lineup.variants.size());
-  DdsTransport transport(&bus, lineup.variants);
+  DdsTransport transport(&bus, lineup.variants, args);
   sim::PlantStepper stepper(model, sim::StepperConfigOf(sc, sc.scenario.mode == config::RunMode::kRealtime));
   stepper.set_on_step(hooks.on_step);
   auto fail_start = [&](const std::exception& e) {

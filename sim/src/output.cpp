@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <sys/stat.h>
 #include <sys/wait.h>
 
@@ -178,10 +179,24 @@ void WriteSummary(const std::string& path, const config::Scenario& sc, const Run
                      {"resettle_time_s", w.resettle_time_s}});
   }
   j["swaps"] = swaps;
-  if (!sc.events.empty()) {  // the scenario's events (docs/control-room.md), as run
+  if (!sc.events.empty() || !stats.live_events.empty()) {
+    // The scenario's events (docs/control-room.md) and the live changes, as run, in step order
+    // (at one step the scenario's first); a live one is marked "live": true.
+    struct Row {
+      Tick step;
+      double t_s;
+      std::string action;
+      bool live;
+    };
+    std::vector<Row> all;
+    for (const config::EventEntry& e : sc.events) all.push_back({sc.StepOf(e.t_s), e.t_s, e.action, false});
+    for (const auto& [step, action] : stats.live_events) all.push_back({step, sc.TimeOf(step), action, true});
+    std::stable_sort(all.begin(), all.end(), [](const Row& a, const Row& b) { return a.step < b.step; });
     nlohmann::ordered_json events = nlohmann::ordered_json::array();
-    for (const config::EventEntry& e : sc.events) {
-      events.push_back({{"step", sc.StepOf(e.t_s)}, {"t_s", e.t_s}, {"action", e.action}});
+    for (const Row& e : all) {
+      nlohmann::ordered_json row = {{"step", e.step}, {"t_s", e.t_s}, {"action", e.action}};
+      if (e.live) row["live"] = true;
+      events.push_back(row);
     }
     j["events"] = events;
   }

@@ -6,7 +6,8 @@ add_library(quadsmc_launch STATIC
   src/agent.cpp
   src/subprocess.cpp
   src/supervisor.cpp
-  src/swap.cpp)
+  src/swap.cpp
+  src/param_live.cpp)
 add_library(quadsmc::launch ALIAS quadsmc_launch)
 target_include_directories(quadsmc_launch PUBLIC include)
 target_link_libraries(quadsmc_launch PUBLIC quadsmc::config quadsmc::msg

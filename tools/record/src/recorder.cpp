@@ -122,6 +122,8 @@ void RunRecorder::PlantStateOut(Tick k, const PlantState& ps, std::int32_t activ
   quadsmc_msg_PlantState msg = msg::Encode(ps, sc_.scenario.vehicle_id, sc_.TimeOf(k));
   msg.active_variant = active;
   msg::SetApplied(applied_prev, &msg);
+  // The events' parameter changes due by k, as the plant counts them (with its live ones).
+  msg.param_epoch = config::ParamEpochAt(sc_.param_changes, k);
   Put(Topic::kPlantState, k, msg);
 }
 

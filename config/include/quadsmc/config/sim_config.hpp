@@ -179,6 +179,27 @@ void FinishSim(SimConfig* s);
 void ExpandParamEvents(const std::string& path, const std::vector<std::string>& overrides,
                        config::Document* doc, SimConfig* s,
                        const config::ParsedFile* parsed = nullptr);
+/// A live parameter change (`quadsmc param set`, docs/control-room.md) as the plant accepted
+/// it: from `step` on, KEY=VALUE.
+struct LiveParam {
+  Tick step{0};
+  std::string key;
+  std::string value;
+};
+/// The parameter timeline of `s` (loaded from `parsed` with `overrides`) with the live changes
+/// merged in: the events' and the live changes in step order (at one step the events first, then
+/// the live ones in their order), each block the file with that change and every earlier one
+/// applied as --set overrides, so a later event keeps an earlier live change's key. Without live
+/// changes it is s.param_changes. Returns "" and sets *out, or the reason the timeline does not
+/// load (the first change that is refused, worded as the events' validation: "'set K=V' is
+/// refused: FILE:LINE:COL: K: ...", or "'set K=V': K ... needs a restart"); *out is then untouched.
+/// Parses no YAML (reuses `parsed`) but allocates: not for a step loop.
+std::string MergeLiveParams(const config::ParsedFile& parsed, const std::vector<std::string>& overrides,
+                            const SimConfig& s, const std::vector<LiveParam>& live,
+                            std::vector<ParamAt>* out);
+/// How many of `changes` (a timeline in step order) take effect at or before step k: the
+/// PlantState.param_epoch of step k.
+[[nodiscard]] std::int32_t ParamEpochAt(const std::vector<ParamAt>& changes, Tick k);
 /// The controller.* keys a running controller can change ("set"), and why another key cannot
 /// (empty: it can). The Fourier basis sizes the adaptive state: it needs a restart.
 [[nodiscard]] std::string WhyNotLive(const std::string& key);

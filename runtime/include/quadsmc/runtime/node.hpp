@@ -175,6 +175,13 @@ class Bus {
   const dds::Topic<quadsmc_msg_Telemetry>& telemetry_topic() { return Get(&telemetry_); }
   const dds::Topic<quadsmc_msg_SwapRequest>& swap_request_topic() { return Get(&swap_request_); }
   const dds::Topic<quadsmc_msg_SwapResult>& swap_result_topic() { return Get(&swap_result_); }
+  // Live parameters (docs/control-room.md): tool -> plant, plant -> controllers and monitor,
+  // plant -> tools.
+  const dds::Topic<quadsmc_msg_ParamRequest>& param_request_topic() { return Get(&param_request_); }
+  const dds::Topic<quadsmc_msg_ParamChange>& param_change_topic() { return Get(&param_change_); }
+  const dds::Topic<quadsmc_msg_ParamResult>& param_result_topic() { return Get(&param_result_); }
+  /// ParamChange: DataQos, transient-local, every change kept (a restarted controller gets them).
+  static dds::Qos ParamChangeQos() { return DataQos().TransientLocal(4096); }
 
  private:
   template <class T>
@@ -189,6 +196,9 @@ class Bus {
   std::unique_ptr<dds::Topic<quadsmc_msg_Telemetry>> telemetry_;
   std::unique_ptr<dds::Topic<quadsmc_msg_SwapRequest>> swap_request_;
   std::unique_ptr<dds::Topic<quadsmc_msg_SwapResult>> swap_result_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_ParamRequest>> param_request_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_ParamChange>> param_change_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_ParamResult>> param_result_;
   dds::Topic<quadsmc_msg_Status> status_topic_;
   Role role_;
   std::int32_t variant_;

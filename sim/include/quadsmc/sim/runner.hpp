@@ -80,6 +80,9 @@ struct RunStats {
   /// their steps as [first, last] ranges (-1: not recorded, as in-process).
   std::int64_t rows_without_telemetry{-1};
   std::vector<std::pair<Tick, Tick>> steps_without_telemetry;
+  /// Distributed runs: the live parameter changes (`quadsmc param set`) as run, in the order the
+  /// plant accepted them: (step, "set KEY=VALUE"); summary.json lists them among the events.
+  std::vector<std::pair<Tick, std::string>> live_events;
 };
 
 /// The numeric metrics of summary.json's "metrics" object (all_finite aside), by name, in a fixed
