@@ -1,6 +1,7 @@
 # System tests (label system): quadsmc launch with real processes over Cyclone DDS.
 # RUN_SERIAL: each launch uses both cores; one at a time keeps the hang deadlines far away.
-add_executable(system_tests launch_test.cpp swap_test.cpp uncertainty_launch_test.cpp control_room_test.cpp)
+add_executable(system_tests launch_test.cpp swap_test.cpp uncertainty_launch_test.cpp control_room_test.cpp
+               param_live_test.cpp)
 target_link_libraries(system_tests PRIVATE quadsmc::mcap GTest::gtest_main quadsmc_warnings)
 target_compile_definitions(system_tests PRIVATE
   QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}")

@@ -1,0 +1,170 @@
+// Live parameters (docs/control-room.md): `quadsmc param set|get|list` against a running launch
+// with real processes over Cyclone DDS. A change set live at step S runs exactly as the same
+// change written as a scenario event at S; a refused change leaves the run as it was.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <map>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "../support/process.hpp"
+#include "quadsmc/record/mcap.hpp"
+
+namespace {
+using quadsmc::testing::KillOnExit;
+using quadsmc::testing::Slurp;
+using quadsmc::testing::StartLogged;
+using quadsmc::testing::WaitExit;
+using quadsmc::testing::WaitForText;
+
+const std::string kBin = std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc";
+const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";
+
+std::string Tmp(const std::string& name) {
+  return ::testing::TempDir() + "/quadsmc_param_" + std::to_string(::getpid()) + "_" + name;
+}
+
+/// Runs `args` to its end (hang guard 120 s): exit code, stdout + stderr in *text.
+int RunTool(const std::vector<std::string>& args, const std::string& log, std::string* text) {
+  pid_t p = StartLogged(args, log);
+  const int rc = WaitExit(&p, 120);
+  *text = Slurp(log);
+  return rc;
+}
+
+/// Messages per topic of an MCAP file, each topic's payloads sorted (several writers of one
+/// topic interleave by the wire; the multiset does not depend on it).
+std::map<std::string, std::vector<std::string>> PayloadsByTopic(const std::string& path, std::string* error) {
+  std::map<std::string, std::vector<std::string>> out;
+  const quadsmc::record::ReadResult r = quadsmc::record::ReadFile(
+      path, [&](const quadsmc::record::Channel& ch, const quadsmc::record::MessageView& m) {
+        out[ch.topic].emplace_back(reinterpret_cast<const char*>(m.data), m.size);
+      });
+  if (!r.ok) *error = r.error + " at byte " + std::to_string(r.error_offset);
+  for (auto& [topic, list] : out) std::sort(list.begin(), list.end());
+  return out;
+}
+
+/// The text of summary.json's "metrics" object (everything the monitor measured).
+std::string MetricsOf(const std::string& summary) {
+  const std::size_t a = summary.find("\"metrics\":");
+  const std::size_t b = summary.find("\n  }", a);
+  return a == std::string::npos || b == std::string::npos ? std::string() : summary.substr(a, b - a);
+}
+
+/// The paper run in lockstep; while it runs, two refused changes (a value the file's rules
+/// refuse, and k1 below k0) and `param set controller.gamma=200 --at-step 20000`. The run is
+/// then `quadsmc sim` with the event {t_s: 20.0, action: "set controller.gamma=200"}:
+/// telemetry.csv byte-identical, every run.mcap payload the same (PlantState.param_epoch
+/// included), the same metrics; summary.json lists the change as a live event. The refused ones
+/// exit 1 with the events' validation wording and change nothing (else the comparison fails).
+/// `param list` / `param get` of the running launch show the change from its step on.
+TEST(ParamLive, SetInLockstepIsTheEventRunAndRefusedOnesChangeNothing) {
+  const std::string out = Tmp("launch");
+  const std::string tag = "param-live-" + std::to_string(::getpid());
+  pid_t launch = StartLogged({kBin, "launch", kPaper, "--out", out, "--tag", tag}, out + ".log");
+  KillOnExit guard{launch};
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: step ", 90)) << Slurp(out + ".log");
+  std::string text;
+  const std::vector<std::string> live = {"--tag", tag, "--timeout", "60"};
+  auto param = [&](std::vector<std::string> args) {
+    std::vector<std::string> a = {kBin, "param"};
+    a.insert(a.end(), args.begin(), args.end());
+    a.insert(a.end(), live.begin(), live.end());
+    return a;
+  };
+  // Refused: the same reasons as the events' validation (docs/control-room.md), exit 1.
+  EXPECT_EQ(RunTool(param({"set", "controller.gamma=-1", "--at-step", "20000"}), out + ".neg", &text), 1) << text;
+  EXPECT_NE(text.find("'set controller.gamma=-1' is refused: "), std::string::npos) << text;
+  EXPECT_NE(text.find("controller.gamma: must be > 0 (got -1)"), std::string::npos) << text;
+  EXPECT_EQ(RunTool(param({"set", "controller.k1=1", "--at-step", "20000"}), out + ".k1", &text), 1) << text;
+  EXPECT_NE(text.find("controller.k1: must be > k0 = 5 (got 1)"), std::string::npos) << text;
+  EXPECT_EQ(RunTool(param({"set", "controller.fourier.harmonics=3"}), out + ".fourier", &text), 1) << text;
+  EXPECT_NE(text.find("needs a restart"), std::string::npos) << text;
+  // Accepted: answered once step 20000 and the 100 after it have run.
+  pid_t set = StartLogged(param({"set", "controller.gamma=200", "--at-step", "20000"}), out + ".set");
+  KillOnExit guard_set{set};
+  ASSERT_TRUE(WaitForText(out + ".log", "param set controller.gamma=200 accepted", 60))
+      << Slurp(out + ".log") << Slurp(out + ".set");
+  // While it is pending: the launch's values from step 20000 on have it, before it not.
+  EXPECT_EQ(RunTool(param({"list", "--at-step", "20000"}), out + ".list", &text), 0) << text;
+  EXPECT_NE(text.find("controller.gamma = 200  live"), std::string::npos) << text;
+  EXPECT_NE(text.find("controller.fourier.harmonics = 5  restart: "), std::string::npos) << text;
+  EXPECT_EQ(RunTool(param({"get", "controller.gamma", "--at-step", "19999"}), out + ".get", &text), 0) << text;
+  EXPECT_TRUE(std::regex_search(text, std::regex("(^|\n)10\n"))) << text;
+  ASSERT_EQ(WaitExit(&set, 120), 0) << Slurp(out + ".set");
+  const std::string done = Slurp(out + ".set");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(done, m, std::regex("effective at step ([0-9]+) \\(requested at step ([0-9]+)\\), "
+                                                    "latency ([0-9.]+) ms")))
+      << done;
+  EXPECT_EQ(m[1], "20000");
+  EXPECT_LT(std::stoll(m[2]), 20000);
+  EXPECT_NE(done.find("over the 100 after"), std::string::npos) << done;
+  const int launch_rc = WaitExit(&launch, 150);
+  ASSERT_TRUE(launch_rc == 0 || launch_rc == 1) << Slurp(out + ".log");
+
+  const std::string in = Tmp("sim");
+  const int sim_rc = RunTool({kBin, "sim", kPaper, "--out", in, "--no-figures", "--set",
+                          "events=[{t_s: 20.0, action: 'set controller.gamma=200'}]"},
+                         in + ".log", &text);
+  ASSERT_EQ(sim_rc, launch_rc) << text;
+  const std::string a = Slurp(in + "/telemetry.csv");
+  ASSERT_GT(a.size(), 100000U);
+  EXPECT_TRUE(a == Slurp(out + "/telemetry.csv")) << "telemetry.csv differs from the event run's";
+  std::string error;
+  const auto sim_payloads = PayloadsByTopic(in + "/run.mcap", &error);
+  ASSERT_TRUE(error.empty()) << error;
+  const auto launch_payloads = PayloadsByTopic(out + "/run.mcap", &error);
+  ASSERT_TRUE(error.empty()) << error;
+  ASSERT_EQ(sim_payloads.size(), launch_payloads.size());
+  for (const auto& [topic, list] : sim_payloads) {
+    const auto it = launch_payloads.find(topic);
+    ASSERT_NE(it, launch_payloads.end()) << topic;
+    EXPECT_EQ(list.size(), it->second.size()) << topic;
+    EXPECT_TRUE(list == it->second) << topic << ": the launch's payloads differ from the event run's";
+  }
+  const std::string ls = Slurp(out + "/summary.json");
+  const std::string ss = Slurp(in + "/summary.json");
+  EXPECT_FALSE(MetricsOf(ss).empty()) << ss;
+  EXPECT_EQ(MetricsOf(ls), MetricsOf(ss));
+  EXPECT_TRUE(std::regex_search(ls, std::regex("\"step\": 20000,\\s*\"t_s\": 20.0,\\s*\"action\": \"set "
+                                               "controller.gamma=200\",\\s*\"live\": true")))
+      << ls;
+  EXPECT_EQ(ls.find("gamma=-1"), std::string::npos) << ls;  // refused: not run, not listed
+  EXPECT_EQ(ls.find("k1=1"), std::string::npos) << ls;
+}
+
+/// Bad arguments: exit 2 with what is wrong, before any DDS; no launch: exit 3; the file mode
+/// (`param list CONFIG`) as before.
+TEST(ParamLive, BadArgumentsAreRefusedWithTheirReason) {
+  const std::string log = Tmp("args");
+  std::string text;
+  EXPECT_EQ(RunTool({kBin, "param", "set", "controller.gamma"}, log, &text), 2) << text;
+  EXPECT_NE(text.find("expected KEY=VALUE"), std::string::npos) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "set", "controller.gamma=200", kPaper}, log, &text), 2) << text;
+  EXPECT_NE(text.find("takes no scenario file"), std::string::npos) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "set"}, log, &text), 2) << text;
+  EXPECT_NE(text.find("usage: param set KEY=VALUE"), std::string::npos) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "set", "controller.gamma=1", "--at-step", "-5", "--tag", "x"}, log, &text), 2)
+      << text;
+  EXPECT_NE(text.find("--at-step must be a step >= 0"), std::string::npos) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "list", kPaper, "--tag", "x"}, log, &text), 2) << text;
+  EXPECT_NE(text.find("--tag is for a running launch"), std::string::npos) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "frob"}, log, &text), 2) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "list", "--tag", "param-nobody-" + std::to_string(::getpid()),
+                 "--timeout", "0.5"},
+                log, &text),
+            3)
+      << text;
+  EXPECT_NE(text.find("no plant found"), std::string::npos) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "list", kPaper}, log, &text), 0) << text;
+  EXPECT_NE(text.find("controller.gamma = 10  live"), std::string::npos) << text;
+  EXPECT_EQ(RunTool({kBin, "param", "get", "controller.gamma", kPaper}, log, &text), 0) << text;
+  EXPECT_EQ(text, "10\n");
+}
+
+}  // namespace
