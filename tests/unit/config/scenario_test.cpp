@@ -416,6 +416,59 @@ TEST(ScenarioEvents, SwapsJoinTheScheduleAndTheHotSetAndSetsAreValidatedLikeTheF
   EXPECT_EQ(s.ParamsDueAt(5000, &next)->k2, 150.0);
 }
 
+// Live parameters (`quadsmc param set`): the timeline of the events and the live changes.
+TEST(ScenarioLiveParams, MergedTimelineKeepsALiveKeyAcrossLaterEventsAndRefusesByTheFilesRules) {
+  const std::vector<std::string> sets = {
+      "events=[{t_s: 2.5, action: 'set controller.gamma=200'}, {t_s: 3.0, action: 'set controller.k2=150'}]"};
+  const Scenario s = LoadScenario(quadsmc::testing::PaperConfig(), sets);
+  const ParsedScenario parsed = ParseScenario(quadsmc::testing::PaperConfig());
+  std::vector<ParamAt> t;
+  // No live change: exactly the events' timeline.
+  ASSERT_EQ(MergeLiveParams(parsed, sets, s, {}, &t), "");
+  ASSERT_EQ(t.size(), s.param_changes.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    EXPECT_EQ(t[i].step, s.param_changes[i].step);
+    EXPECT_EQ(t[i].controller.gamma, s.param_changes[i].controller.gamma);
+    EXPECT_EQ(t[i].controller.k2, s.param_changes[i].controller.k2);
+  }
+  // A live k1 at 2700 (between the events) and a live gamma at 2500 (after the event there).
+  ASSERT_EQ(MergeLiveParams(parsed, sets, s, {{2700, "controller.k1", "120"}, {2500, "controller.gamma", "300"}},
+                            &t),
+            "");
+  ASSERT_EQ(t.size(), 4u);
+  EXPECT_EQ(t[0].step, 2500);
+  EXPECT_EQ(t[0].controller.gamma, 200.0);  // the event first at one step
+  EXPECT_EQ(t[1].step, 2500);
+  EXPECT_EQ(t[1].controller.gamma, 300.0);  // then the live one
+  EXPECT_EQ(t[2].step, 2700);
+  EXPECT_EQ(t[2].controller.k1, 120.0);
+  EXPECT_EQ(t[2].controller.gamma, 300.0);
+  EXPECT_EQ(t[3].step, 3000);  // the later event keeps both live keys
+  EXPECT_EQ(t[3].controller.k2, 150.0);
+  EXPECT_EQ(t[3].controller.k1, 120.0);
+  EXPECT_EQ(t[3].controller.gamma, 300.0);
+  EXPECT_EQ(ParamEpochAt(t, 2499), 0);
+  EXPECT_EQ(ParamEpochAt(t, 2500), 2);
+  EXPECT_EQ(ParamEpochAt(t, 30000), 4);
+  // Refused as the events are, and *out untouched.
+  const std::vector<ParamAt> before = t;
+  std::string why = MergeLiveParams(parsed, sets, s, {{2600, "controller.gamma", "-1"}}, &t);
+  EXPECT_NE(why.find("'set controller.gamma=-1' is refused: "), std::string::npos) << why;
+  EXPECT_NE(why.find("controller.gamma: must be > 0 (got -1)"), std::string::npos) << why;
+  EXPECT_EQ(t.size(), before.size());
+  why = MergeLiveParams(parsed, sets, s, {{2600, "controller.k1", "1"}}, &t);
+  EXPECT_NE(why.find("controller.k1: must be > k0 = 5 (got 1)"), std::string::npos) << why;
+  why = MergeLiveParams(parsed, sets, s, {{2600, "controller.fourier.harmonics", "3"}}, &t);
+  EXPECT_NE(why.find("needs a restart"), std::string::npos) << why;
+  why = MergeLiveParams(parsed, sets, s, {{2600, "plant.mass", "3"}}, &t);
+  EXPECT_NE(why.find("only controller.* keys are live-settable"), std::string::npos) << why;
+  // A live change that a later event's value would contradict: k0 = 150 is fine until the file's
+  // k1 = 100 must exceed it.
+  why = MergeLiveParams(parsed, sets, s, {{2600, "controller.k0", "150"}}, &t);
+  EXPECT_NE(why.find("controller.k1: must be > k0"), std::string::npos) << why;
+  EXPECT_EQ(t.size(), before.size());
+}
+
 TEST(ScenarioEvents, RefusedValuesAndBadActionsNameTheEventAndTheRule) {
   const std::string err = ErrorsOf(
       quadsmc::testing::PaperConfig(),
