@@ -409,6 +409,9 @@ TEST(SecureDds, EveryIdentityGetsExactlyItsGrant) {
     QUADSMC_CHECK_TOPIC(quadsmc_msg_Status)
     QUADSMC_CHECK_TOPIC(quadsmc_msg_SwapRequest)
     QUADSMC_CHECK_TOPIC(quadsmc_msg_SwapResult)
+    QUADSMC_CHECK_TOPIC(quadsmc_msg_ParamRequest)
+    QUADSMC_CHECK_TOPIC(quadsmc_msg_ParamChange)
+    QUADSMC_CHECK_TOPIC(quadsmc_msg_ParamResult)
 #undef QUADSMC_CHECK_TOPIC
   }
 }

@@ -42,7 +42,7 @@ std::vector<Field> Build(TopicId id) {
               F(S, vy), F(S, vz), F(S, theta), F(S, theta_rate), F(S, psi), F(S, psi_rate),
               F(S, active_variant), F(S, applied_variant), F(S, applied_yaw_rate),
               F(S, applied_forward_accel), F(S, applied_tau1), F(S, applied_tau3),
-              F(S, applied_tau4)};
+              F(S, applied_tau4), F(S, param_epoch)};
     }
     case TopicId::kReference: {
       using S = quadsmc_msg_Reference;

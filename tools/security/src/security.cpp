@@ -44,6 +44,9 @@ constexpr const char* kTelemetry = "quadsmc_Telemetry";
 constexpr const char* kStatus = "quadsmc_Status";
 constexpr const char* kSwapRequest = "quadsmc_SwapRequest";
 constexpr const char* kSwapResult = "quadsmc_SwapResult";
+constexpr const char* kParamRequest = "quadsmc_ParamRequest";
+constexpr const char* kParamChange = "quadsmc_ParamChange";
+constexpr const char* kParamResult = "quadsmc_ParamResult";
 constexpr const char* kAgentRequest = "quadsmc_AgentRequest";
 constexpr const char* kAgentReport = "quadsmc_AgentReport";
 
@@ -334,17 +337,18 @@ std::string RandomSerial() {
 
 const std::vector<SecurityGrant>& SecurityGrants() {
   static const std::vector<SecurityGrant> grants = {
-      {"plant", {kPlantState, kSwapResult, kStatus}, {kCommand, kDisturbance, kSwapRequest, kStatus}},
+      {"plant", {kPlantState, kSwapResult, kParamChange, kParamResult, kStatus},
+       {kCommand, kDisturbance, kSwapRequest, kParamRequest, kStatus}},
       {"guidance", {kReference, kStatus}, {kStatus}},
       {"disturbance", {kDisturbance, kStatus}, {kStatus}},
-      {"controller", {kCommand, kTelemetry, kStatus}, {kPlantState, kReference, kStatus}},
-      {"monitor", {kStatus}, {kPlantState, kTelemetry, kDisturbance, kStatus}},
+      {"controller", {kCommand, kTelemetry, kStatus}, {kPlantState, kReference, kParamChange, kStatus}},
+      {"monitor", {kStatus}, {kPlantState, kTelemetry, kDisturbance, kParamChange, kStatus}},
       // Also the multi-host launcher and `quadsmc agent` (docs/multihost.md): the launcher asks
       // the agents to start and stop processes (AgentRequest), they answer (AgentReport).
       {"tool",
-       {kSwapRequest, kStatus, kAgentRequest, kAgentReport},
-       {kPlantState, kReference, kDisturbance, kCommand, kTelemetry, kSwapResult, kStatus,
-        kAgentRequest, kAgentReport}},
+       {kSwapRequest, kParamRequest, kStatus, kAgentRequest, kAgentReport},
+       {kPlantState, kReference, kDisturbance, kCommand, kTelemetry, kSwapResult, kParamChange,
+        kParamResult, kStatus, kAgentRequest, kAgentReport}},
   };
   return grants;
 }
