@@ -2,11 +2,13 @@
 // with real processes over Cyclone DDS. A change set live at step S runs exactly as the same
 // change written as a scenario event at S; a refused change leaves the run as it was.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <map>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -136,6 +138,71 @@ TEST(ParamLive, SetInLockstepIsTheEventRunAndRefusedOnesChangeNothing) {
       << ls;
   EXPECT_EQ(ls.find("gamma=-1"), std::string::npos) << ls;  // refused: not run, not listed
   EXPECT_EQ(ls.find("k1=1"), std::string::npos) << ls;
+}
+
+/// A controller restarted by its supervisor after a live change re-syncs by replay with that
+/// change (ParamChange is transient-local): the standby amsmc-fosm, killed after the change's
+/// step, offers from its rejoin on exactly what it offers in `quadsmc sim` with the change as an
+/// event (shadow.csv, its "now" columns), and the run stays the event run (telemetry.csv).
+TEST(ParamLive, ARestartedControllerReplaysTheLiveChanges) {
+  const std::string out = Tmp("restart");
+  const std::string tag = "param-restart-" + std::to_string(::getpid());
+  const std::string standby = "variants.standbys=[amsmc-fosm]";
+  pid_t launch = StartLogged({kBin, "launch", kPaper, "--out", out, "--tag", tag, "--set", standby},
+                             out + ".log");
+  KillOnExit guard{launch};
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: step ", 90)) << Slurp(out + ".log");
+  std::string text;
+  ASSERT_EQ(RunTool({kBin, "param", "set", "controller.gamma=200", "--at-step", "15000", "--tag", tag,
+                     "--timeout", "60"},
+                    out + ".set", &text),
+            0)
+      << text;
+  std::smatch m;
+  const std::string log = Slurp(out + ".log");
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("started quadsmc-controller\\[amsmc-fosm\\] pid ([0-9]+)")))
+      << log;
+  ASSERT_EQ(::kill(static_cast<pid_t>(std::stol(m[1])), SIGKILL), 0);
+  ASSERT_TRUE(WaitForText(out + ".log", "quadsmc-controller: rejoined at step ", 60)) << Slurp(out + ".log");
+  const int launch_rc = WaitExit(&launch, 150);
+  ASSERT_TRUE(launch_rc == 0 || launch_rc == 1) << Slurp(out + ".log");
+  const std::string after = Slurp(out + ".log");
+  ASSERT_TRUE(std::regex_search(after, m, std::regex("rejoined at step ([0-9]+)"))) << after;
+  const long long rejoin = std::stoll(m[1]);
+  EXPECT_GT(rejoin, 15000);  // killed after the change's step: the replay must run it
+
+  const std::string in = Tmp("restart_sim");
+  ASSERT_EQ(RunTool({kBin, "sim", kPaper, "--out", in, "--no-figures", "--no-mcap", "--set", standby, "--set",
+                     "events=[{t_s: 15.0, action: 'set controller.gamma=200'}]"},
+                    in + ".log", &text),
+            launch_rc)
+      << text;
+  EXPECT_TRUE(Slurp(in + "/telemetry.csv") == Slurp(out + "/telemetry.csv"));
+  auto rows = [](const std::string& path) {
+    std::vector<std::vector<std::string>> r;
+    std::istringstream file(Slurp(path));
+    for (std::string line; std::getline(file, line);) {
+      std::vector<std::string> f;
+      std::istringstream parts(line);
+      for (std::string x; std::getline(parts, x, ',');) f.push_back(x);
+      r.push_back(f);
+    }
+    return r;
+  };
+  const auto a = rows(in + "/shadow.csv");
+  const auto b = rows(out + "/shadow.csv");
+  ASSERT_EQ(a.size(), 30002U);
+  ASSERT_EQ(b.size(), a.size());
+  ASSERT_EQ(a[0][7], "amsmc-fosm_du1");
+  long long compared = 0;
+  for (std::size_t i = static_cast<std::size_t>(rejoin) + 1; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].size(), 12U);
+    ASSERT_EQ(b[i].size(), 12U);
+    EXPECT_EQ(a[i][7], b[i][7]) << "step " << a[i][0] << ": the restarted standby's offer |du1|";
+    EXPECT_EQ(a[i][8], b[i][8]) << "step " << a[i][0] << ": |dyaw|";
+    ++compared;
+  }
+  EXPECT_GT(compared, 10000);
 }
 
 /// Bad arguments: exit 2 with what is wrong, before any DDS; no launch: exit 3; the file mode
