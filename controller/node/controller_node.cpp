@@ -6,6 +6,7 @@
 // from that copy. VariantBank steps its members with the same call, so planned swaps stay
 // byte-identical to the in-process run.
 #include <cstdio>
+#include <future>
 #include <memory>
 #include <vector>
 
@@ -44,6 +45,9 @@ int main(int argc, char** argv) {
       return due;
     };
     std::unique_ptr<config::ParsedFile> parsed;  // the file, parsed on the first live change
+    std::vector<config::LiveParam> received;     // every ParamChange taken; `live`: those merged
+    std::future<std::pair<std::string, std::vector<config::ParamAt>>> merging;
+    const bool realtime = sc.scenario.mode == config::RunMode::kRealtime;
     const std::int32_t me = args.variant;
     sim::Sensor sensor(sc.uncertainty.sensor, sc.scenario.random_seed);  // what this law measures
     dds::Reader<quadsmc_msg_PlantState> states(bus.participant, bus.plant_state_topic(),
@@ -116,24 +120,39 @@ int main(int argc, char** argv) {
           const quadsmc_msg_ParamChange& c = change_buf[i];
           if (!meta[i].valid || c.vehicle_id != bus.vehicle ||
               !pins.Accept(param_changes, meta[i].publication, runtime::kPlant, -1, "ParamChange") ||
-              c.epoch != static_cast<std::int32_t>(live.size()) + 1) {
+              c.epoch != static_cast<std::int32_t>(received.size()) + 1) {
             continue;
           }
           if (c.step <= done) {
             throw std::runtime_error("ParamChange " + std::to_string(c.epoch) + " for step " +
                                      std::to_string(c.step) + " came after that step was answered");
           }
-          if (!parsed) parsed = std::make_unique<config::ParsedFile>(config::ParsedFile::Parse(sc.source));
-          live.push_back({c.step, msg::GetText(c.key), msg::GetText(c.value)});
-          std::vector<config::ParamAt> merged;
-          const std::string bad = config::MergeLiveParams(*parsed, args.sets, sc, live, &merged);
-          if (!bad.empty()) throw std::runtime_error("ParamChange the plant accepted does not load: " + bad);
-          timeline = std::move(merged);
-          next_param = 0;
-          while (next_param < timeline.size() && timeline[next_param].step <= done) ++next_param;
-          std::fprintf(stderr, "quadsmc-controller: param set %s=%s from step %lld\n",
-                       live.back().key.c_str(), live.back().value.c_str(), static_cast<long long>(c.step));
+          received.push_back({c.step, msg::GetText(c.key), msg::GetText(c.value)});
         }
+      }
+      // The new timeline: in lockstep here; in real time beside this loop (the reloads take a
+      // few ms), taken up when done. Until then a PlantState due for it waits (param_epoch).
+      while (received.size() > live.size()) {
+        if (!merging.valid()) {
+          if (!parsed) parsed = std::make_unique<config::ParsedFile>(config::ParsedFile::Parse(sc.source));
+          std::vector<config::LiveParam> next(received.begin(), received.begin() + static_cast<std::ptrdiff_t>(live.size()) + 1);
+          merging = std::async(realtime ? std::launch::async : std::launch::deferred,
+                               [&parsed, &args, &sc](std::vector<config::LiveParam> l) {
+                                 std::vector<config::ParamAt> t;
+                                 std::string bad = config::MergeLiveParams(*parsed, args.sets, sc, l, &t);
+                                 return std::make_pair(bad, t);
+                               },
+                               std::move(next));
+        }
+        if (realtime && merging.wait_for(std::chrono::seconds(0)) != std::future_status::ready) break;
+        auto [bad, merged] = merging.get();
+        if (!bad.empty()) throw std::runtime_error("ParamChange the plant accepted does not load: " + bad);
+        live.push_back(received[live.size()]);
+        timeline = std::move(merged);
+        next_param = 0;
+        while (next_param < timeline.size() && timeline[next_param].step <= done) ++next_param;
+        std::fprintf(stderr, "quadsmc-controller: param set %s=%s from step %lld\n",
+                     live.back().key.c_str(), live.back().value.c_str(), static_cast<long long>(live.back().step));
       }
       if (head > 0) {  // drop what was taken (shifts, keeps the capacity)
         pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(head));

@@ -4,8 +4,10 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <limits>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "quadsmc/controller/variants.hpp"
@@ -137,6 +139,7 @@ class DdsTransport final : public sim::PlantTransport {
         if (meta_[i].valid && param_buf_[i].vehicle_id == bus_.vehicle) Answer(param_buf_[i]);
       }
     }
+    if (validating_) PollValidation();
   }
   void Announce(const plant::SwapEvent& e, bool ok, const std::string& what) override {
     if (!ok) {
@@ -253,6 +256,19 @@ class DdsTransport final : public sim::PlantTransport {
   }
 
  private:
+  struct Merged {
+    std::string why;
+    std::vector<config::ParamAt> timeline;
+  };
+  /// A set being validated (real time: beside the step loop).
+  struct Validation {
+    quadsmc_msg_ParamRequest q{};
+    Tick request_step{0};
+    Tick step{0};
+    double received_s{0};
+    std::vector<config::LiveParam> live;
+    std::future<Merged> merged;
+  };
   /// An accepted `param set` whose result is not out yet (it goes out once the transient is in).
   struct PendingSet {
     std::int64_t request_id{0};
@@ -324,6 +340,10 @@ class DdsTransport final : public sim::PlantTransport {
       Refuse(q, "unknown request kind " + std::to_string(q.kind));
       return;
     }
+    if (validating_) {  // one set at a time: it may depend on the one being validated
+      held_.push_back(q);
+      return;
+    }
     if (key.empty() || value.empty()) {
       Refuse(q, "a set needs KEY=VALUE (got '" + key + "=" + value + "')");
       return;
@@ -337,16 +357,67 @@ class DdsTransport final : public sim::PlantTransport {
       Refuse(q, "step " + std::to_string(step) + " is after the run's last step " + std::to_string(last));
       return;
     }
-    std::vector<config::LiveParam> live = live_;
-    live.push_back({step, key, value});
-    std::vector<config::ParamAt> timeline;
-    const std::string why = config::MergeLiveParams(parsed_, overrides_, bus_.sc, live, &timeline);
-    if (!why.empty()) {
-      Refuse(q, why);
+    Validation v;
+    v.q = q;
+    v.request_step = now;
+    v.step = step;
+    v.received_s = clock_.seconds();
+    v.live = live_;
+    v.live.push_back({step, key, value});
+    auto merge = [this](std::vector<config::LiveParam> live) {
+      Merged m;
+      m.why = config::MergeLiveParams(parsed_, overrides_, bus_.sc, live, &m.timeline);
+      return m;
+    };
+    if (bus_.sc.scenario.mode != config::RunMode::kRealtime) {
+      // Lockstep: here (the run waits, its results do not depend on how long this takes).
+      Merged m = merge(v.live);
+      Finish(&v, &m);
       return;
     }
-    live_ = std::move(live);
-    timeline_ = std::move(timeline);
+    // Real time: the reloads run beside the step loop (a few ms of YAML and validation would
+    // make the plant miss steps); the loop takes the outcome up at a later step (PollValidation).
+    v.merged = std::async(std::launch::async, merge, v.live);
+    validating_ = std::move(v);
+  }
+
+  /// Real time: the validation in flight is done: finish it, then start the next request held.
+  void PollValidation() {
+    if (!validating_ ||
+        validating_->merged.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+      return;
+    }
+    Validation v = std::move(*validating_);
+    validating_.reset();
+    Merged m = v.merged.get();
+    Finish(&v, &m);
+    while (!validating_ && !held_.empty()) {
+      const quadsmc_msg_ParamRequest q = held_.front();
+      held_.erase(held_.begin());
+      Answer(q);
+    }
+  }
+
+  /// A validated set: accepted (ParamChange out) or refused.
+  void Finish(Validation* v, Merged* m) {
+    const quadsmc_msg_ParamRequest& q = v->q;
+    const Tick now = published_;
+    const Tick step = v->step;
+    const std::string key = msg::GetText(q.key);
+    const std::string value = msg::GetText(q.value);
+    std::fprintf(stderr, "quadsmc-plant: param set %s=%s validated in %.1f ms\n", key.c_str(), value.c_str(),
+                 1e3 * (clock_.seconds() - v->received_s));
+    if (!m->why.empty()) {
+      Refuse(q, m->why);
+      return;
+    }
+    if (step <= now) {  // real time: validated after its step
+      Refuse(q, "step " + std::to_string(step) + " had passed when the change was validated (now " +
+                    std::to_string(now) + "): ask for a later --at-step");
+      return;
+    }
+    live_ = std::move(v->live);
+    timeline_ = std::move(m->timeline);
     epoch_ = 0;
     while (epoch_ < timeline_.size() && timeline_[epoch_].step <= now) ++epoch_;
     quadsmc_msg_ParamChange c{};
@@ -357,7 +428,7 @@ class DdsTransport final : public sim::PlantTransport {
     msg::SetText(c.key, key);
     msg::SetText(c.value, value);
     param_changes_.Write(c);
-    pending_sets_.push_back({q.request_id, now, step, clock_.seconds(), -1, key, value});
+    pending_sets_.push_back({q.request_id, v->request_step, step, v->received_s, -1, key, value});
     std::fprintf(stderr, "quadsmc-plant: param set %s=%s accepted at step %lld, effective at step %lld\n",
                  key.c_str(), value.c_str(), static_cast<long long>(now), static_cast<long long>(step));
   }
@@ -458,6 +529,8 @@ class DdsTransport final : public sim::PlantTransport {
   dds::Writer<quadsmc_msg_ParamResult> param_results_;
   std::vector<quadsmc_msg_ParamRequest> param_buf_;
   std::vector<PendingSet> pending_sets_;
+  std::optional<Validation> validating_;
+  std::vector<quadsmc_msg_ParamRequest> held_;  // sets that wait for the one being validated
   static constexpr Tick kAfterSteps = 100;  // the transient window, as the monitor's for swaps
   static constexpr Tick kRing = 256;
   std::array<double, kRing> u1_{};
