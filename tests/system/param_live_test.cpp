@@ -205,6 +205,33 @@ TEST(ParamLive, ARestartedControllerReplaysTheLiveChanges) {
   EXPECT_GT(compared, 10000);
 }
 
+/// Real time: the plant validates beside its loop and the controllers compute the timeline
+/// beside theirs; the change still takes effect at its step (the tool's answer), and
+/// summary.json lists it. (A real-time run is not compared with sim: a late input is held.)
+TEST(ParamLive, RealTimeSetTakesEffectAtItsStep) {
+  const std::string out = Tmp("realtime");
+  const std::string tag = "param-rt-" + std::to_string(::getpid());
+  pid_t launch = StartLogged({kBin, "launch", kPaper, "--out", out, "--tag", tag, "--set", "scenario.mode=realtime",
+                              "--set", "scenario.duration_s=12"},
+                             out + ".log");
+  KillOnExit guard{launch};
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: step ", 90)) << Slurp(out + ".log");
+  std::string text;
+  ASSERT_EQ(RunTool({kBin, "param", "set", "controller.k2=150", "--at-step", "9000", "--tag", tag, "--timeout", "60"},
+                    out + ".set", &text),
+            0)
+      << text << Slurp(out + ".log");
+  EXPECT_NE(text.find("effective at step 9000"), std::string::npos) << text;
+  const int rc = WaitExit(&launch, 150);
+  EXPECT_NE(rc, -1) << Slurp(out + ".log");
+  const std::string log = Slurp(out + ".log");
+  EXPECT_NE(log.find("quadsmc-controller: param set controller.k2=150 from step 9000"), std::string::npos) << log;
+  const std::string summary = Slurp(out + "/summary.json");
+  EXPECT_TRUE(std::regex_search(summary, std::regex("\"step\": 9000,\\s*\"t_s\": 9.0,\\s*\"action\": \"set "
+                                                    "controller.k2=150\",\\s*\"live\": true")))
+      << summary;
+}
+
 /// Bad arguments: exit 2 with what is wrong, before any DDS; no launch: exit 3; the file mode
 /// (`param list CONFIG`) as before.
 TEST(ParamLive, BadArgumentsAreRefusedWithTheirReason) {
