@@ -298,7 +298,8 @@ int main(int argc, char** argv) {
                          "with --config: the host this machine is (default: found by address)");
   record_cmd->add_option("--topics", record.topics,
                          "topics to record (default: PlantState Reference Disturbance Command "
-                         "Telemetry Status; also SwapRequest, SwapResult)")->delimiter(',');
+                         "Telemetry Status; also SwapRequest, SwapResult, ParamRequest, ParamChange, "
+                         "ParamResult)")->delimiter(',');
   record_cmd->add_option("--out", record.out, "the .mcap file to write")->required();
   record_cmd->add_option("--compression", record.compression, "chunk compression: zstd (default) or none");
   record_cmd->add_option("--split-size", record.split_mb,

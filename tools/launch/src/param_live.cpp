@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "quadsmc/config/scenario.hpp"
+#include "quadsmc/dds/builtin.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 #include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/msg/codec.hpp"
@@ -90,7 +91,9 @@ int ParamLive(const ParamLiveArgs& a) {
       participant, res_topic, dds::Qos().Reliable(std::chrono::seconds(1)).KeepAll().TransientLocal(1));
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-  while (writer.MatchedCount() < 1 || reader.MatchedCount() < 1) {
+  // The plant's reader, not a recorder's (`quadsmc record --topics ParamRequest` marks its
+  // readers as a tool's): the request is volatile.
+  while (dds::MatchedRoleReaders(writer) < 1 || reader.MatchedCount() < 1) {
     if (elapsed() > a.timeout_s) {
       std::fprintf(stderr,
                    "%s: no plant found within %.1f s (%s)\n  hint: pass --tag T (printed by launch), "
@@ -116,6 +119,9 @@ int ParamLive(const ParamLiveArgs& a) {
   std::map<std::int32_t, quadsmc_msg_ParamResult> rows;
   std::vector<quadsmc_msg_ParamResult> buf;
   while (elapsed() < limit) {
+    // The plant's ParamResult writer gone (checked before the last Take, so that an answer
+    // that came just before it left is still read): so is the plant.
+    const bool plant_gone = reader.MatchedCount() < 1;
     if (reader.Take(&buf, 64) > 0) {
       for (const quadsmc_msg_ParamResult& res : buf) {
         if (res.request_id != r.request_id) continue;
@@ -150,6 +156,10 @@ int ParamLive(const ParamLiveArgs& a) {
         }
         return 0;
       }
+    }
+    if (plant_gone) {
+      std::fprintf(stderr, "%s: the plant left the domain before answering (the run ended?)\n", kWho);
+      return 3;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }

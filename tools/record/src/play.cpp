@@ -68,6 +68,9 @@ std::unique_ptr<AnyWriter> MakeWriter(Topic t, const dds::Participant& p) {
     case Topic::kStatus: return std::make_unique<TypedWriter<quadsmc_msg_Status>>(p, status);
     case Topic::kSwapRequest: return std::make_unique<TypedWriter<quadsmc_msg_SwapRequest>>(p, data);
     case Topic::kSwapResult: return std::make_unique<TypedWriter<quadsmc_msg_SwapResult>>(p, data);
+    case Topic::kParamRequest: return std::make_unique<TypedWriter<quadsmc_msg_ParamRequest>>(p, data);
+    case Topic::kParamChange: return std::make_unique<TypedWriter<quadsmc_msg_ParamChange>>(p, data);
+    case Topic::kParamResult: return std::make_unique<TypedWriter<quadsmc_msg_ParamResult>>(p, data);
   }
   return nullptr;
 }

@@ -62,6 +62,9 @@ void OpenStream(const dds::Participant& p, bool launch_recorder, Stream* s) {
     case Topic::kStatus: Open<quadsmc_msg_Status>(p, status, s); break;
     case Topic::kSwapRequest: Open<quadsmc_msg_SwapRequest>(p, data, s); break;
     case Topic::kSwapResult: Open<quadsmc_msg_SwapResult>(p, data, s); break;
+    case Topic::kParamRequest: Open<quadsmc_msg_ParamRequest>(p, data, s); break;
+    case Topic::kParamChange: Open<quadsmc_msg_ParamChange>(p, data, s); break;
+    case Topic::kParamResult: Open<quadsmc_msg_ParamResult>(p, data, s); break;
   }
 }
 
@@ -102,7 +105,8 @@ int Record(const RecordArgs& a, std::ostream& out, std::ostream& err) {
     Topic t{};
     if (!TopicOf(name, &t)) {
       err << "quadsmc record: --topics: unknown topic '" << name << "' (PlantState, Reference, "
-          << "Disturbance, Command, Telemetry, Status, SwapRequest, SwapResult)\n";
+          << "Disturbance, Command, Telemetry, Status, SwapRequest, SwapResult, ParamRequest, "
+          << "ParamChange, ParamResult)\n";
       return 2;
     }
     topics.push_back(t);

@@ -34,6 +34,9 @@ const std::vector<TopicInfo>& Infos() {
       Info<quadsmc_msg_Status>(Topic::kStatus),
       Info<quadsmc_msg_SwapRequest>(Topic::kSwapRequest),
       Info<quadsmc_msg_SwapResult>(Topic::kSwapResult),
+      Info<quadsmc_msg_ParamRequest>(Topic::kParamRequest),
+      Info<quadsmc_msg_ParamChange>(Topic::kParamChange),
+      Info<quadsmc_msg_ParamResult>(Topic::kParamResult),
   };
   return infos;
 }
@@ -45,7 +48,9 @@ const TopicInfo& InfoOf(Topic t) { return Infos().at(static_cast<std::size_t>(t)
 const std::vector<Topic>& AllTopics() {
   static const std::vector<Topic> all = {Topic::kPlantState, Topic::kReference, Topic::kDisturbance,
                                          Topic::kCommand, Topic::kTelemetry, Topic::kStatus,
-                                         Topic::kSwapRequest, Topic::kSwapResult};
+                                         Topic::kSwapRequest, Topic::kSwapResult,
+                                         Topic::kParamRequest, Topic::kParamChange,
+                                         Topic::kParamResult};
   return all;
 }
 const std::vector<Topic>& DataTopics() {

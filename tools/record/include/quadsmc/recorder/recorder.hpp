@@ -16,7 +16,7 @@ namespace quadsmc::recorder {
 
 /// The wire types a recording knows, by their DDS topic names ("quadsmc_PlantState", ...).
 enum class Topic { kPlantState, kReference, kDisturbance, kCommand, kTelemetry, kStatus,
-                   kSwapRequest, kSwapResult };
+                   kSwapRequest, kSwapResult, kParamRequest, kParamChange, kParamResult };
 /// Every topic in the order above, and the data topics of a run (PlantState .. Telemetry).
 const std::vector<Topic>& AllTopics();
 const std::vector<Topic>& DataTopics();
