@@ -106,6 +106,9 @@ TEST(Cdr, CommandPayloadsAreTheWireBytes) { ExpectWireBytesEqualToCdr<quadsmc_ms
 TEST(Cdr, TelemetryPayloadsAreTheWireBytes) { ExpectWireBytesEqualToCdr<quadsmc_msg_Telemetry>(50); }
 TEST(Cdr, StatusPayloadsAreTheWireBytes) { ExpectWireBytesEqualToCdr<quadsmc_msg_Status>(20); }
 TEST(Cdr, SwapResultPayloadsAreTheWireBytes) { ExpectWireBytesEqualToCdr<quadsmc_msg_SwapResult>(20); }
+TEST(Cdr, ParamRequestPayloadsAreTheWireBytes) { ExpectWireBytesEqualToCdr<quadsmc_msg_ParamRequest>(20); }
+TEST(Cdr, ParamChangePayloadsAreTheWireBytes) { ExpectWireBytesEqualToCdr<quadsmc_msg_ParamChange>(20); }
+TEST(Cdr, ParamResultPayloadsAreTheWireBytes) { ExpectWireBytesEqualToCdr<quadsmc_msg_ParamResult>(20); }
 
 TEST(Cdr, FromCdrRejectsWhatIsNotAnXcdr1Payload) {
   quadsmc_msg_Command c = Pattern<quadsmc_msg_Command>(3);
