@@ -44,7 +44,9 @@ int main(int argc, char** argv) {
       }
       return due;
     };
-    std::unique_ptr<config::ParsedFile> parsed;  // the file, parsed on the first live change
+    // The file, parsed once at the start as the plant does (a live change reloads it from this
+    // parse, so an edit of the file during the run changes nothing).
+    auto parsed = std::make_unique<config::ParsedFile>(config::ParsedFile::Parse(sc.source));
     std::vector<config::LiveParam> received;     // every ParamChange taken; `live`: those merged
     std::future<std::pair<std::string, std::vector<config::ParamAt>>> merging;
     const bool realtime = sc.scenario.mode == config::RunMode::kRealtime;
@@ -134,7 +136,6 @@ int main(int argc, char** argv) {
       // few ms), taken up when done. Until then a PlantState due for it waits (param_epoch).
       while (received.size() > live.size()) {
         if (!merging.valid()) {
-          if (!parsed) parsed = std::make_unique<config::ParsedFile>(config::ParsedFile::Parse(sc.source));
           std::vector<config::LiveParam> next(received.begin(), received.begin() + static_cast<std::ptrdiff_t>(live.size()) + 1);
           merging = std::async(realtime ? std::launch::async : std::launch::deferred,
                                [&parsed, &args, &sc](std::vector<config::LiveParam> l) {
