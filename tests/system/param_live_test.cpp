@@ -57,8 +57,8 @@ std::string MetricsOf(const std::string& summary) {
   return a == std::string::npos || b == std::string::npos ? std::string() : summary.substr(a, b - a);
 }
 
-/// The paper run in lockstep; while it runs, two refused changes (a value the file's rules
-/// refuse, and k1 below k0) and `param set controller.gamma=200 --at-step 20000`. The run is
+/// The paper run in lockstep; while it runs `param set controller.gamma=200 --at-step 20000`,
+/// then refused changes (a value the file's rules refuse, k1 below k0, a restart key). The run is
 /// then `quadsmc sim` with the event {t_s: 20.0, action: "set controller.gamma=200"}:
 /// telemetry.csv byte-identical, every run.mcap payload the same (PlantState.param_epoch
 /// included), the same metrics; summary.json lists the change as a live event. The refused ones
@@ -78,15 +78,8 @@ TEST(ParamLive, SetInLockstepIsTheEventRunAndRefusedOnesChangeNothing) {
     a.insert(a.end(), live.begin(), live.end());
     return a;
   };
-  // Refused: the same reasons as the events' validation (docs/control-room.md), exit 1.
-  EXPECT_EQ(RunTool(param({"set", "controller.gamma=-1", "--at-step", "20000"}), out + ".neg", &text), 1) << text;
-  EXPECT_NE(text.find("'set controller.gamma=-1' is refused: "), std::string::npos) << text;
-  EXPECT_NE(text.find("controller.gamma: must be > 0 (got -1)"), std::string::npos) << text;
-  EXPECT_EQ(RunTool(param({"set", "controller.k1=1", "--at-step", "20000"}), out + ".k1", &text), 1) << text;
-  EXPECT_NE(text.find("controller.k1: must be > k0 = 5 (got 1)"), std::string::npos) << text;
-  EXPECT_EQ(RunTool(param({"set", "controller.fourier.harmonics=3"}), out + ".fourier", &text), 1) << text;
-  EXPECT_NE(text.find("needs a restart"), std::string::npos) << text;
-  // Accepted: answered once step 20000 and the 100 after it have run.
+  // Accepted first (as early as possible: the step must still be ahead): answered once step
+  // 20000 and the 100 after it have run.
   pid_t set = StartLogged(param({"set", "controller.gamma=200", "--at-step", "20000"}), out + ".set");
   KillOnExit guard_set{set};
   ASSERT_TRUE(WaitForText(out + ".log", "param set controller.gamma=200 accepted", 60))
@@ -97,6 +90,15 @@ TEST(ParamLive, SetInLockstepIsTheEventRunAndRefusedOnesChangeNothing) {
   EXPECT_NE(text.find("controller.fourier.harmonics = 5  restart: "), std::string::npos) << text;
   EXPECT_EQ(RunTool(param({"get", "controller.gamma", "--at-step", "19999"}), out + ".get", &text), 0) << text;
   EXPECT_TRUE(std::regex_search(text, std::regex("(^|\n)10\n"))) << text;
+  // Refused (as soon as possible: the step is always ahead): the same reasons as the events'
+  // validation (docs/control-room.md), exit 1.
+  EXPECT_EQ(RunTool(param({"set", "controller.gamma=-1"}), out + ".neg", &text), 1) << text;
+  EXPECT_NE(text.find("'set controller.gamma=-1' is refused: "), std::string::npos) << text;
+  EXPECT_NE(text.find("controller.gamma: must be > 0 (got -1)"), std::string::npos) << text;
+  EXPECT_EQ(RunTool(param({"set", "controller.k1=1"}), out + ".k1", &text), 1) << text;
+  EXPECT_NE(text.find("controller.k1: must be > k0 = 5 (got 1)"), std::string::npos) << text;
+  EXPECT_EQ(RunTool(param({"set", "controller.fourier.harmonics=3"}), out + ".fourier", &text), 1) << text;
+  EXPECT_NE(text.find("needs a restart"), std::string::npos) << text;
   ASSERT_EQ(WaitExit(&set, 120), 0) << Slurp(out + ".set");
   const std::string done = Slurp(out + ".set");
   std::smatch m;
