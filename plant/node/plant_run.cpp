@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <future>
 #include <limits>
 #include <map>
@@ -280,6 +281,25 @@ class DdsTransport final : public sim::PlantTransport {
     std::string value;
   };
 
+  /// Writes an answer. The results are transient-local (a tool that matches late still gets its
+  /// own), one instance per (request, row): the instances of all but the last kKeptAnswers
+  /// requests are disposed, so that a long run with many requests does not keep them all.
+  void WriteResult(const quadsmc_msg_ParamResult& r) {
+    param_results_.Write(r);
+    if (answered_.empty() || answered_.back().first != r.request_id) answered_.push_back({r.request_id, 0});
+    answered_.back().second = std::max(answered_.back().second, r.index + 1);
+    while (answered_.size() > kKeptAnswers) {
+      quadsmc_msg_ParamResult old{};
+      old.vehicle_id = bus_.vehicle;
+      old.request_id = answered_.front().first;
+      for (std::int32_t i = 0; i < answered_.front().second; ++i) {
+        old.index = i;
+        param_results_.Dispose(old);
+      }
+      answered_.pop_front();
+    }
+  }
+
   quadsmc_msg_ParamResult ResultOf(std::int64_t request_id, bool ok, const std::string& reason) const {
     quadsmc_msg_ParamResult r{};
     r.vehicle_id = bus_.vehicle;
@@ -297,7 +317,7 @@ class DdsTransport final : public sim::PlantTransport {
     quadsmc_msg_ParamResult r = ResultOf(q.request_id, false, reason);
     std::memcpy(r.key, q.key, sizeof r.key);
     std::memcpy(r.value, q.value, sizeof r.value);
-    param_results_.Write(r);
+    WriteResult(r);
     std::fprintf(stderr, "quadsmc-plant: param request refused: %s\n", reason.c_str());
   }
 
@@ -332,7 +352,7 @@ class DdsTransport final : public sim::PlantTransport {
         r.effective_step = step;
         msg::SetText(r.key, chosen[i]->key);
         msg::SetText(r.value, chosen[i]->value);
-        param_results_.Write(r);
+        WriteResult(r);
       }
       return;
     }
@@ -462,7 +482,7 @@ class DdsTransport final : public sim::PlantTransport {
       }
       msg::SetText(r.key, p.key);
       msg::SetText(r.value, p.value);
-      param_results_.Write(r);
+      WriteResult(r);
       std::fprintf(stderr,
                    "quadsmc-plant: param set %s=%s effective at step %lld (latency %.1f ms): |du1| "
                    "%.6g at the step, max %.6g over the %lld before, %.6g over the %d after\n",
@@ -529,6 +549,8 @@ class DdsTransport final : public sim::PlantTransport {
   dds::Writer<quadsmc_msg_ParamResult> param_results_;
   std::vector<quadsmc_msg_ParamRequest> param_buf_;
   std::vector<PendingSet> pending_sets_;
+  static constexpr std::size_t kKeptAnswers = 32;
+  std::deque<std::pair<std::int64_t, std::int32_t>> answered_;  // request id, rows written
   std::optional<Validation> validating_;
   std::vector<quadsmc_msg_ParamRequest> held_;  // sets that wait for the one being validated
   static constexpr Tick kAfterSteps = 100;  // the transient window, as the monitor's for swaps
