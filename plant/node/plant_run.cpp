@@ -269,6 +269,7 @@ class DdsTransport final : public sim::PlantTransport {
     double received_s{0};
     std::vector<config::LiveParam> live;
     std::future<Merged> merged;
+    int attempt{0};  // as soon as possible: validations restarted because S had passed
   };
   /// An accepted `param set` whose result is not out yet (it goes out once the transient is in).
   struct PendingSet {
@@ -323,7 +324,7 @@ class DdsTransport final : public sim::PlantTransport {
 
   /// A ParamRequest: set (validated as the events' changes: the scenario reloaded with it and
   /// every other change as overrides), get or list (the values from a step on).
-  void Answer(const quadsmc_msg_ParamRequest& q) {
+  void Answer(const quadsmc_msg_ParamRequest& q, int attempt = 0, double received_s = -1) {
     const Tick now = published_;
     const Tick last = bus_.sc.last_tick();
     const std::string key = msg::GetText(q.key);
@@ -381,7 +382,8 @@ class DdsTransport final : public sim::PlantTransport {
     v.q = q;
     v.request_step = now;
     v.step = step;
-    v.received_s = clock_.seconds();
+    v.received_s = received_s >= 0 ? received_s : clock_.seconds();
+    v.attempt = attempt;
     v.live = live_;
     v.live.push_back({step, key, value});
     auto merge = [this](std::vector<config::LiveParam> live) {
@@ -425,10 +427,16 @@ class DdsTransport final : public sim::PlantTransport {
     const Tick step = v->step;
     const std::string key = msg::GetText(q.key);
     const std::string value = msg::GetText(q.value);
-    std::fprintf(stderr, "quadsmc-plant: param set %s=%s validated in %.1f ms\n", key.c_str(), value.c_str(),
-                 1e3 * (clock_.seconds() - v->received_s));
+    std::fprintf(stderr, "quadsmc-plant: param set %s=%s validated in %.1f ms%s\n", key.c_str(), value.c_str(),
+                 1e3 * (clock_.seconds() - v->received_s),
+                 v->attempt > 0 ? (" (validation " + std::to_string(v->attempt + 1) + ")").c_str() : "");
     if (!m->why.empty()) {
       Refuse(q, m->why);
+      return;
+    }
+    if (step <= now && q.at_step < 0 && v->attempt < 3) {
+      // As soon as possible, and the validation outlasted the margin: again from now.
+      Answer(q, v->attempt + 1, v->received_s);
       return;
     }
     if (step <= now) {  // real time: validated after its step
