@@ -5,6 +5,9 @@
 // would give if it took over now (bumpless transfer); if the plant applies it, it continues
 // from that copy. VariantBank steps its members with the same call, so planned swaps stay
 // byte-identical to the in-process run.
+#include <pthread.h>
+#include <sched.h>
+
 #include <cstdio>
 #include <future>
 #include <memory>
@@ -138,7 +141,11 @@ int main(int argc, char** argv) {
         if (!merging.valid()) {
           std::vector<config::LiveParam> next(received.begin(), received.begin() + static_cast<std::ptrdiff_t>(live.size()) + 1);
           merging = std::async(realtime ? std::launch::async : std::launch::deferred,
-                               [&parsed, &args, &sc](std::vector<config::LiveParam> l) {
+                               [&parsed, &args, &sc, realtime](std::vector<config::LiveParam> l) {
+                                 if (realtime) {  // beside the loop, normally scheduled
+                                   const sched_param normal{};
+                                   pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+                                 }
                                  std::vector<config::ParamAt> t;
                                  std::string bad = config::MergeLiveParams(*parsed, args.sets, sc, l, &t);
                                  return std::make_pair(bad, t);

@@ -1,5 +1,8 @@
 #include "plant_run.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -387,6 +390,12 @@ class DdsTransport final : public sim::PlantTransport {
     v.live = live_;
     v.live.push_back({step, key, value});
     auto merge = [this](std::vector<config::LiveParam> live) {
+      // Real time: this runs beside the step loop, normally scheduled (a SCHED_FIFO thread of
+      // the loop's priority would hold the loop's core for the whole validation).
+      if (bus_.sc.scenario.mode == config::RunMode::kRealtime) {
+        const sched_param normal{};
+        pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+      }
       Merged m;
       m.why = config::MergeLiveParams(parsed_, overrides_, bus_.sc, live, &m.timeline);
       return m;
