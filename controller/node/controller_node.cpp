@@ -5,8 +5,13 @@
 // would give if it took over now (bumpless transfer); if the plant applies it, it continues
 // from that copy. VariantBank steps its members with the same call, so planned swaps stay
 // byte-identical to the in-process run.
+#include <pthread.h>
+#include <sched.h>
+
 #include <cstdio>
 #include <cstdlib>
+#include <future>
+#include <memory>
 #include <vector>
 
 #include "quadsmc/controller/variants.hpp"
@@ -31,7 +36,24 @@ int main(int argc, char** argv) {
     runtime::Bus bus(sc, args, runtime::kController);
     const auto kind = controller::VariantFromId(args.variant);
     controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());
-    std::size_t next_param = 0;  // the next of sc.param_changes (the events' "set", in order)
+    // The parameter timeline: the events' "set" changes and the live ones (`quadsmc param set`,
+    // ParamChange from the plant) in step order, each with its whole block (docs/control-room.md).
+    std::vector<config::ParamAt> timeline = sc.param_changes;
+    std::vector<config::LiveParam> live;
+    std::size_t next_param = 0;  // the next of timeline
+    auto params_due = [&](Tick k) -> const controller::AmsmcParams* {
+      const controller::AmsmcParams* due = nullptr;
+      while (next_param < timeline.size() && timeline[next_param].step <= k) {
+        due = &timeline[next_param++].controller;
+      }
+      return due;
+    };
+    // The file, parsed once at the start as the plant does (a live change reloads it from this
+    // parse, so an edit of the file during the run changes nothing).
+    auto parsed = std::make_unique<config::ParsedFile>(config::ParsedFile::Parse(sc.source));
+    std::vector<config::LiveParam> received;     // every ParamChange taken; `live`: those merged
+    std::future<std::pair<std::string, std::vector<config::ParamAt>>> merging;
+    const bool realtime = sc.scenario.mode == config::RunMode::kRealtime;
     const std::int32_t me = args.variant;
     // The steps this variant answers: [from, until) (the events' "start"/"stop" of it; else the
     // whole run). Before `from` it steps withholding its commands (a launch starts its process
@@ -49,6 +71,10 @@ int main(int argc, char** argv) {
                                               runtime::Bus::DataQos());
     dds::Writer<quadsmc_msg_Telemetry> telemetry(bus.participant, bus.telemetry_topic(),
                                                  runtime::Bus::DataQos());
+    // Reliable, transient-local, every change kept: a restarted controller gets them all.
+    dds::Reader<quadsmc_msg_ParamChange> param_changes(bus.participant, bus.param_change_topic(),
+                                                       runtime::Bus::ParamChangeQos());
+    bus.Watch(param_changes);
     bus.Watch(states);
     bus.Watch(refs);
     bus.Watch(commands);
@@ -64,10 +90,12 @@ int main(int argc, char** argv) {
     dds::WaitSet ws;
     ws.AttachReadCondition(states);
     ws.AttachReadCondition(refs);
+    ws.AttachReadCondition(param_changes);
     ws.AttachShutdown();
     std::vector<dds::Handle> fired;
     std::vector<quadsmc_msg_PlantState> state_buf;
     std::vector<quadsmc_msg_Reference> ref_buf;
+    std::vector<quadsmc_msg_ParamChange> change_buf;
     std::vector<dds::SampleMeta> meta;
     meta.reserve(256);
     runtime::SourcePins pins(&bus, "quadsmc-controller");
@@ -80,6 +108,7 @@ int main(int argc, char** argv) {
     controller::HotState hot;
     bool rejoining = false;  // restarted while its variant was the active one (see below)
     bool was_active = false;
+    bool waiting_change = false;  // PlantState(k) says a ParamChange due by k is missing
     Tick done = -1;
     runtime::Stopwatch heartbeat;
     runtime::Stopwatch waiting;
@@ -96,6 +125,50 @@ int main(int argc, char** argv) {
           if (r.tick > done && references.Find(r.tick) == nullptr) references.Put(r.tick, r);
         }
       }
+      // Live parameter changes: the new timeline is computed now, before their step (the step
+      // loop neither parses nor allocates for them).
+      while (dds::TakeWithMeta(param_changes, &change_buf, &meta, 16) > 0) {
+        for (std::size_t i = 0; i < change_buf.size(); ++i) {
+          const quadsmc_msg_ParamChange& c = change_buf[i];
+          if (!meta[i].valid || c.vehicle_id != bus.vehicle ||
+              !pins.Accept(param_changes, meta[i].publication, runtime::kPlant, -1, "ParamChange") ||
+              c.epoch != static_cast<std::int32_t>(received.size()) + 1) {
+            continue;
+          }
+          if (c.step <= done) {
+            throw std::runtime_error("ParamChange " + std::to_string(c.epoch) + " for step " +
+                                     std::to_string(c.step) + " came after that step was answered");
+          }
+          received.push_back({c.step, msg::GetText(c.key), msg::GetText(c.value)});
+        }
+      }
+      // The new timeline: in lockstep here; in real time beside this loop (the reloads take a
+      // few ms), taken up when done. Until then a PlantState due for it waits (param_epoch).
+      while (received.size() > live.size()) {
+        if (!merging.valid()) {
+          std::vector<config::LiveParam> next(received.begin(), received.begin() + static_cast<std::ptrdiff_t>(live.size()) + 1);
+          merging = std::async(realtime ? std::launch::async : std::launch::deferred,
+                               [&parsed, &args, &sc, realtime](std::vector<config::LiveParam> l) {
+                                 if (realtime) {  // beside the loop, normally scheduled
+                                   const sched_param normal{};
+                                   pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+                                 }
+                                 std::vector<config::ParamAt> t;
+                                 std::string bad = config::MergeLiveParams(*parsed, args.sets, sc, l, &t);
+                                 return std::make_pair(bad, t);
+                               },
+                               std::move(next));
+        }
+        if (realtime && merging.wait_for(std::chrono::seconds(0)) != std::future_status::ready) break;
+        auto [bad, merged] = merging.get();
+        if (!bad.empty()) throw std::runtime_error("ParamChange the plant accepted does not load: " + bad);
+        live.push_back(received[live.size()]);
+        timeline = std::move(merged);
+        next_param = 0;
+        while (next_param < timeline.size() && timeline[next_param].step <= done) ++next_param;
+        std::fprintf(stderr, "quadsmc-controller: param set %s=%s from step %lld\n",
+                     live.back().key.c_str(), live.back().value.c_str(), static_cast<long long>(live.back().step));
+      }
       if (head > 0) {  // drop what was taken (shifts, keeps the capacity)
         pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(head));
         head = 0;
@@ -110,7 +183,11 @@ int main(int argc, char** argv) {
       while (head < pending.size()) {
         const quadsmc_msg_PlantState& m = pending[head];
         const Reference* ref = references.Find(m.tick);
+        waiting_change = false;
         if (ref == nullptr) break;  // guidance is behind: wait for Reference(k)
+        // A live parameter change due at or before k that has not arrived yet: wait for it.
+        waiting_change = m.param_epoch > config::ParamEpochAt(timeline, m.tick);
+        if (waiting_change) break;
         PlantState p;
         if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
         const double t = sc.TimeOf(p.tick);
@@ -140,11 +217,18 @@ int main(int argc, char** argv) {
           // those of a process that never died (bit for bit when nothing failed over before k;
           // docs/faults.md). Then it steps on the live inputs as any hot member.
           const runtime::Stopwatch replay_wall;
-          sim::Replayed r = sim::ReplayStandby(sc, *kind, p.tick, args.replay_swaps);
+          // With live changes, the replay runs the run's timeline (transient-local: all of them),
+          // and the swaps that took effect so far (the launcher's --replay-swaps).
+          std::unique_ptr<config::Scenario> with_live;
+          if (!live.empty()) {
+            with_live = std::make_unique<config::Scenario>(sc);
+            with_live->param_changes = timeline;
+          }
+          sim::Replayed r = sim::ReplayStandby(with_live ? *with_live : sc, *kind, p.tick, args.replay_swaps);
           hot = r.hot;
           sensor = std::move(r.sensor);
           // The last of the events' parameter changes before k, as the replay applied them.
-          if (const controller::AmsmcParams* c = sc.ParamsDueAt(p.tick - 1, &next_param)) {
+          if (const controller::AmsmcParams* c = params_due(p.tick - 1)) {
             law.SetAmsmcParams(*c);
           }
           // Its own variant still the active one (it died as the active): it withholds its
@@ -162,7 +246,7 @@ int main(int argc, char** argv) {
           if (rejoining) bus.PublishStatus({runtime::kRunning, p.tick, kRejoining});
         }
         // The events' parameter changes take effect at their step, as in the in-process run.
-        if (const controller::AmsmcParams* c = sc.ParamsDueAt(p.tick, &next_param)) {
+        if (const controller::AmsmcParams* c = params_due(p.tick)) {
           law.SetAmsmcParams(*c);
         }
         const PlantState& measured = sensor.Measure(p);  // uncertainty.sensor, as in `sim`
@@ -209,9 +293,10 @@ int main(int argc, char** argv) {
         heartbeat.Reset();
         bus.set_rejected(pins.rejected());
         if (stalled) {
-          runtime::StatusReport r(runtime::kRunning, done, "waiting for Reference");
+          runtime::StatusReport r(runtime::kRunning, done,
+                                  waiting_change ? "waiting for ParamChange" : "waiting for Reference");
           r.waiting_tick = pending[head].tick;
-          r.waiting_role = runtime::kGuidance;
+          r.waiting_role = waiting_change ? runtime::kPlant : runtime::kGuidance;
           bus.PublishStatus(r);
         } else {
           bus.PublishStatus({runtime::kRunning, done, rejoining ? kRejoining : ""});

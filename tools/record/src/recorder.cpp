@@ -34,6 +34,9 @@ const std::vector<TopicInfo>& Infos() {
       Info<quadsmc_msg_Status>(Topic::kStatus),
       Info<quadsmc_msg_SwapRequest>(Topic::kSwapRequest),
       Info<quadsmc_msg_SwapResult>(Topic::kSwapResult),
+      Info<quadsmc_msg_ParamRequest>(Topic::kParamRequest),
+      Info<quadsmc_msg_ParamChange>(Topic::kParamChange),
+      Info<quadsmc_msg_ParamResult>(Topic::kParamResult),
   };
   return infos;
 }
@@ -45,7 +48,9 @@ const TopicInfo& InfoOf(Topic t) { return Infos().at(static_cast<std::size_t>(t)
 const std::vector<Topic>& AllTopics() {
   static const std::vector<Topic> all = {Topic::kPlantState, Topic::kReference, Topic::kDisturbance,
                                          Topic::kCommand, Topic::kTelemetry, Topic::kStatus,
-                                         Topic::kSwapRequest, Topic::kSwapResult};
+                                         Topic::kSwapRequest, Topic::kSwapResult,
+                                         Topic::kParamRequest, Topic::kParamChange,
+                                         Topic::kParamResult};
   return all;
 }
 const std::vector<Topic>& DataTopics() {
@@ -122,6 +127,8 @@ void RunRecorder::PlantStateOut(Tick k, const PlantState& ps, std::int32_t activ
   quadsmc_msg_PlantState msg = msg::Encode(ps, sc_.scenario.vehicle_id, sc_.TimeOf(k));
   msg.active_variant = active;
   msg::SetApplied(applied_prev, &msg);
+  // The events' parameter changes due by k, as the plant counts them (with its live ones).
+  msg.param_epoch = config::ParamEpochAt(sc_.param_changes, k);
   Put(Topic::kPlantState, k, msg);
 }
 

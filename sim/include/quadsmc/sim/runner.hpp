@@ -85,8 +85,10 @@ struct RunStats {
   std::int64_t rows_without_telemetry{-1};
   std::vector<std::pair<Tick, Tick>> steps_without_telemetry;
   /// Distributed runs: what the monitor saw happen live besides the scenario's events, as event
-  /// actions at their steps ("start pid" at the first step a variant outside the lineup
-  /// answered, "stop hover" at the step after the last one a stopped variant answered).
+  /// actions at their steps: "start pid" at the first step a variant outside the lineup
+  /// answered, "stop hover" at the step after the last one a stopped variant answered, the live
+  /// parameter changes (`quadsmc param set`) "set KEY=VALUE" in the order the plant accepted
+  /// them; summary.json lists them among the events (and in events_as_run).
   std::vector<std::pair<Tick, std::string>> live_events;
 };
 
