@@ -173,6 +173,7 @@ variants:                    # controller variants, swappable live (none of this
   initial: amsmc-ssosm       # [P IV] the paper's law is the one active at t0 (and, with no swap, the only one applied)
   standbys: [hover]          # hot standbys, same input every step; order = failover priority (not applied unless swapped in)
   schedule: []               # reproducible swaps, e.g. [{t_s: 10.0, variant: amsmc-fosm}]; scheduled variants join the hot set
+  external: []               # external controller variants by name (wire ids 200, 201, ...): programs in any language that join a running launch over DDS (docs/external-controller.md)
   bumpless:
     enabled: true            # align the incoming variant to the last applied command
     offset_tau_s: 0.5        # [s] decay of the u1 / yaw-rate transfer offsets: slow next to the s2 loop (1/k2 = 5 ms), fast next to the 0.1 Hz disturbance

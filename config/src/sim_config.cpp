@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <set>
 
 #include "quadsmc/controller/chained.hpp"
 
@@ -16,18 +18,50 @@ std::string UnknownVariant(const std::string& name) {
   return "must be one of " + controller::VariantNameList() + " (got '" + name + "')";
 }
 
+/// An unknown name in the launch-time lineup: an external variant gets its own reason.
+std::string NotLaunchable(const VariantsBlock& v, const std::string& name) {
+  if (std::find(v.external.begin(), v.external.end(), name) != v.external.end()) {
+    return "'" + name + "' is an external variant (variants.external): its process is not started "
+           "by quadsmc, so it cannot be in the launch-time lineup (initial, standbys, schedule, "
+           "events); start it yourself and swap to it live (docs/external-controller.md)";
+  }
+  return UnknownVariant(name);
+}
+
+/// variants.external: names non-empty, unique, not a builtin's, at most kMaxExternalVariants.
+void ValidateExternal(const VariantsBlock& v, std::vector<FieldError>* e) {
+  if (v.external.size() > static_cast<std::size_t>(kMaxExternalVariants)) {
+    e->push_back({"variants.external", "at most " + std::to_string(kMaxExternalVariants) +
+                                           " external variants (got " + std::to_string(v.external.size()) + ")"});
+  }
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < v.external.size(); ++i) {
+    const std::string& n = v.external[i];
+    const std::string path = "variants.external." + std::to_string(i);
+    if (n.empty() || n.size() > 63) {
+      e->push_back({path, "a name of 1..63 characters (got '" + n + "')"});
+    } else if (controller::ParseVariant(n)) {
+      e->push_back({path, "'" + n + "' is a builtin variant's name (builtins: " +
+                              controller::VariantNameList() + ")"});
+    } else if (!seen.insert(n).second) {
+      e->push_back({path, "'" + n + "' is listed twice"});
+    }
+  }
+}
+
 /// Names known, standbys distinct from each other and from `initial`, schedule times inside the
 /// run on whole steps and strictly increasing, no swap to the variant already active.
 void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
   const VariantsBlock& v = s.variants;
   AppendPrefixed(e, "variants", v.params.Validate());
+  ValidateExternal(v, e);
   std::map<controller::VariantKind, std::string> where;  // kind -> the key that made it hot
   where[v.initial] = "variants.initial";
   for (std::size_t i = 0; i < v.standbys.size(); ++i) {
     const std::string path = "variants.standbys." + std::to_string(i);
     const std::optional<controller::VariantKind> k = controller::ParseVariant(v.standbys[i]);
     if (!k) {
-      e->push_back({path, UnknownVariant(v.standbys[i])});
+      e->push_back({path, NotLaunchable(v, v.standbys[i])});
     } else if (where.count(*k) != 0) {
       e->push_back({path, v.standbys[i] + " is already hot (" + where[*k] + ")"});
     } else {
@@ -99,7 +133,7 @@ void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
     }
     const std::optional<controller::VariantKind> k = controller::ParseVariant(sw.variant);
     if (!k) {
-      e->push_back({sw.path, UnknownVariant(sw.variant)});
+      e->push_back({sw.path, NotLaunchable(v, sw.variant)});
       continue;
     }
     if (*k == active) {
@@ -352,9 +386,47 @@ Tick SimConfig::StepOf(double t_s) const {
   return static_cast<Tick>(std::llround(t_s * 1e9 / static_cast<double>(scenario.tick_ns)));
 }
 
+namespace {
+std::mutex g_external_mutex;
+std::map<std::int32_t, std::string> g_external_names;  // NoteExternalVariants
+}  // namespace
+
 std::string VariantNameOfId(std::int32_t id) {
   const auto kind = controller::VariantFromId(id);
-  return kind ? std::string(controller::VariantName(*kind)) : "variant " + std::to_string(id);
+  if (kind) return controller::VariantName(*kind);
+  {
+    const std::lock_guard<std::mutex> lock(g_external_mutex);
+    const auto it = g_external_names.find(id);
+    if (it != g_external_names.end()) return it->second;
+  }
+  if (id >= kExternalVariantBase && id < kExternalVariantBase + kMaxExternalVariants) {
+    return "external variant " + std::to_string(id);
+  }
+  return "variant " + std::to_string(id);
+}
+
+std::string VariantNameOfId(std::int32_t id, const SimConfig& s) {
+  if (const std::string* n = s.ExternalVariantName(id)) return *n;
+  return VariantNameOfId(id);
+}
+
+void NoteExternalVariants(const SimConfig& s) {
+  const std::lock_guard<std::mutex> lock(g_external_mutex);
+  for (std::size_t i = 0; i < s.variants.external.size(); ++i) {
+    g_external_names[kExternalVariantBase + static_cast<std::int32_t>(i)] = s.variants.external[i];
+  }
+}
+
+std::int32_t SimConfig::ExternalVariantId(const std::string& name) const {
+  const auto it = std::find(variants.external.begin(), variants.external.end(), name);
+  if (it == variants.external.end()) return -1;
+  return kExternalVariantBase + static_cast<std::int32_t>(it - variants.external.begin());
+}
+
+const std::string* SimConfig::ExternalVariantName(std::int32_t id) const {
+  const std::int32_t i = id - kExternalVariantBase;
+  if (i < 0 || i >= static_cast<std::int32_t>(variants.external.size())) return nullptr;
+  return &variants.external[static_cast<std::size_t>(i)];
 }
 
 std::vector<SwapAt> SimConfig::SwapSchedule() const {

@@ -9,10 +9,9 @@
 namespace quadsmc::runtime {
 namespace {
 
-std::string Announced(Role role, std::int32_t variant) {
+std::string Announced(const config::Scenario& sc, Role role, std::int32_t variant) {
   if (role != kController || variant < 0) return RoleName(role);
-  const auto kind = controller::VariantFromId(variant);
-  return std::string("controller ") + (kind ? controller::VariantName(*kind) : std::to_string(variant));
+  return "controller " + config::VariantNameOfId(variant, sc);
 }
 
 /// "participant P (pid N, host H, process X)", from DCPSParticipant when it says.
@@ -66,8 +65,8 @@ bool SourcePins::Accept(const dds::ReaderBase& reader, dds::InstanceHandle publi
   if (s == nullptr) {
     why = "its participant announced no role";
   } else {
-    why = "its participant announced " + Announced(static_cast<Role>(s->role), s->variant) +
-          " (pid " + std::to_string(s->pid) + "), not " + Announced(role, variant);
+    why = "its participant announced " + Announced(bus_.sc, static_cast<Role>(s->role), s->variant) +
+          " (pid " + std::to_string(s->pid) + "), not " + Announced(bus_.sc, role, variant);
   }
   Reject(w->second.writer, w->second.participant, topic, why);
   return false;

@@ -17,6 +17,11 @@ ControllerLineup LineupOf(const config::Scenario& sc) {
     l.joinable.push_back(id);
     l.joinable_names.emplace_back(controller::VariantName(k));
   }
+  // External variants (variants.external): after the builtins, by index.
+  for (const std::string& name : sc.variants.external) {
+    l.joinable.push_back(sc.ExternalVariantId(name));
+    l.joinable_names.push_back(name);
+  }
   return l;
 }
 
@@ -26,12 +31,20 @@ std::vector<std::int32_t> ControllerLineup::known() const {
   return all;
 }
 
-std::int32_t VariantIdOf(const config::Scenario& /*sc*/, const std::string& name) {
+std::int32_t VariantIdOf(const config::Scenario& sc, const std::string& name) {
   const auto k = controller::ParseVariant(name);
-  return k ? controller::VariantId(*k) : -1;
+  return k ? controller::VariantId(*k) : sc.ExternalVariantId(name);
 }
 
-std::string VariantNamesOf(const config::Scenario& /*sc*/) { return controller::VariantNameList(); }
+bool IsExternalVariant(const config::Scenario& sc, std::int32_t id) {
+  return sc.ExternalVariantName(id) != nullptr;
+}
+
+std::string VariantNamesOf(const config::Scenario& sc) {
+  std::string s = controller::VariantNameList();
+  for (const std::string& name : sc.variants.external) s += ", " + name + " (external)";
+  return s;
+}
 
 plant::ArbiterConfig ArbiterConfigOf(const config::Scenario& sc) {
   const ControllerLineup l = LineupOf(sc);

@@ -145,8 +145,9 @@ void WriteSummary(const std::string& path, const config::Scenario& sc, const Run
     j["metrics"]["first_infeasible_step"] = m.first_infeasible_step;
   }
   // Controller variants: the hot set and the transient measured at every swap (monitor).
-  auto name_of = [](std::int32_t id) -> std::string {
+  auto name_of = [&sc](std::int32_t id) -> std::string {
     const std::optional<controller::VariantKind> k = controller::VariantFromId(id);
+    if (const std::string* external = sc.ExternalVariantName(id)) return *external;
     return k ? controller::VariantName(*k) : "unknown(" + std::to_string(id) + ")";
   };
   nlohmann::ordered_json hot = nlohmann::ordered_json::array();
@@ -224,12 +225,11 @@ void PrintReport(const config::Scenario& sc, const RunResult& r, const RunStats&
               static_cast<long long>(r.monitor.m.steps), r.wall_s);
   for (const std::string& f : r.verdict.failures) std::printf("  failed: %s\n", f.c_str());
   for (const monitor::SwapTransient& w : r.monitor.m.swaps) {
-    const std::optional<controller::VariantKind> from = controller::VariantFromId(w.from);
-    const std::optional<controller::VariantKind> to = controller::VariantFromId(w.to);
+    const std::string from = config::VariantNameOfId(w.from, sc);
+    const std::string to = config::VariantNameOfId(w.to, sc);
     std::printf("swap at t = %g s (step %lld): %s -> %s, |du1| %.3g (max of the %d steps before "
                 "%.3g, ratio %.3g; max after %.3g), peak |s2| %.3g in 1 s, re-settled after %g s\n",
-                w.t, static_cast<long long>(w.step), from ? controller::VariantName(*from) : "?",
-                to ? controller::VariantName(*to) : "?", w.du1_at_swap, monitor::kSwapHistorySteps,
+                w.t, static_cast<long long>(w.step), from.c_str(), to.c_str(), w.du1_at_swap, monitor::kSwapHistorySteps,
                 w.max_du1_before, w.ratio, w.max_du1_after, w.peak_abs_s2_after,
                 w.resettle_time_s);
   }

@@ -156,6 +156,7 @@ variants:
   initial: amsmc-ssosm
   standbys: [hover]
   schedule: []
+  external: []
   bumpless:
     enabled: true
     offset_tau_s: 0.5

@@ -381,6 +381,7 @@ namespace {
 
 /// What the assessment needs of a run's scenario; `source` says where the scenario came from.
 RunConfig RunConfigOf(const config::Scenario& sc, const std::string& source) {
+  config::NoteExternalVariants(sc);  // top / status / doctor name its external variants
   RunConfig rc;
   rc.known = true;
   rc.source = source;

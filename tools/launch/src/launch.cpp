@@ -437,9 +437,14 @@ int Launch(const LaunchArgs& a) {
     }
     if (kid != nullptr || other != nullptr) {
       res.pid = 0;
-      const std::string holder = kid != nullptr ? std::to_string(kid->process.pid()) : std::to_string(other->pid);
+      const std::string holder = kid != nullptr ? std::to_string(kid->process.pid())
+                                                : std::to_string(other->pid) + ", not started by this launcher";
       if (rq.verb == 3) return answer(true, name + " is already running (pid " + holder + ")");
       return answer(false, name + " is already running (pid " + holder + ")");
+    }
+    if (sim::IsExternalVariant(sc, id)) {  // variants.external: its process is not ours to start
+      return answer(false, name + " is an external variant (variants.external): this launcher cannot start "
+                           "it; start its program against this run (docs/external-controller.md), then swap");
     }
     if (plant_done) return answer(false, "the run is over (the plant has stepped its last step)");
     start_child(runtime::kController, name);

@@ -53,6 +53,7 @@ int FindRun(const SwapArgs& a, const char* tool, Joined* j) {
   const bool by_uri = a.host.empty() && a.tag.empty() && uri != nullptr && *uri != '\0';
   if (!a.config.empty()) {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+    config::NoteExternalVariants(sc);  // the messages name its external variants
     const auto join = by_uri && !sc.hosts.empty() ? std::nullopt : JoinOfConfig(sc, a.config, a.host, a.tag);
     if (join) {
       j->xml = join->xml;

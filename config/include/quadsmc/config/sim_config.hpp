@@ -90,6 +90,10 @@ struct VariantsBlock {
   controller::VariantKind initial{controller::VariantKind::kAmsmcSsosm};
   std::vector<std::string> standbys{"hover"};  // hot standbys; order = failover priority
   std::vector<ScheduleEntry> schedule;
+  /// External controller variants (docs/external-controller.md): processes this project does not
+  /// start, speaking the wire protocol (any language). Wire id kExternalVariantBase + index.
+  /// Names unique, not a builtin's; never in initial / standbys / schedule / an event's swap.
+  std::vector<std::string> external;
   controller::VariantsParams params;
   template <class A>
   void Visit(A& a) {
@@ -101,9 +105,16 @@ struct VariantsBlock {
     a.Enum("initial", initial, kVariants);
     a("standbys", standbys);
     a("schedule", schedule);
+    a("external", external);
     params.Visit(a);  // bumpless, fosm, sta, pid, hover
   }
 };
+
+/// The wire id of variants.external[0]; external[i] is kExternalVariantBase + i.
+inline constexpr std::int32_t kExternalVariantBase = 200;
+/// The highest number of external variants (ids 200..207): with the builtins, within the
+/// plant's per-step answer set (plant::AnswerSet::kCapacity = 16).
+inline constexpr std::int32_t kMaxExternalVariants = 8;
 
 /// One entry of the `events:` block (docs/control-room.md): at t_s, `action` happens, spelled
 /// as the live command that would do it: "swap VARIANT" (as `quadsmc swap VARIANT`) or
@@ -163,6 +174,10 @@ struct SimConfig {
   [[nodiscard]] const controller::AmsmcParams* ParamsDueAt(Tick k, std::size_t* next) const;
   /// The step of t_s (a whole number of steps once validated).
   [[nodiscard]] Tick StepOf(double t_s) const;
+  /// The wire id of the external variant `name` (variants.external), or -1.
+  [[nodiscard]] std::int32_t ExternalVariantId(const std::string& name) const;
+  /// The name of external variant `id`, or null when `id` is not one of variants.external.
+  [[nodiscard]] const std::string* ExternalVariantName(std::int32_t id) const;
 };
 
 /// Decodes the simulation blocks of `doc` into `out` (problems collected in `doc`).
@@ -201,5 +216,10 @@ SimConfig LoadSimConfig(const std::string& path, const std::vector<std::string>&
 /// The name of a controller variant's wire id ("amsmc-ssosm" for 0), "variant N" when unknown
 /// (for the tools, which see ids in Status and Telemetry).
 [[nodiscard]] std::string VariantNameOfId(std::int32_t id);
+/// The same, with the external variants of `s` by name (variants.external).
+[[nodiscard]] std::string VariantNameOfId(std::int32_t id, const SimConfig& s);
+/// Lets VariantNameOfId(id) name the external variants of `s` too, for tools that learn a
+/// run's scenario after they start (the health tools, swap with --config). Thread-safe.
+void NoteExternalVariants(const SimConfig& s);
 
 }  // namespace quadsmc::config

@@ -24,8 +24,11 @@ struct ControllerLineup {
 };
 
 ControllerLineup LineupOf(const config::Scenario& sc);
-/// The wire id of the variant named `name` in scenario `sc` (a builtin variant), or -1.
+/// The wire id of the variant named `name` in scenario `sc` (a builtin variant, or one of
+/// variants.external: 200 + its index), or -1.
 std::int32_t VariantIdOf(const config::Scenario& sc, const std::string& name);
+/// Whether `id` is one of sc's external variants (variants.external: its process is not ours).
+bool IsExternalVariant(const config::Scenario& sc, std::int32_t id);
 /// "amsmc-ssosm, amsmc-fosm, ..." (every variant `sc` knows, for error messages).
 std::string VariantNamesOf(const config::Scenario& sc);
 plant::ArbiterConfig ArbiterConfigOf(const config::Scenario& sc);
