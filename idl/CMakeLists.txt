@@ -31,3 +31,7 @@ target_link_libraries(quadsmc_msg PRIVATE quadsmc_msg_gen quadsmc_warnings
 # Cyclone include path for dds/ddsc/dds_public_impl.h); dds/dds.h itself stays in sources.
 target_include_directories(quadsmc_msg PUBLIC include
   $<TARGET_PROPERTY:quadsmc_msg_gen,INTERFACE_INCLUDE_DIRECTORIES>)
+
+# The wire contract for programs outside this project (an external controller in any language,
+# docs/external-controller.md): `cmake --install` puts it in PREFIX/share/quadsmc/idl/quadsmc/.
+install(FILES quadsmc/msg.idl DESTINATION share/quadsmc/idl/quadsmc COMPONENT idl)

@@ -39,3 +39,24 @@ gtest_discover_tests(trust_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOU
 add_executable(realtime_tests realtime_test.cpp)
 target_link_libraries(realtime_tests PRIVATE quadsmc::runtime GTest::gtest_main quadsmc_warnings)
 gtest_discover_tests(realtime_tests PROPERTIES LABELS unit TIMEOUT 60 DISCOVERY_TIMEOUT 30)
+
+# The external controller example (examples/external_c, docs/external-controller.md), built as
+# an out-of-tree user builds it (its own CMake project, msg.idl from this tree), then joined to
+# running launches (label system).
+set(QUADSMC_EXTERNAL_C_DIR ${PROJECT_BINARY_DIR}/examples/external_c)
+add_test(NAME external_c_configure
+         COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}/examples/external_c -B ${QUADSMC_EXTERNAL_C_DIR}
+                 -G ${CMAKE_GENERATOR} -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=${CMAKE_C_COMPILER}
+                 -DCMAKE_C_COMPILER_LAUNCHER=${CMAKE_C_COMPILER_LAUNCHER})
+add_test(NAME external_c_build COMMAND ${CMAKE_COMMAND} --build ${QUADSMC_EXTERNAL_C_DIR})
+set_tests_properties(external_c_configure PROPERTIES LABELS system FIXTURES_SETUP external_c_configured)
+set_tests_properties(external_c_build PROPERTIES LABELS system FIXTURES_REQUIRED external_c_configured
+                     FIXTURES_SETUP external_c_built)
+add_executable(external_controller_tests external_controller_test.cpp)
+target_link_libraries(external_controller_tests PRIVATE quadsmc::msg nlohmann_json::nlohmann_json
+                      GTest::gtest_main quadsmc_warnings)
+target_compile_definitions(external_controller_tests PRIVATE
+  QUADSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" QUADSMC_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  QUADSMC_EXTERNAL_C="${QUADSMC_EXTERNAL_C_DIR}/quadsmc-external-c")
+gtest_discover_tests(external_controller_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 180
+                     FIXTURES_REQUIRED external_c_built DISCOVERY_TIMEOUT 30)
