@@ -121,8 +121,30 @@ TEST(ExternalController, JoinsALaunchIsSwappedInAndOutBumplesslyAndTheRunPasses)
   std::smatch joined;
   const std::string ext_text = Slurp(out + ".ext.log");
   ASSERT_TRUE(std::regex_search(ext_text, joined, std::regex("joined the run at step ([0-9]+)"))) << ext_text;
-  EXPECT_GT(std::stoll(joined[1]), 0) << ext_text;
-  const long long s1 = std::max(8000LL, std::stoll(joined[1]) + 3000);
+  const long long j = std::stoll(joined[1]);
+  EXPECT_GT(j, 0) << ext_text;
+  // A swap request is refused while the plant has no recent command of the variant: wait until
+  // `quadsmc status` shows it answering (it names it: the plant's command line has the
+  // scenario), 500 steps after its join.
+  const std::string status_cmd = "(" + kBin + " status --json" + d + std::to_string(domain) + " 2>/dev/null)";
+  std::string name;
+  long long answered = -1;
+  for (int i = 0; i < 300 && answered < j + 500; ++i) {
+    const auto st = Shell(status_cmd);
+    const nlohmann::json doc = nlohmann::json::parse(st.out, nullptr, false);
+    if (doc.is_object() && doc.contains("processes")) {
+      for (const nlohmann::json& p : doc["processes"]) {
+        if (p.value("role", "") == "controller" && p.value("variant", -1) == kCpd) {
+          answered = p.value("tick", -1LL);
+          if (p["variant_name"].is_string()) name = p["variant_name"].get<std::string>();
+        }
+      }
+    }
+    if (answered < j + 500) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_GE(answered, j + 500) << "quadsmc status never showed c-pd answering" << Slurp(out + ".log");
+  EXPECT_EQ(name, "c-pd");
+  const long long s1 = std::max(8000LL, answered + 3000);
   ASSERT_LT(s1, 20000) << "joined too late for 5 s of c-pd before the end: " << ext_text;
   // The launcher did not start it: it says so, and the swap goes to the running process.
   const auto in = Shell(kBin + " swap c-pd --at-step " + std::to_string(s1) + d + std::to_string(domain));
@@ -150,6 +172,9 @@ TEST(ExternalController, JoinsALaunchIsSwappedInAndOutBumplesslyAndTheRunPasses)
   EXPECT_EQ(swaps[0]["from_id"].get<int>(), 0);
   EXPECT_EQ(swaps[0]["to_id"].get<int>(), kCpd);
   EXPECT_EQ(swaps[0]["to"].get<std::string>(), "c-pd");
+  // The example aligns its first applied command to the last applied one (PlantState.applied_*):
+  // no step in u1 at all (its unaligned offer would differ by what the paper law compensates).
+  EXPECT_LT(swaps[0]["du1_at_swap"].get<double>(), 1e-9) << swaps[0].dump();
   EXPECT_EQ(swaps[1]["step"].get<long long>(), s2);
   EXPECT_EQ(swaps[1]["from"].get<std::string>(), "c-pd");
   EXPECT_EQ(swaps[1]["to_id"].get<int>(), 0);
