@@ -240,7 +240,7 @@ int main(int argc, char** argv) {
   CLI::App* swap_cmd = app.add_subcommand(
       "swap", "Swap the active controller variant of a running launch at one definite step (a variant "
               "that is not running is started first, as `quadsmc start`)");
-  swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
+  swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover, or a name of the run's variants.external (docs/external-controller.md)")
       ->required();
   swap_cmd->add_option("--at-step", swap.at_step, "effective step (default: as soon as possible)");
   swap_cmd->add_flag("--force", swap.force, "a variant started for the swap: swap without waiting for its "
