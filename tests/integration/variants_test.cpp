@@ -3,6 +3,7 @@
 // default run untouched by the hot standby; determinism of swap runs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -14,6 +15,7 @@
 #include "quadsmc/disturbance/disturbance.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/plant/plant.hpp"
+#include "quadsmc/sim/lineup.hpp"
 
 namespace quadsmc {
 namespace {
@@ -205,6 +207,72 @@ TEST(Variants, SwapChainThroughEveryVariantAndBackPasses) {
     EXPECT_LT(w.du1_at_swap, 1e-9) << w.t;
     EXPECT_LT(w.peak_abs_s2_after, 1e-2) << w.t;
   }
+}
+
+
+// ------------------------------------------------------- variants.external (external processes)
+
+std::string ConfigErrorOf(const std::vector<std::string>& sets) {
+  try {
+    (void)quadsmc::testing::Paper(sets);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ExternalVariants, HaveWireIdsFrom200JoinTheLineupAndAreNamedEverywhere) {
+  const config::Scenario sc = quadsmc::testing::Paper({"variants.external=[c-pd, rust-lqr]"});
+  EXPECT_EQ(sim::VariantIdOf(sc, "c-pd"), 200);
+  EXPECT_EQ(sim::VariantIdOf(sc, "rust-lqr"), 201);
+  EXPECT_EQ(sim::VariantIdOf(sc, "pid"), controller::VariantId(VariantKind::kPid));
+  EXPECT_EQ(sim::VariantIdOf(sc, "nope"), -1);
+  EXPECT_TRUE(sim::IsExternalVariant(sc, 201));
+  EXPECT_FALSE(sim::IsExternalVariant(sc, 202));
+  EXPECT_FALSE(sim::IsExternalVariant(sc, 3));
+  const sim::ControllerLineup l = sim::LineupOf(sc);
+  // Not hot (nobody starts them), but the plant accepts their commands: joinable, after the builtins.
+  EXPECT_EQ(l.variants, (std::vector<std::int32_t>{0, 4}));
+  ASSERT_GE(l.joinable.size(), 2u);
+  EXPECT_EQ(l.joinable[l.joinable.size() - 2], 200);
+  EXPECT_EQ(l.joinable.back(), 201);
+  EXPECT_EQ(l.joinable_names.back(), "rust-lqr");
+  const std::vector<std::int32_t> known = l.known();
+  EXPECT_NE(std::find(known.begin(), known.end(), 200), known.end());
+  const plant::ArbiterConfig a = sim::ArbiterConfigOf(sc);
+  EXPECT_EQ(a.joinable.back(), 201);
+  EXPECT_NE(sim::VariantNamesOf(sc).find("c-pd (external)"), std::string::npos);
+  EXPECT_EQ(config::VariantNameOfId(200, sc), "c-pd");
+  EXPECT_EQ(config::VariantNameOfId(0, sc), "amsmc-ssosm");
+  // Without the scenario, tools say what the id is until they learn the names.
+  EXPECT_EQ(config::VariantNameOfId(205), "external variant 205");
+  // The paper's lineup is untouched by an empty list.
+  const sim::ControllerLineup paper = sim::LineupOf(quadsmc::testing::Paper());
+  EXPECT_EQ(std::count_if(paper.joinable.begin(), paper.joinable.end(), [](std::int32_t id) { return id >= 200; }), 0);
+}
+
+TEST(ExternalVariants, ValidationNamesTheKey) {
+  std::string e = ConfigErrorOf({"variants.external=[pid]"});
+  EXPECT_NE(e.find("variants.external.0: 'pid' is a builtin variant's name"), std::string::npos) << e;
+  e = ConfigErrorOf({"variants.external=[a, b, a]"});
+  EXPECT_NE(e.find("variants.external.2: 'a' is listed twice"), std::string::npos) << e;
+  e = ConfigErrorOf({"variants.external=['']"});
+  EXPECT_NE(e.find("variants.external.0: a name of 1..63 characters"), std::string::npos) << e;
+  e = ConfigErrorOf({"variants.external=[a, b, c, d, e, f, g, h, i]"});
+  EXPECT_NE(e.find("variants.external: at most 8 external variants (got 9)"), std::string::npos) << e;
+  EXPECT_EQ(ConfigErrorOf({"variants.external=[a, b, c, d, e, f, g, h]"}), "");
+}
+
+TEST(ExternalVariants, CannotBeInTheLaunchTimeLineup) {
+  const std::string why = "is an external variant (variants.external): its process is not started by quadsmc";
+  std::string e = ConfigErrorOf({"variants.external=[c-pd]", "variants.standbys=[hover, c-pd]"});
+  EXPECT_NE(e.find("variants.standbys.1: 'c-pd' " + why), std::string::npos) << e;
+  e = ConfigErrorOf({"variants.external=[c-pd]", "variants.schedule=[{t_s: 10.0, variant: c-pd}]"});
+  EXPECT_NE(e.find("variants.schedule.0.variant: 'c-pd' " + why), std::string::npos) << e;
+  e = ConfigErrorOf({"variants.external=[c-pd]", "events=[{t_s: 10.0, action: 'swap c-pd'}]"});
+  EXPECT_NE(e.find("events.0.action: 'c-pd' " + why), std::string::npos) << e;
+  e = ConfigErrorOf({"variants.external=[c-pd]", "variants.initial=c-pd"});
+  EXPECT_NE(e.find("variants.initial: must be one of"), std::string::npos) << e;
 }
 
 }  // namespace
