@@ -146,6 +146,15 @@ static int ParseArgs(int argc, char** argv, Options* o) {
       o->level_d = true;
       continue;
     }
+    bool takes_value = strcmp(a, "--tag") == 0 || strcmp(a, "--domain") == 0 || strcmp(a, "--dds-domain") == 0 ||
+                       strcmp(a, "--variant-id") == 0 || strcmp(a, "--vehicle") == 0 || strcmp(a, "--name") == 0;
+    for (size_t k = 0; k < sizeof kDoubles / sizeof kDoubles[0]; ++k) {
+      takes_value = takes_value || strcmp(a, kDoubles[k].flag) == 0;
+    }
+    if (!takes_value) {
+      fprintf(stderr, "quadsmc-external-c: unknown option %s (--help)\n", a);
+      return 2;
+    }
     if (i + 1 >= argc) {
       fprintf(stderr, "quadsmc-external-c: %s: missing value (--help)\n", a);
       return 2;
