@@ -417,6 +417,14 @@ void NoteExternalVariants(const SimConfig& s) {
   }
 }
 
+std::int32_t NotedExternalVariantId(const std::string& name) {
+  const std::lock_guard<std::mutex> lock(g_external_mutex);
+  for (const auto& [id, n] : g_external_names) {
+    if (n == name) return id;
+  }
+  return -1;
+}
+
 std::int32_t SimConfig::ExternalVariantId(const std::string& name) const {
   const auto it = std::find(variants.external.begin(), variants.external.end(), name);
   if (it == variants.external.end()) return -1;

@@ -18,6 +18,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -41,6 +42,7 @@ typedef struct Options {
   int32_t variant;      /* the wire id: 200 + index in variants.external */
   const char* name;     /* for the log lines */
   bool level_d;         /* plant.model: level_d (yaw through tau4) */
+  int rt_priority;      /* SCHED_FIFO priority (0: normal scheduling) */
   /* the vehicle and the paper's pitch / altitude loops (configs/paper.yaml) */
   double mass, gravity, iy, iz, drag;
   double pitch_gain_over_iy, pitch_zero_s, pitch_pole_s;
@@ -96,6 +98,9 @@ static void Usage(FILE* f) {
           "  --name NAME        its name in variants.external, for the log (c-pd)\n"
           "  --vehicle ID       scenario.vehicle_id (1)\n"
           "  --level-d          plant.model: level_d (the yaw rate through tau4)\n"
+          "  --realtime-priority N  SCHED_FIFO priority N (scenario.mode: realtime runs the roles at\n"
+          "                     scenario.realtime_priority, 20: an external at normal priority\n"
+          "                     answers late there and its commands are dropped); 0: off (default)\n"
           "  --mass KG --gravity G --iy KGM2 --iz KGM2 --drag D   vehicle (the paper's)\n"
           "  --z-ref M          altitude held (6)\n"
           "  --heading-kp K --heading-kd K --lateral-gain K --speed-kp K --speed-ki K\n"
@@ -147,7 +152,8 @@ static int ParseArgs(int argc, char** argv, Options* o) {
       continue;
     }
     bool takes_value = strcmp(a, "--tag") == 0 || strcmp(a, "--domain") == 0 || strcmp(a, "--dds-domain") == 0 ||
-                       strcmp(a, "--variant-id") == 0 || strcmp(a, "--vehicle") == 0 || strcmp(a, "--name") == 0;
+                       strcmp(a, "--variant-id") == 0 || strcmp(a, "--vehicle") == 0 || strcmp(a, "--name") == 0 ||
+                       strcmp(a, "--realtime-priority") == 0;
     for (size_t k = 0; k < sizeof kDoubles / sizeof kDoubles[0]; ++k) {
       takes_value = takes_value || strcmp(a, kDoubles[k].flag) == 0;
     }
@@ -179,6 +185,9 @@ static int ParseArgs(int argc, char** argv, Options* o) {
       o->vehicle = (int32_t)n;
     } else if (strcmp(a, "--name") == 0) {
       o->name = v;
+    } else if (strcmp(a, "--realtime-priority") == 0) {
+      ok = ParseInt(v, 0, 99, &n);
+      o->rt_priority = (int)n;
     } else {
       known = false;
       for (size_t k = 0; k < sizeof kDoubles / sizeof kDoubles[0]; ++k) {
@@ -535,6 +544,16 @@ int main(int argc, char** argv) {
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
   n.started = Now();
+  if (n.o.rt_priority > 0) {  /* before the participant: Cyclone's threads inherit it */
+    struct sched_param sp;
+    memset(&sp, 0, sizeof sp);
+    sp.sched_priority = n.o.rt_priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      fprintf(stderr, "quadsmc-external-c: --realtime-priority %d: %s (needs CAP_SYS_NICE or an "
+              "RLIMIT_RTPRIO)\n", n.o.rt_priority, strerror(errno));
+      return 3;
+    }
+  }
   if (Setup(&n) != 0) return 3;
   fprintf(stderr, "quadsmc-external-c: %s (variant %d) of vehicle %d, pid %d, %s%s\n", n.o.name,
           (int)n.o.variant, (int)n.o.vehicle, (int)getpid(),

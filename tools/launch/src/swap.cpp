@@ -250,7 +250,8 @@ int Swap(const SwapArgs& a) {
   // The id: a builtin name here; a name only the run knows (a plugin) is resolved by its
   // launcher below.
   const auto kind = controller::ParseVariant(a.variant);
-  std::int32_t target = kind ? controller::VariantId(*kind) : -1;
+  // An external variant by name: known from --config (a run without a launcher answering).
+  std::int32_t target = kind ? controller::VariantId(*kind) : config::NotedExternalVariantId(a.variant);
   dds::Participant participant(static_cast<std::uint32_t>(j.domain), j.xml);
   dds::Topic<quadsmc_msg_SwapRequest> req_topic(participant);
   dds::Topic<quadsmc_msg_SwapResult> res_topic(participant);

@@ -221,5 +221,7 @@ SimConfig LoadSimConfig(const std::string& path, const std::vector<std::string>&
 /// Lets VariantNameOfId(id) name the external variants of `s` too, for tools that learn a
 /// run's scenario after they start (the health tools, swap with --config). Thread-safe.
 void NoteExternalVariants(const SimConfig& s);
+/// The wire id of an external variant noted so, by name, or -1.
+[[nodiscard]] std::int32_t NotedExternalVariantId(const std::string& name);
 
 }  // namespace quadsmc::config
