@@ -60,3 +60,22 @@ target_compile_definitions(external_controller_tests PRIVATE
   QUADSMC_EXTERNAL_C="${QUADSMC_EXTERNAL_C_DIR}/quadsmc-external-c")
 gtest_discover_tests(external_controller_tests PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 180
                      FIXTURES_REQUIRED external_c_built DISCOVERY_TIMEOUT 30)
+# The out-of-tree way to msg.idl: `cmake --install` puts it in PREFIX/share/quadsmc/idl, and the
+# example configures against that directory; a directory without it is named.
+set(QUADSMC_EXTERNAL_C_PREFIX ${PROJECT_BINARY_DIR}/examples/idl_prefix)
+add_test(NAME external_c_install_idl
+         COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${QUADSMC_EXTERNAL_C_PREFIX} --component idl)
+add_test(NAME external_c_configure_installed_idl
+         COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}/examples/external_c
+                 -B ${PROJECT_BINARY_DIR}/examples/external_c_installed -G ${CMAKE_GENERATOR}
+                 -DQUADSMC_IDL_DIR=${QUADSMC_EXTERNAL_C_PREFIX}/share/quadsmc/idl)
+add_test(NAME external_c_configure_missing_idl
+         COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}/examples/external_c
+                 -B ${PROJECT_BINARY_DIR}/examples/external_c_missing -G ${CMAKE_GENERATOR}
+                 -DQUADSMC_IDL_DIR=${PROJECT_BINARY_DIR}/examples/no_such_dir)
+set_tests_properties(external_c_install_idl PROPERTIES LABELS system FIXTURES_SETUP external_c_idl_installed)
+set_tests_properties(external_c_configure_installed_idl PROPERTIES LABELS system
+                     FIXTURES_REQUIRED external_c_idl_installed
+                     PASS_REGULAR_EXPRESSION "quadsmc wire contract: ${QUADSMC_EXTERNAL_C_PREFIX}/share/quadsmc/idl/quadsmc/msg.idl")
+set_tests_properties(external_c_configure_missing_idl PROPERTIES LABELS system
+                     PASS_REGULAR_EXPRESSION "quadsmc/msg.idl there")
