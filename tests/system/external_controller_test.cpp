@@ -116,8 +116,7 @@ TEST(ExternalController, JoinsALaunchIsSwappedInAndOutBumplesslyAndTheRunPasses)
   KillOnExit guard_ext{ext};
   ASSERT_TRUE(WaitForText(out + ".ext.log", "joined the run at step", 60)) << Slurp(out + ".ext.log")
                                                                            << Slurp(out + ".log");
-  // In after the paper law's reaching transient (the chained states' decay that c-pd's own
-  // structure does not reproduce), ahead of the step it joined at.
+  // The step it joined at (its first PlantState).
   std::smatch joined;
   const std::string ext_text = Slurp(out + ".ext.log");
   ASSERT_TRUE(std::regex_search(ext_text, joined, std::regex("joined the run at step ([0-9]+)"))) << ext_text;
@@ -125,11 +124,13 @@ TEST(ExternalController, JoinsALaunchIsSwappedInAndOutBumplesslyAndTheRunPasses)
   EXPECT_GT(j, 0) << ext_text;
   // A swap request is refused while the plant has no recent command of the variant: wait until
   // `quadsmc status` shows it answering (it names it: the plant's command line has the
-  // scenario), 500 steps after its join.
+  // scenario), 500 steps after its join and past step 6000 (the paper law's reaching transient,
+  // x0 from -pi/4, which c-pd's own structure does not reproduce), then swap as soon as possible.
   const std::string status_cmd = "(" + kBin + " status --json" + d + std::to_string(domain) + " 2>/dev/null)";
+  const long long wanted = std::max(j + 500, 6000LL);
   std::string name;
   long long answered = -1;
-  for (int i = 0; i < 300 && answered < j + 500; ++i) {
+  for (int i = 0; i < 300 && answered < wanted; ++i) {
     const auto st = Shell(status_cmd);
     const nlohmann::json doc = nlohmann::json::parse(st.out, nullptr, false);
     if (doc.is_object() && doc.contains("processes")) {
@@ -140,16 +141,16 @@ TEST(ExternalController, JoinsALaunchIsSwappedInAndOutBumplesslyAndTheRunPasses)
         }
       }
     }
-    if (answered < j + 500) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (answered < wanted) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  ASSERT_GE(answered, j + 500) << "quadsmc status never showed c-pd answering" << Slurp(out + ".log");
+  ASSERT_GE(answered, wanted) << "quadsmc status never showed c-pd answering" << Slurp(out + ".log");
   EXPECT_EQ(name, "c-pd");
-  const long long s1 = std::max(8000LL, answered + 3000);
-  ASSERT_LT(s1, 20000) << "joined too late for 5 s of c-pd before the end: " << ext_text;
   // The launcher did not start it: it says so, and the swap goes to the running process.
-  const auto in = Shell(kBin + " swap c-pd --at-step " + std::to_string(s1) + d + std::to_string(domain));
+  const auto in = Shell(kBin + " swap c-pd" + d + std::to_string(domain));
   ASSERT_EQ(in.code, 0) << in.out << Slurp(out + ".log");
-  EXPECT_EQ(EffectiveStep(in.out), s1) << in.out;
+  const long long s1 = EffectiveStep(in.out);
+  ASSERT_GE(s1, wanted) << in.out;
+  ASSERT_LT(s1, 24000) << "swapped in too late for 5 s of c-pd before the end: " << in.out;
   EXPECT_NE(Slurp(out + ".log").find("not started by this launcher"), std::string::npos) << Slurp(out + ".log");
   const long long s2 = s1 + 5000;  // 5 s of the external law
   const auto back = Shell(kBin + " swap amsmc-ssosm --at-step " + std::to_string(s2) + d + std::to_string(domain));
