@@ -98,6 +98,7 @@ static void Usage(FILE* f) {
           "  --name NAME        its name in variants.external, for the log (c-pd)\n"
           "  --vehicle ID       scenario.vehicle_id (1)\n"
           "  --level-d          plant.model: level_d (the yaw rate through tau4)\n"
+          "  --yaw-rate-gain K  Level D: the yaw-rate loop gain k_r (controller.yaw_rate_gain, 50)\n"
           "  --realtime-priority N  SCHED_FIFO priority N (scenario.mode: realtime runs the roles at\n"
           "                     scenario.realtime_priority, 20: an external at normal priority\n"
           "                     answers late there and its commands are dropped); 0: off (default)\n"
@@ -143,6 +144,7 @@ static int ParseArgs(int argc, char** argv, Options* o) {
       {"--lateral-gain", offsetof(Options, lateral_gain)},
       {"--speed-kp", offsetof(Options, speed_kp)}, {"--speed-ki", offsetof(Options, speed_ki)},
       {"--offset-tau", offsetof(Options, offset_tau_s)},
+      {"--yaw-rate-gain", offsetof(Options, yaw_rate_gain)},
   };
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
@@ -614,6 +616,7 @@ int main(int argc, char** argv) {
     bool active = false;
     double last_beat = 0.0;
     long long answered = 0;
+    int write_errors = 0;
     while (!g_stop) {
       dds_waitset_wait(n.ws, NULL, 0, DDS_MSECS(50));
       dds_return_t got;
@@ -660,8 +663,13 @@ int main(int argc, char** argv) {
         }
         active = now_active;
         /* Telemetry first, then the command (the monitor logs a command with its telemetry). */
-        dds_write(n.telemetry, &out.tel);
-        dds_write(n.commands, &out.cmd);
+        const dds_return_t wt = dds_write(n.telemetry, &out.tel);
+        const dds_return_t wc = dds_write(n.commands, &out.cmd);
+        if ((wt != DDS_RETCODE_OK || wc != DDS_RETCODE_OK) && write_errors++ < 5) {
+          /* reliable KEEP_ALL: a reader that does not keep up blocks the write (1 s at most) */
+          fprintf(stderr, "quadsmc-external-c: step %lld: write failed: Telemetry %s, Command %s\n",
+                  (long long)p->tick, dds_strretcode(wt), dds_strretcode(wc));
+        }
         ++answered;
         done = p->tick;
         done_t = p->t;
