@@ -53,6 +53,7 @@ int FindRun(const SwapArgs& a, const char* tool, Joined* j) {
   const bool by_uri = a.host.empty() && a.tag.empty() && uri != nullptr && *uri != '\0';
   if (!a.config.empty()) {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+    config::NoteExternalVariants(sc);  // the messages name its external variants
     const auto join = by_uri && !sc.hosts.empty() ? std::nullopt : JoinOfConfig(sc, a.config, a.host, a.tag);
     if (join) {
       j->xml = join->xml;
@@ -250,7 +251,8 @@ int Swap(const SwapArgs& a) {
   // The id: a builtin name here; a name only the run knows (a plugin) is resolved by its
   // launcher below.
   const auto kind = controller::ParseVariant(a.variant);
-  std::int32_t target = kind ? controller::VariantId(*kind) : -1;
+  // An external variant by name: known from --config (a run without a launcher answering).
+  std::int32_t target = kind ? controller::VariantId(*kind) : config::NotedExternalVariantId(a.variant);
   dds::Participant participant(static_cast<std::uint32_t>(j.domain), j.xml);
   dds::Topic<quadsmc_msg_SwapRequest> req_topic(participant);
   dds::Topic<quadsmc_msg_SwapResult> res_topic(participant);
