@@ -35,6 +35,7 @@ add_subdirectory(plant)
 add_subdirectory(guidance)
 add_subdirectory(disturbance)
 add_subdirectory(controller)
+add_subdirectory(plugin)       # controller plugins: the installed C ABI header, the loader
 add_subdirectory(monitor)
 add_subdirectory(config)
 add_subdirectory(sim)

@@ -14,7 +14,7 @@ add_library(quadsmc::sim_config ALIAS quadsmc_sim_config)
 target_link_libraries(quadsmc_sim_config
   PUBLIC quadsmc::yaml_reader quadsmc::plant quadsmc::guidance quadsmc::disturbance
          quadsmc::controller quadsmc::monitor
-  PRIVATE quadsmc_warnings)
+  PRIVATE quadsmc_warnings quadsmc::plugin_loader)
 
 add_library(quadsmc_deployment STATIC src/deployment.cpp)
 add_library(quadsmc::deployment ALIAS quadsmc_deployment)

@@ -195,6 +195,7 @@ variants:                    # controller variants, swappable live (none of this
     yaw_rate_limit: 1.0      # [rad/s]
     speed_gain: 25.0         # [1/s] |x2| ~ 0.023/25 = 1e-3 against the 0.1 Hz forward disturbance tau_d1 s_theta/m (the rms s2 bound)
     accel_limit: 2.0         # [m/s^2] about 0.2 g
+  plugins: []               # controller plugins: [{name: my-pd, library: path/to/libmy_pd.so, params: {...}}], wire ids 100 + index (docs/control-room.md)
 
 uncertainty:                 # realism options, all off here (docs/robustness.md); seeded by scenario.random_seed
   model:                     # the controllers' model of the vehicle = the plant's value x factor

@@ -219,7 +219,9 @@ int main(int argc, char** argv) {
   quadsmc::launch::SwapArgs swap;
   CLI::App* swap_cmd = app.add_subcommand(
       "swap", "Swap the active controller variant of a running launch at one definite step");
-  swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
+  swap_cmd->add_option("variant", swap.variant,
+                       "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid, hover, or a plugin of the scenario "
+                       "(variants.plugins: needs --config SCENARIO)")
       ->required();
   swap_cmd->add_option("--at-step", swap.at_step, "effective step (default: as soon as possible)");
   swap_cmd->add_option("--timeout", swap.timeout_s, "seconds to wait for the plant's answer");
@@ -227,7 +229,8 @@ int main(int argc, char** argv) {
                        "the multi-host run's, default quadsmc)");
   swap_cmd->add_option("--config", swap.config,
                        "a multi-host run's config (hosts:): join it with this machine's generated DDS "
-                       "config (as launch --print-dds-config HOST); --tag is then the run's tag");
+                       "config (as launch --print-dds-config HOST); --tag is then the run's tag. "
+                       "A local run's config (hosts: []) names its plugin variants, with --tag");
   swap_cmd->add_option("--host", swap.host, "with --config: this machine's hosts[].name (default: by address)");
   swap_cmd->add_option("--set", swap.sets, "with --config: override a config value as the run does");
   CLI::Option* swap_domain = swap_cmd->add_option("--domain", swap.domain,

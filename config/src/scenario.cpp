@@ -16,9 +16,9 @@ std::vector<FieldError> ValidatePlacement(const Scenario& s) {
   for (std::size_t i = 0; i < s.placement.controllers.size(); ++i) {
     const ControllerPlacement& c = s.placement.controllers[i];
     const std::string path = "placement.controllers." + std::to_string(i) + ".variant";
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(c.variant);
+    const std::optional<controller::VariantKind> k = s.KindOf(c.variant);
     if (!k) {
-      e.push_back({path, "must be one of " + controller::VariantNameList() + " (got '" +
+      e.push_back({path, "must be one of " + s.VariantNames() + " (got '" +
                              c.variant + "')"});
     } else if (std::find(hot.begin(), hot.end(), *k) == hot.end()) {
       e.push_back({path, c.variant +
@@ -33,8 +33,8 @@ std::vector<FieldError> ValidatePlacement(const Scenario& s) {
   for (const controller::VariantKind k : hot) {
     if (placed.count(k) == 0) {
       e.push_back({"placement.controllers",
-                   std::string("hot variant ") + controller::VariantName(k) +
-                       " has no host: add {variant: " + controller::VariantName(k) +
+                   "hot variant " + s.NameOf(k) +
+                       " has no host: add {variant: " + s.NameOf(k) +
                        ", host: NAME}"});
     }
   }
@@ -56,6 +56,8 @@ Scenario LoadFrom(config::Document doc, const std::vector<std::string>& override
   doc.Check(ValidateSim(s));
   doc.Check(ValidateDeployment(s));
   doc.Check(ValidatePlacement(s));
+  doc.ThrowIfErrors();
+  LoadPlugins(&doc, &s);  // opens each plugin and has it validate its params
   doc.ThrowIfErrors();
   FinishSim(&s);
   ExpandParamEvents(path, overrides, &doc, &s, parsed);

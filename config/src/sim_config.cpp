@@ -6,14 +6,43 @@
 #include <optional>
 
 #include "quadsmc/controller/chained.hpp"
+#include "quadsmc/plugin/loader.hpp"
 
 namespace quadsmc::config {
 namespace {
 
 SimConfig ReadValidSim(config::Document* doc);
 
-std::string UnknownVariant(const std::string& name) {
-  return "must be one of " + controller::VariantNameList() + " (got '" + name + "')";
+std::string UnknownVariant(const SimConfig& s, const std::string& name) {
+  return "must be one of " + s.VariantNames() + " (got '" + name + "')";
+}
+
+/// variants.plugins: names distinct, not a builtin's, spelled as a variant name can be; a
+/// library named; at most kMaxPlugins.
+void ValidatePluginList(const SimConfig& s, std::vector<FieldError>* e) {
+  const std::vector<controller::PluginSpec>& ps = s.variants.params.plugins;
+  if (ps.size() > static_cast<std::size_t>(controller::kMaxPlugins)) {
+    e->push_back({"variants.plugins", "at most " + std::to_string(controller::kMaxPlugins) +
+                                          " plugins (wire ids 100..199; got " +
+                                          std::to_string(ps.size()) + ")"});
+  }
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const std::string path = "variants.plugins." + std::to_string(i);
+    const std::string& n = ps[i].name;
+    const bool spelled = !n.empty() && n.find_first_of(" \t,=") == std::string::npos;
+    if (!spelled) {
+      e->push_back({path + ".name", "must be a non-empty name without spaces, ',' or '=' (got '" + n + "')"});
+    } else if (controller::ParseVariant(n)) {
+      e->push_back({path + ".name", "'" + n + "' is a builtin variant's name: choose another"});
+    } else {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (ps[j].name == n) {
+          e->push_back({path + ".name", "'" + n + "' is already variants.plugins." + std::to_string(j)});
+        }
+      }
+    }
+    if (ps[i].library.empty()) e->push_back({path + ".library", "must name a library"});
+  }
 }
 
 /// Names known, standbys distinct from each other and from `initial`, schedule times inside the
@@ -21,13 +50,14 @@ std::string UnknownVariant(const std::string& name) {
 void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
   const VariantsBlock& v = s.variants;
   AppendPrefixed(e, "variants", v.params.Validate());
+  ValidatePluginList(s, e);
   std::map<controller::VariantKind, std::string> where;  // kind -> the key that made it hot
   where[v.initial] = "variants.initial";
   for (std::size_t i = 0; i < v.standbys.size(); ++i) {
     const std::string path = "variants.standbys." + std::to_string(i);
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(v.standbys[i]);
+    const std::optional<controller::VariantKind> k = s.KindOf(v.standbys[i]);
     if (!k) {
-      e->push_back({path, UnknownVariant(v.standbys[i])});
+      e->push_back({path, UnknownVariant(s, v.standbys[i])});
     } else if (where.count(*k) != 0) {
       e->push_back({path, v.standbys[i] + " is already hot (" + where[*k] + ")"});
     } else {
@@ -97,9 +127,9 @@ void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
       e->push_back({sw.path, "a second swap at t_s = " + Num(sw.t_s) + " (" +
                                  swaps[i - 1].origin + ")"});
     }
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(sw.variant);
+    const std::optional<controller::VariantKind> k = s.KindOf(sw.variant);
     if (!k) {
-      e->push_back({sw.path, UnknownVariant(sw.variant)});
+      e->push_back({sw.path, UnknownVariant(s, sw.variant)});
       continue;
     }
     if (*k == active) {
@@ -269,6 +299,8 @@ SimConfig ReadValidSim(config::Document* doc) {
   doc->ThrowIfErrors();
   doc->Check(ValidateSim(s));
   doc->ThrowIfErrors();
+  LoadPlugins(doc, &s);
+  doc->ThrowIfErrors();
   FinishSim(&s);
   return s;
 }
@@ -330,14 +362,56 @@ PlantState SimConfig::InitialPlantState() const {
 
 std::vector<controller::VariantKind> SimConfig::HotVariants() const {
   std::vector<controller::VariantKind> hot{variants.initial};
-  auto add = [&hot](const std::string& name) {
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+  auto add = [&hot](std::optional<controller::VariantKind> k) {
     if (k && std::find(hot.begin(), hot.end(), *k) == hot.end()) hot.push_back(*k);
   };
-  for (const std::string& n : variants.standbys) add(n);
-  for (const ScheduleEntry& e : variants.schedule) add(e.variant);
-  for (const SwapAt& sw : SwapSchedule()) add(controller::VariantName(sw.to));
+  for (const std::string& n : variants.standbys) add(KindOf(n));
+  for (const ScheduleEntry& e : variants.schedule) add(KindOf(e.variant));
+  for (const SwapAt& sw : SwapSchedule()) add(sw.to);
   return hot;
+}
+
+std::optional<controller::VariantKind> SimConfig::KindOf(const std::string& name) const {
+  if (const auto k = controller::ParseVariant(name)) return k;
+  const std::vector<controller::PluginSpec>& ps = variants.params.plugins;
+  for (std::size_t i = 0; i < ps.size() && i < static_cast<std::size_t>(controller::kMaxPlugins); ++i) {
+    if (ps[i].name == name) return controller::PluginKind(static_cast<int>(i));
+  }
+  return std::nullopt;
+}
+
+std::string SimConfig::NameOf(controller::VariantKind kind) const {
+  if (controller::IsPlugin(kind)) {
+    const auto i = static_cast<std::size_t>(controller::PluginIndex(kind));
+    return i < variants.params.plugins.size()
+               ? variants.params.plugins[i].name
+               : "plugin " + std::to_string(controller::VariantId(kind));
+  }
+  return controller::VariantName(kind);
+}
+
+std::string SimConfig::VariantNames() const {
+  std::string s = controller::VariantNameList();
+  for (const controller::PluginSpec& p : variants.params.plugins) s += ", " + p.name;
+  return s;
+}
+
+void LoadPlugins(config::Document* doc, SimConfig* s) {
+  std::vector<FieldError> e;
+  std::vector<controller::PluginSpec>& ps = s->variants.params.plugins;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    controller::PluginSpec& p = ps[i];
+    const std::string path = "variants.plugins." + std::to_string(i);
+    p.dt_s = s->dt();
+    plugin::Opened o = plugin::OpenPlugin(p.library, doc->path());
+    if (!o.library) {
+      e.push_back({path + ".library", "plugin " + p.name + ": " + o.error});
+      continue;
+    }
+    p.loaded = std::move(o.library);
+    AppendPrefixed(&e, path, controller::ProbePlugin(p, static_cast<int>(i), s->vehicle()));
+  }
+  doc->Check(e);
 }
 
 const controller::AmsmcParams* SimConfig::ParamsDueAt(Tick k, std::size_t* next) const {
@@ -354,20 +428,21 @@ Tick SimConfig::StepOf(double t_s) const {
 
 std::string VariantNameOfId(std::int32_t id) {
   const auto kind = controller::VariantFromId(id);
+  if (kind && controller::IsPlugin(*kind)) return "plugin " + std::to_string(id);
   return kind ? std::string(controller::VariantName(*kind)) : "variant " + std::to_string(id);
 }
 
 std::vector<SwapAt> SimConfig::SwapSchedule() const {
   std::vector<SwapAt> out;
   for (const ScheduleEntry& e : variants.schedule) {
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(e.variant);
+    const std::optional<controller::VariantKind> k = KindOf(e.variant);
     if (!k) continue;  // rejected by validation
     out.push_back({StepOf(e.t_s), *k});
   }
   for (const EventEntry& e : events) {
     std::string name;
     if (!ParseSwapAction(e.action, &name)) continue;
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    const std::optional<controller::VariantKind> k = KindOf(name);
     if (k) out.push_back({StepOf(e.t_s), *k});
   }
   std::stable_sort(out.begin(), out.end(),

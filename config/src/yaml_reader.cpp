@@ -353,6 +353,48 @@ void MapReader::operator()(const char* key, std::vector<std::string>& v) {
   if (child) DecodeScalarList(child, Join(cursor_->path, key), v, cursor_->ctx);
 }
 
+namespace {
+void FlattenInto(const YAML::Node& n, const std::string& rel, const std::string& path,
+                 FlatParams* out, Context* ctx) {
+  if (n.IsMap()) {
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string k = it->first.IsScalar() ? it->first.Scalar() : std::string("?");
+      const std::string r = rel.empty() ? k : rel + "." + k;
+      const std::string p = path + "." + k;
+      ctx->where[p] = ctx->Origin(p, it->second.Mark());
+      FlattenInto(it->second, r, p, out, ctx);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string r = rel + "." + std::to_string(i);
+      const std::string p = path + "." + std::to_string(i);
+      ctx->where[p] = ctx->Origin(p, n[i].Mark());
+      FlattenInto(n[i], r, p, out, ctx);
+    }
+  } else if (n.IsScalar()) {
+    out->entries.emplace_back(rel, n.Scalar());
+  } else {  // null: an empty value
+    out->entries.emplace_back(rel, "");
+  }
+}
+}  // namespace
+
+void MapReader::operator()(const char* key, FlatParams& v) {
+  const YAML::Node child = cursor_->Child(key);
+  if (!child) return;
+  const std::string path = Join(cursor_->path, key);
+  if (!child.IsMap()) {
+    cursor_->ctx->Error(path, child.Mark(), "expected a mapping (use {} for none)");
+    return;
+  }
+  v.entries.clear();
+  try {
+    FlattenInto(child, "", path, &v, cursor_->ctx);
+  } catch (const YAML::Exception& e) {  // never let yaml-cpp escape
+    cursor_->ctx->errors.push_back(cursor_->ctx->file + ": " + path + ": " + e.msg);
+  }
+}
+
 void MapReader::Fixed(const char* key, double* v, std::size_t n) {
   const YAML::Node child = cursor_->Child(key);
   if (!child) return;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "quadsmc/controller/chained.hpp"
+#include "plugin_law.hpp"
 #include "surface_record.hpp"
 #include "quadsmc/memo_math.hpp"
 
@@ -46,6 +47,7 @@ const AmsmcParams& Checked(const AmsmcParams& amsmc, const VariantsParams& varia
 }  // namespace
 
 const char* VariantName(VariantKind kind) {
+  if (IsPlugin(kind)) return "plugin";
   const auto i = static_cast<std::size_t>(kind);
   return i < static_cast<std::size_t>(kVariantCount) ? kNames[i] : "unknown";
 }
@@ -58,6 +60,7 @@ std::optional<VariantKind> ParseVariant(std::string_view name) {
 }
 
 std::optional<VariantKind> VariantFromId(std::int32_t id) {
+  if (IsPlugin(static_cast<VariantKind>(id))) return static_cast<VariantKind>(id);
   if (id < 0 || id >= kVariantCount) return std::nullopt;
   return static_cast<VariantKind>(id);
 }
@@ -97,7 +100,46 @@ VariantController::VariantController(VariantKind kind, AmsmcParams amsmc, Varian
                                      VehicleConstants vehicle)
     : kind_(kind),
       variants_(variants),
-      amsmc_(Checked(amsmc, variants), vehicle, RobustFor(kind, variants)) {}
+      amsmc_(Checked(amsmc, variants), vehicle, RobustFor(kind, variants)) {
+  if (IsPlugin(kind)) {
+    const int i = PluginIndex(kind);
+    if (i >= static_cast<int>(variants_.plugins.size())) {
+      throw ConfigError("variants.plugins: no plugin with wire id " +
+                        std::to_string(VariantId(kind)) + " (" +
+                        std::to_string(variants_.plugins.size()) + " plugin(s) in the scenario)\n");
+    }
+    plugin_ = std::make_shared<const PluginLaw>(variants_.plugins[static_cast<std::size_t>(i)], i,
+                                                vehicle);
+  }
+}
+
+namespace {
+/// What a plugin's step sees (quadsmc_plugin_input) at `in`, with the applied command of `ps`.
+quadsmc_plugin_input PluginInput(const AmsmcInput& in, const Chained& c, double dt,
+                                 const PluginState& ps) {
+  quadsmc_plugin_input q{};
+  const PlantState& m = in.measured;
+  const Reference& r = in.reference;
+  q.tick = m.tick;
+  q.t = in.t;
+  q.dt_s = dt;
+  q.measured = {m.x, m.y, m.z, m.vx, m.vy, m.vz, m.theta, m.theta_rate, m.psi, m.psi_rate};
+  q.reference = {r.vx, r.vy, r.ax, r.ay, r.psi, r.psi_rate, r.psi_accel,
+                 r.theta, r.theta_rate, r.theta_accel};
+  q.chained = {c.x0, c.x1, c.x2, c.d2, (c.a_f * c.cx0 + c.a_l * c.sx0) / c.d2};
+  q.has_applied = ps.has_applied ? 1 : 0;
+  q.applied_variant = ps.applied_variant;
+  const Command& a = ps.applied;
+  q.applied = {a.yaw_rate, a.forward_accel, a.tau1, a.tau3, a.tau4};
+  return q;
+}
+
+void SetApplied(PluginState* ps, std::int32_t variant, const Command& applied) {
+  ps->has_applied = true;
+  ps->applied_variant = variant;
+  ps->applied = applied;
+}
+}  // namespace
 
 void VariantController::SetAmsmcParams(const AmsmcParams& amsmc) {
   if (amsmc.fourier.harmonics != amsmc_.params().fourier.harmonics) {
@@ -119,6 +161,10 @@ VariantState VariantController::MakeInitialState(const AmsmcInput& first) const 
   } else {
     const Chained c = ToChained(first.measured, first.reference, amsmc_.vehicle().drag);
     st.base.x0_prev = c.x0;
+    if (plugin_) {
+      const double dt = variants_.plugins[static_cast<std::size_t>(PluginIndex(kind_))].dt_s;
+      plugin_->Init(&st.plugin, PluginInput(first, c, dt, st.plugin));
+    }
   }
   return st;
 }
@@ -197,8 +243,63 @@ AmsmcOutput VariantController::StepBaseline(const AmsmcInput& in, double dt,
   return out;
 }
 
+AmsmcOutput VariantController::StepPlugin(const AmsmcInput& in, double dt,
+                                          VariantState* vs) const {
+  // The surfaces exactly as StepBaseline computes them (the monitor's metrics mean the same).
+  const AmsmcParams& p = amsmc_.params();
+  const VehicleConstants& vehicle = amsmc_.vehicle();
+  const Reference& r = in.reference;
+  BaselineState* st = &vs->base;
+  const Chained c = ToChained(in.measured, r, vehicle.drag);
+  if (st->phase == Phase::kNormal && p.terminal.enabled &&
+      (std::fabs(c.x0) < p.terminal.eps0 || c.x0 * st->x0_prev <= 0.0)) {
+    st->phase = Phase::kTerminal;
+  }
+  double z1 = (c.x0 != 0.0) ? c.x1 / c.x0 : 0.0;
+  if (st->phase != Phase::kNormal && !std::isfinite(z1)) z1 = 0.0;
+  double s1 = 0.0;
+  double alpha1 = 0.0;
+  if (st->phase == Phase::kNormal) {
+    s1 = z1;
+    const double k1_eff = p.options.o1_k0z1_compensation ? p.k1 + p.k0 : p.k1;
+    alpha1 = k1_eff * s1 / p.k0;
+  }
+  const double s2 = c.x2 - alpha1;
+
+  quadsmc_plugin_output po{};
+  plugin_->Step(&vs->plugin, PluginInput(in, c, dt, vs->plugin), &po);  // throws on a refusal
+  vs->plugin.u0_dot_desired = po.u0_dot_desired;
+
+  AmsmcOutput out;
+  detail::RecordSurfaces(in.measured.tick, c,
+                         {z1, s1, s2, alpha1, po.u0, po.u1, po.u1_bar, po.u1_tilde, po.nu}, dt, st,
+                         &out.surfaces);
+  out.surfaces.sigma_max = po.sigma_max;
+  out.surfaces.delta1_hat = po.delta1_hat;
+  out.surfaces.delta2_hat = po.delta2_hat;
+
+  Command& cmd = out.command;
+  cmd.tick = in.measured.tick;
+  cmd.forward_accel = po.u1;
+  if ((plugin_->flags() & QUADSMC_PLUGIN_OWN_PITCH_ALTITUDE) != 0) {
+    cmd.tau1 = po.tau1;
+    cmd.tau3 = po.tau3;
+  } else {
+    PitchAndAltitude(p, vehicle, in, dt, &st->pitch_q, &cmd);
+  }
+  cmd.yaw_rate = r.psi_rate + po.u0;
+  if (vehicle.yaw_through_tau4) {
+    cmd.tau4 = (plugin_->flags() & QUADSMC_PLUGIN_OWN_YAW_MOMENT) != 0
+                   ? po.tau4
+                   : YawMoment(p, vehicle, in, po.u0, po.u0_dot_desired);
+  }
+  return out;
+}
+
 AmsmcOutput VariantController::Step(const AmsmcInput& in, double dt, VariantState* st) const {
-  AmsmcOutput out = IsAmsmc(kind_) ? amsmc_.Step(in, dt, &st->amsmc) : StepBaseline(in, dt, st);
+  AmsmcOutput out = IsAmsmc(kind_)  ? amsmc_.Step(in, dt, &st->amsmc)
+                    : plugin_ ? StepPlugin(in, dt, st)
+                              : StepBaseline(in, dt, st);
   if (st->u1_offset == 0.0 && st->yaw_offset == 0.0) return out;  // the usual case
 
   // A transfer is under way: add the decaying offsets (after the law's own limits).
@@ -216,8 +317,12 @@ AmsmcOutput VariantController::Step(const AmsmcInput& in, double dt, VariantStat
         u0_dot_desired = -p.k0 * u0_measured;
       } else if (kind_ == VariantKind::kHover) {
         u0_dot_desired = -variants_.hover.heading_gain * u0_measured;
+      } else if (plugin_) {
+        u0_dot_desired = st->plugin.u0_dot_desired;
       }
-      out.command.tau4 = YawMoment(p, vehicle, in, out.surfaces.u0, u0_dot_desired);
+      if (!plugin_ || (plugin_->flags() & QUADSMC_PLUGIN_OWN_YAW_MOMENT) == 0) {
+        out.command.tau4 = YawMoment(p, vehicle, in, out.surfaces.u0, u0_dot_desired);
+      }
     }
   }
   const double decay = memo::Exp(-dt / variants_.bumpless.offset_tau_s);
@@ -232,6 +337,7 @@ void VariantController::AlignTo(const AmsmcInput& at_k, const Command& applied_p
                                 VariantState* st) const {
   st->u1_offset = 0.0;
   st->yaw_offset = 0.0;
+  if (plugin_) SetApplied(&st->plugin, st->plugin.applied_variant, applied_prev);
   // Dry run on a copy (value types with inline storage: no allocation).
   VariantState dry = *st;
   const AmsmcOutput first = Step(at_k, dt, &dry);
@@ -240,7 +346,13 @@ void VariantController::AlignTo(const AmsmcInput& at_k, const Command& applied_p
 
   // Integrators absorb the difference where the law has one (and it is running).
   bool integrated = false;
-  switch (kind_) {
+  if (plugin_) {
+    if (plugin_->has_align()) {
+      const Chained c = ToChained(at_k.measured, at_k.reference, amsmc_.vehicle().drag);
+      plugin_->Align(&st->plugin, PluginInput(at_k, c, dt, st->plugin));
+      integrated = true;
+    }
+  } else switch (kind_) {
     case VariantKind::kAmsmcSsosm:
       if (st->amsmc.phase != Phase::kPreliminary) {
         st->amsmc.ssosm = MakeSsosmState(first.surfaces.s2, st->amsmc.ssosm.u_tilde + du1);
@@ -321,6 +433,7 @@ AmsmcOutput VariantController::StepHot(const AmsmcInput& in, const AppliedComman
   }
   // The plant applied the aligned command offered at k-1: that copy is now the trajectory.
   if (st->offered_aligned && prev.variant == me) st->own = st->aligned;
+  if (plugin_ && prev.variant >= 0) SetApplied(&st->own.plugin, prev.variant, prev.command);
   const bool standby = prev.variant >= 0 && prev.variant != me;
   if (standby && offer && variants_.bumpless.enabled) {
     st->aligned = st->own;

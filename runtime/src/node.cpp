@@ -349,7 +349,8 @@ int Main(int argc, char** argv, Role role, const char* description,
   std::string variant_name = "amsmc-ssosm";
   if (role == kController) {
     app.add_option("--variant", variant_name,
-                   "controller variant: amsmc-ssosm (default), amsmc-fosm, amsmc-sta, pid, hover");
+                   "controller variant: amsmc-ssosm (default), amsmc-fosm, amsmc-sta, pid, hover, or "
+                   "the name of one of the scenario's variants.plugins");
   }
   app.footer("Exit codes: 0 ok (monitor: verdict passes), 1 verdict fails (monitor), 2 bad input, "
              "3 runtime failure (DDS, stall, peer lost).");
@@ -359,17 +360,22 @@ int Main(int argc, char** argv, Role role, const char* description,
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  if (role == kController) {
-    const auto kind = controller::ParseVariant(variant_name);
-    if (!kind) {
-      std::cerr << name << ": --variant: unknown variant '" << variant_name << "' (known: "
-                << controller::VariantNameList() << ")\n";
-      return 2;
-    }
-    a.variant = controller::VariantId(*kind);
+  // A builtin is checked before the scenario loads; a plugin's name is the scenario's.
+  const bool builtin = controller::ParseVariant(variant_name).has_value();
+  if (role == kController && builtin) {
+    a.variant = controller::VariantId(*controller::ParseVariant(variant_name));
   }
   try {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);
+    if (role == kController && !builtin) {
+      const auto kind = sc.KindOf(variant_name);
+      if (!kind) {
+        std::cerr << name << ": --variant: unknown variant '" << variant_name << "' (known: "
+                  << sc.VariantNames() << ")\n";
+        return 2;
+      }
+      a.variant = controller::VariantId(*kind);
+    }
     std::fprintf(stderr, "%s: role=%s pid=%d domain=%d tag=%s config=%s hash=%s mode=%s\n",
                  name.c_str(), RoleName(role), static_cast<int>(::getpid()),
                  a.domain >= 0 ? a.domain : sc.dds.domain,

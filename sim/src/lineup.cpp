@@ -6,7 +6,7 @@ ControllerLineup LineupOf(const config::Scenario& sc) {
   ControllerLineup l;
   for (const controller::VariantKind k : sc.HotVariants()) {
     l.variants.push_back(controller::VariantId(k));
-    l.names.emplace_back(controller::VariantName(k));
+    l.names.emplace_back(sc.NameOf(k));
   }
   for (const config::SwapAt& s : sc.SwapSchedule()) l.schedule.push_back({s.step, controller::VariantId(s.to)});
   return l;

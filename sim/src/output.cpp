@@ -145,12 +145,12 @@ void WriteSummary(const std::string& path, const config::Scenario& sc, const Run
     j["metrics"]["first_infeasible_step"] = m.first_infeasible_step;
   }
   // Controller variants: the hot set and the transient measured at every swap (monitor).
-  auto name_of = [](std::int32_t id) -> std::string {
+  auto name_of = [&sc](std::int32_t id) -> std::string {
     const std::optional<controller::VariantKind> k = controller::VariantFromId(id);
-    return k ? controller::VariantName(*k) : "unknown(" + std::to_string(id) + ")";
+    return k ? sc.NameOf(*k) : "unknown(" + std::to_string(id) + ")";
   };
   nlohmann::ordered_json hot = nlohmann::ordered_json::array();
-  for (controller::VariantKind k : sc.HotVariants()) hot.push_back(controller::VariantName(k));
+  for (controller::VariantKind k : sc.HotVariants()) hot.push_back(sc.NameOf(k));
   nlohmann::ordered_json schedule = nlohmann::ordered_json::array();
   for (const config::ScheduleEntry& e : sc.variants.schedule) {
     schedule.push_back({{"t_s", e.t_s}, {"variant", e.variant}});
@@ -228,8 +228,8 @@ void PrintReport(const config::Scenario& sc, const RunResult& r, const RunStats&
     const std::optional<controller::VariantKind> to = controller::VariantFromId(w.to);
     std::printf("swap at t = %g s (step %lld): %s -> %s, |du1| %.3g (max of the %d steps before "
                 "%.3g, ratio %.3g; max after %.3g), peak |s2| %.3g in 1 s, re-settled after %g s\n",
-                w.t, static_cast<long long>(w.step), from ? controller::VariantName(*from) : "?",
-                to ? controller::VariantName(*to) : "?", w.du1_at_swap, monitor::kSwapHistorySteps,
+                w.t, static_cast<long long>(w.step), from ? sc.NameOf(*from).c_str() : "?",
+                to ? sc.NameOf(*to).c_str() : "?", w.du1_at_swap, monitor::kSwapHistorySteps,
                 w.max_du1_before, w.ratio, w.max_du1_after, w.peak_abs_s2_after,
                 w.resettle_time_s);
   }

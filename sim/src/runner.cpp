@@ -210,7 +210,7 @@ Replayed ReplayStandby(const config::Scenario& sc, controller::VariantKind kind,
   stepper.Run(sc.InitialPlantState(), &transport);
   const controller::HotState* hot = transport.HotOf(id);
   if (hot == nullptr) {
-    throw std::invalid_argument("ReplayStandby: variant " + std::string(controller::VariantName(kind)) +
+    throw std::invalid_argument("ReplayStandby: variant " + sc.NameOf(kind) +
                                 " is not among the scenario's controllers");
   }
   return {*hot, transport.sensor()};

@@ -210,8 +210,11 @@ void PlantStepper::Run(const PlantState& initial, PlantTransport* tr) {
         applied = {*d.chosen, *chosen};
         break;
       case plant::CommandUse::kFail: {
-        const auto kind = controller::VariantFromId(*d.chosen);
-        fail(k, "controller " + std::string(kind ? controller::VariantName(*kind) : "?") +
+        std::string who = "?";
+        for (std::size_t i = 0; i < config_.variants.size() && i < config_.names.size(); ++i) {
+          if (config_.variants[i] == *d.chosen) who = config_.names[i];
+        }
+        fail(k, "controller " + who +
                     " sent " + std::to_string(protocol_.invalid_in_a_row()) +
                     " invalid commands in a row (held the last valid one " +
                     std::to_string(config_.protocol.invalid_hold_steps) + " steps); last: " +

@@ -32,6 +32,13 @@ struct EnumName {
   E value;
 };
 
+/// A free-form mapping read as it is (a plugin's `params:` block, docs/control-room.md): its
+/// scalars flattened to "key" = "text" rows in file order, a nested key as "a.b", a list element
+/// as "a.0". The reader checks only that it is a mapping; its owner validates the rows.
+struct FlatParams {
+  std::vector<std::pair<std::string, std::string>> entries;
+};
+
 /// Appends `prefix.` to every error's path (for nested params).
 inline void AppendPrefixed(std::vector<FieldError>* out, const std::string& prefix,
                            const std::vector<FieldError>& in) {

@@ -180,6 +180,7 @@ variants:
     yaw_rate_limit: 1.0
     speed_gain: 25.0
     accel_limit: 2.0
+  plugins: []
 uncertainty:                 # realism options, all off here (docs/robustness.md); seeded by scenario.random_seed
   model:                     # the controllers' model of the vehicle = the plant's value x factor
     mass_factor: 1.0

@@ -234,8 +234,8 @@ int RunAgent(const AgentArgs& a) {
         return;
       }
       argv.push_back("--variant");
-      argv.push_back(controller::VariantName(*kind));
-      name += std::string("[") + controller::VariantName(*kind) + "]";
+      argv.push_back(sc.NameOf(*kind));
+      name += "[" + sc.NameOf(*kind) + "]";
     }
     std::istringstream sets(msg::GetText(r.sets));
     for (std::string s; std::getline(sets, s);) {

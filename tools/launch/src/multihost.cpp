@@ -302,8 +302,9 @@ constexpr double kHostLostS = liveness::kLostAfterS;  // agents beat every kHear
 
 class Remote {
  public:
-  Remote(runtime::Bus* bus, std::int64_t run_id)
-      : run_id_(run_id),
+  Remote(runtime::Bus* bus, std::int64_t run_id, const config::Scenario* sc)
+      : sc_(sc),
+        run_id_(run_id),
         req_topic_(bus->participant),
         rep_topic_(bus->participant),
         req_(bus->participant, req_topic_, runtime::Bus::DataQos()),
@@ -318,7 +319,8 @@ class Remote {
     r.role = p ? p->role : -1;
     r.variant = -1;
     if (p != nullptr && !p->variant.empty()) {
-      r.variant = controller::VariantId(*controller::ParseVariant(p->variant));
+      const auto id = sc_->KindOf(p->variant);  // validated placement: always known
+      if (id) r.variant = controller::VariantId(*id);
     }
     msg::SetText(r.host, host);
     msg::SetText(r.out_dir, out);
@@ -336,6 +338,7 @@ class Remote {
   const dds::Writer<quadsmc_msg_AgentRequest>& writer() const { return req_; }
 
  private:
+  const config::Scenario* sc_;
   std::int64_t run_id_;
   dds::Topic<quadsmc_msg_AgentRequest> req_topic_;
   dds::Topic<quadsmc_msg_AgentReport> rep_topic_;
@@ -398,7 +401,7 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
   std::random_device rd;
   const std::int64_t run_id =
       (static_cast<std::int64_t>(::getpid()) << 32) | static_cast<std::int64_t>(rd() & 0x7fffffffu);
-  Remote remote(&bus, run_id);
+  Remote remote(&bus, run_id, &sc);
   dds::Reader<quadsmc_msg_SwapResult> swaps(bus.participant, bus.swap_result_topic(),
                                             runtime::Bus::DataQos());
 
@@ -416,7 +419,7 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
   add(runtime::kMonitor, "", sc.placement.monitor);
   for (const std::string& v : sim::LineupOf(sc).names) {
     for (const config::ControllerPlacement& c : sc.placement.controllers) {
-      if (controller::ParseVariant(c.variant) == controller::ParseVariant(v)) {
+      if (sc.KindOf(c.variant) == sc.KindOf(v)) {
         add(runtime::kController, v, c.host);
       }
     }
@@ -662,7 +665,7 @@ int LaunchAcrossHosts(const config::Scenario& sc, const LaunchArgs& a) {
       const auto from = controller::VariantFromId(s.from_variant);
       const auto to = controller::VariantFromId(s.to_variant);
       std::fprintf(stderr, "launch: failover %s -> %s at step %lld (detection %.0f ms)\n",
-                   from ? controller::VariantName(*from) : "?", to ? controller::VariantName(*to) : "?",
+                   from ? sc.NameOf(*from).c_str() : "?", to ? sc.NameOf(*to).c_str() : "?",
                    static_cast<long long>(s.effective_step), s.detection_s * 1e3);
     }
     // Lost hosts: a host of controllers only may go while another controller runs.

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <thread>
+#include <optional>
 
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/controller/variants.hpp"
@@ -16,10 +17,21 @@
 namespace quadsmc::launch {
 
 int Swap(const SwapArgs& a) {
-  const auto kind = controller::ParseVariant(a.variant);
+  // A builtin by its name; a plugin (variants.plugins) by the scenario's name: --config.
+  std::optional<controller::VariantKind> kind = controller::ParseVariant(a.variant);
+  std::string known = controller::VariantNameList();
+  std::optional<config::Scenario> scenario;
+  if (!a.config.empty()) {
+    scenario = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+    if (!kind) kind = scenario->KindOf(a.variant);
+    known = scenario->VariantNames();
+  }
   if (!kind) {
-    std::fprintf(stderr, "quadsmc swap: unknown variant '%s' (known: %s)\n", a.variant.c_str(),
-                 controller::VariantNameList().c_str());
+    std::fprintf(stderr, "quadsmc swap: unknown variant '%s' (known: %s)%s\n", a.variant.c_str(),
+                 known.c_str(),
+                 a.config.empty() ? "; a plugin variant (variants.plugins) is named by its scenario: "
+                                    "add --config SCENARIO"
+                                  : "");
     return 2;
   }
   const std::int32_t target = controller::VariantId(*kind);
@@ -45,7 +57,7 @@ int Swap(const SwapArgs& a) {
   // for the generated config.
   const bool by_uri = a.host.empty() && a.tag.empty() && uri != nullptr && *uri != '\0';
   if (!a.config.empty()) {
-    const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+    const config::Scenario& sc = *scenario;
     const auto join = by_uri && !sc.hosts.empty() ? std::nullopt : JoinOfConfig(sc, a.config, a.host, a.tag);
     if (join) {
       xml = join->xml;
@@ -98,8 +110,10 @@ int Swap(const SwapArgs& a) {
         const double latency_ms = 1e3 * (elapsed() - sent);
         if (res.ok) {
           const auto from = controller::VariantFromId(res.from_variant);
+          const std::string from_name =
+              !from ? "?" : scenario ? scenario->NameOf(*from) : config::VariantNameOfId(res.from_variant);
           std::printf("swap: done: %s -> %s effective at step %lld, wall latency %.1f ms\n",
-                      from ? controller::VariantName(*from) : "?", a.variant.c_str(),
+                      from_name.c_str(), a.variant.c_str(),
                       static_cast<long long>(res.effective_step), latency_ms);
           return 0;
         }

@@ -32,13 +32,13 @@ struct FieldDiff {
 }  // namespace
 
 int Replay(const ReplayArgs& a, std::ostream& out, std::ostream& err) {
-  const std::optional<controller::VariantKind> kind = controller::ParseVariant(a.variant);
+  const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+  const std::optional<controller::VariantKind> kind = sc.KindOf(a.variant);  // plugins too
   if (!kind) {
-    err << "quadsmc replay: --variant " << a.variant << ": not one of "
-        << controller::VariantNameList() << '\n';
+    err << "quadsmc replay: --variant " << a.variant << ": not one of " << sc.VariantNames()
+        << '\n';
     return 2;
   }
-  const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
   const std::int32_t me = controller::VariantId(*kind);
 
   std::map<Tick, quadsmc_msg_PlantState> states;

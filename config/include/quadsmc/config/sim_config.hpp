@@ -6,6 +6,7 @@
 /// the stepper, the components) needs this and nothing else.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -154,6 +155,13 @@ struct SimConfig {
   /// The controllers' model of the vehicle: the plant's, times uncertainty.model's factors.
   [[nodiscard]] controller::VehicleConstants vehicle() const;
   [[nodiscard]] PlantState InitialPlantState() const;
+  /// A variant by name: a builtin (controller/variants.hpp) or one of variants.plugins (wire id
+  /// 100 + its index), or nullopt.
+  [[nodiscard]] std::optional<controller::VariantKind> KindOf(const std::string& name) const;
+  /// The name of a builtin or of this scenario's plugin ("plugin N" for an unknown plugin id).
+  [[nodiscard]] std::string NameOf(controller::VariantKind kind) const;
+  /// "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid, hover[, PLUGIN...]" (for error messages).
+  [[nodiscard]] std::string VariantNames() const;
   /// initial, the standbys, then the scheduled variants not among them (validated: no repeats).
   [[nodiscard]] std::vector<controller::VariantKind> HotVariants() const;
   /// The schedule and the events' swaps as steps, in order.
@@ -165,6 +173,10 @@ struct SimConfig {
   [[nodiscard]] Tick StepOf(double t_s) const;
 };
 
+/// Opens every plugin of variants.plugins (library resolved against the scenario file
+/// `doc->path()`; plugin/loader.hpp), checks its entry point and has it validate its params;
+/// problems go to `doc` at the plugin's keys. Part of every loader.
+void LoadPlugins(config::Document* doc, SimConfig* s);
 /// Decodes the simulation blocks of `doc` into `out` (problems collected in `doc`).
 void ReadSimBlocks(config::Document* doc, SimConfig* out);
 /// Every range and consistency problem of a decoded simulation config, paths from the root.

@@ -45,6 +45,8 @@ class MapReader {
   void operator()(const char* key, std::string& v);
   void operator()(const char* key, std::vector<double>& v);
   void operator()(const char* key, std::vector<std::string>& v);
+  /// A mapping of any keys (FlatParams): each flattened row located for later checks.
+  void operator()(const char* key, FlatParams& v);
   template <std::size_t N>
   void operator()(const char* key, std::array<double, N>& v) {
     Fixed(key, v.data(), N);

@@ -40,16 +40,20 @@
 ///
 /// `VariantBank` runs a hot set (the active variant and its standbys) on the same input, applies
 /// the active one and performs take-overs at a definite step. Pure library: std + Eigen +
-/// quadsmc::types; `Step` and `AlignTo` neither allocate nor throw.
+/// quadsmc::types; `Step` and `AlignTo` neither allocate nor throw (a plugin variant's throw
+/// PluginError when the plugin refuses: they call into its C table, quadsmc/plugin/plugin.hpp).
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "quadsmc/config.hpp"
 #include "quadsmc/controller/amsmc.hpp"
+#include "quadsmc/plugin/plugin.hpp"
 #include "quadsmc/types.hpp"
 
 namespace quadsmc::controller {
@@ -66,7 +70,24 @@ constexpr std::array<VariantKind, kVariantCount> kAllVariants{
     {VariantKind::kAmsmcSsosm, VariantKind::kAmsmcFosm, VariantKind::kAmsmcSta, VariantKind::kPid,
      VariantKind::kHover}};
 
-/// "amsmc-ssosm", "amsmc-fosm", "amsmc-sta", "pid", "hover".
+/// Controller plugins (docs/control-room.md, Plugins): the scenario's variants.plugins[i] has
+/// wire id kPluginIdBase + i, and VariantKind{kPluginIdBase + i} denotes it. Their names are the
+/// scenario's (config::SimConfig::NameOf / KindOf); the builtin ids 0..4 never change.
+constexpr std::int32_t kPluginIdBase = 100;
+constexpr int kMaxPlugins = 100;  // ids 100..199
+[[nodiscard]] constexpr bool IsPlugin(VariantKind kind) {
+  return static_cast<std::int32_t>(kind) >= kPluginIdBase &&
+         static_cast<std::int32_t>(kind) < kPluginIdBase + kMaxPlugins;
+}
+[[nodiscard]] constexpr VariantKind PluginKind(int index) {
+  return static_cast<VariantKind>(kPluginIdBase + index);
+}
+[[nodiscard]] constexpr int PluginIndex(VariantKind kind) {
+  return static_cast<int>(static_cast<std::int32_t>(kind) - kPluginIdBase);
+}
+
+/// "amsmc-ssosm", "amsmc-fosm", "amsmc-sta", "pid", "hover"; "plugin" for a plugin kind (its
+/// name is the scenario's: config::SimConfig::NameOf).
 [[nodiscard]] const char* VariantName(VariantKind kind);
 /// The kind named `name` (exact spelling), or nullopt.
 [[nodiscard]] std::optional<VariantKind> ParseVariant(std::string_view name);
@@ -74,7 +95,7 @@ constexpr std::array<VariantKind, kVariantCount> kAllVariants{
 [[nodiscard]] constexpr std::int32_t VariantId(VariantKind kind) {
   return static_cast<std::int32_t>(kind);
 }
-/// The kind with wire id `id`, or nullopt.
+/// The kind with wire id `id` (a builtin, or a plugin id 100..199), or nullopt.
 [[nodiscard]] std::optional<VariantKind> VariantFromId(std::int32_t id);
 /// "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid, hover" (for error messages).
 [[nodiscard]] std::string VariantNameList();
@@ -147,6 +168,44 @@ struct BumplessParams {
   }
 };
 
+/// A loaded plugin library (kept open while any copy of this lives): the checked table of its
+/// entry point. Filled by the scenario loader (plugin/loader.hpp), never read from YAML.
+struct PluginLibrary {
+  const quadsmc_plugin_v1* api{nullptr};
+  std::shared_ptr<void> handle;  // the dlopen handle (dlclose on the last release)
+  std::string path;              // the file opened
+};
+
+/// One entry of variants.plugins: {name, library, params}.
+struct PluginSpec {
+  std::string name;     // the variant name it is used by (standbys, schedule, swap, --variant)
+  std::string library;  // relative to the scenario file's folder, or a bare name (searched)
+  FlatParams params;    // validated by the plugin's create()
+  // Filled by the loader:
+  std::shared_ptr<const PluginLibrary> loaded;
+  double dt_s{0};       // the run's step, for the plugin's context
+  template <class A>
+  void Visit(A& a) {
+    a("name", name);
+    a("library", library);
+    a("params", params);
+  }
+};
+
+/// A plugin refused a step (an error code, an exception, a non-finite value): its command is
+/// never applied. what() names the plugin and the step.
+class PluginError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class PluginLaw;  // controller/src/plugin_law.hpp: the host side of the C table
+
+/// Creates and destroys one instance of plugin `index` with its params: the problems it reports,
+/// paths "params.KEY" (empty: none). Used by the loader to validate at load time.
+[[nodiscard]] std::vector<FieldError> ProbePlugin(const PluginSpec& spec, int index,
+                                                  const VehicleConstants& vehicle);
+
 /// Parameters of the non-paper parts of every variant (the AMSMC part is AmsmcParams).
 struct VariantsParams {
   BumplessParams bumpless;
@@ -154,6 +213,7 @@ struct VariantsParams {
   StaParams sta;
   PidParams pid;
   HoverParams hover;
+  std::vector<PluginSpec> plugins;  // variants.plugins: wire ids 100 + index
   template <class A>
   void Visit(A& a) {
     a("bumpless", bumpless);
@@ -161,6 +221,7 @@ struct VariantsParams {
     a("sta", sta);
     a("pid", pid);
     a("hover", hover);
+    a("plugins", plugins);
   }
   [[nodiscard]] std::vector<FieldError> Validate() const;
 };
@@ -176,9 +237,19 @@ struct BaselineState {
   double pitch_q{0};    // R_theta lag state
 };
 
+/// A plugin law's host-owned state block and the command applied before its step.
+struct PluginState {
+  alignas(16) std::array<unsigned char, QUADSMC_PLUGIN_MAX_STATE_BYTES> bytes{};
+  bool has_applied{false};
+  std::int32_t applied_variant{-1};
+  Command applied;
+  double u0_dot_desired{0};  // the law's last, for the yaw moment of a transfer offset
+};
+
 struct VariantState {
   AmsmcState amsmc;     // amsmc-* variants
-  BaselineState base;   // pid, hover
+  BaselineState base;   // pid, hover, plugins (surfaces, pitch loop)
+  PluginState plugin;   // plugins
   double u1_offset{0};  // bumpless transfer offset on u1 [m/s^2]
   double yaw_offset{0}; // bumpless transfer offset on the yaw rate [rad/s]
 };
@@ -230,10 +301,12 @@ class VariantController {
 
  private:
   AmsmcOutput StepBaseline(const AmsmcInput& in, double dt, VariantState* state) const;
+  AmsmcOutput StepPlugin(const AmsmcInput& in, double dt, VariantState* state) const;
 
   VariantKind kind_;
   VariantsParams variants_;
   AmsmcController amsmc_;
+  std::shared_ptr<const PluginLaw> plugin_;  // plugin kinds only
 };
 
 /// State of a hot set (caller-owned).
