@@ -1,3 +1,5 @@
+add_subdirectory(plugin)  # the plugins the plugin tests load (examples/plugin in tree, faulty ones)
+
 # unit/ (label unit), integration/ (label integration, in-process), dds/ (label dds, processes).
 # quadsmc_test(NAME LABEL LIBS lib... SOURCES file...): each suite links only what it tests.
 function(quadsmc_test name label)

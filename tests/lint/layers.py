@@ -20,6 +20,7 @@ FOLDERS = [
     ("record/", "record"),
     ("tools/record/", "recorder"),
     ("config/", "config"),
+    ("plugin/", "plugin"),
     ("sim/", "sim"),
     ("runtime/", "runtime"),
     ("tools/security/", "security"),
@@ -33,6 +34,8 @@ FOLDERS = [
 HEADERS = [
     (r"quadsmc/(types|config|liveness)\.hpp$", "common"),
     (r"quadsmc/msg\.h$", "idl"),
+    (r"quadsmc/plugin/plugin\.hpp$", "common"),  # the plugin C ABI: C types only, anyone may use it
+    (r"quadsmc/plugin/", "plugin"),
     (r"quadsmc/(%s)/" % "|".join(COMPONENTS + ["dds", "msg", "config", "sim", "runtime", "health",
                                                "launch", "security", "record", "recorder", "batch"]), None),
     (r"^dds/", "cyclone"),
@@ -54,7 +57,8 @@ ALLOWED = {
     "monitor": BASE,
     "dds": BASE | {"cyclone"},
     "msg": BASE | {"dds", "idl"},
-    "config": BASE | set(COMPONENTS) | {"yaml-cpp"},
+    "plugin": BASE | {"controller"},
+    "config": BASE | set(COMPONENTS) | {"yaml-cpp", "plugin"},
     "sim": BASE | set(COMPONENTS) | {"config", "nlohmann-json"},
     "runtime": BASE | set(COMPONENTS) | {"config", "dds", "msg", "record", "CLI11"},
     "node": BASE | set(COMPONENTS) | {"config", "sim", "dds", "msg", "runtime"},

@@ -3,7 +3,7 @@
 ///
 /// A plugin is a shared library with one C entry point,
 ///
-///   extern "C" const quadsmc_plugin_v1* quadsmc_plugin_entry(uint32_t host_abi_version);
+///   extern "C" QUADSMC_PLUGIN_API const quadsmc_plugin_v1* quadsmc_plugin_entry(uint32_t host_abi_version);
 ///
 /// returning a table of plain C function pointers (below), or NULL when it cannot serve that ABI
 /// version. Nothing but C types crosses the boundary (no yaml-cpp, Eigen or std:: types), so a
@@ -49,6 +49,13 @@
 #define QUADSMC_PLUGIN_OWN_PITCH_ALTITUDE 0x1u
 /// flags: the plugin computes tau4 (the Level D yaw moment) itself.
 #define QUADSMC_PLUGIN_OWN_YAW_MOMENT 0x2u
+
+/// Marks the entry point exported even when the plugin is built with hidden visibility.
+#if defined(_WIN32)
+#define QUADSMC_PLUGIN_API __declspec(dllexport)
+#else
+#define QUADSMC_PLUGIN_API __attribute__((visibility("default")))
+#endif
 
 #ifdef __cplusplus
 extern "C" {
@@ -270,7 +277,8 @@ int Guard(char* err, size_t n, F&& f) {
 #define QUADSMC_PLUGIN_EXPORT(LawT, DESCRIPTION)                                                   \
   static_assert(std::is_trivially_copyable<LawT::State>::value, "State must be trivially copyable"); \
   static_assert(sizeof(LawT::State) <= QUADSMC_PLUGIN_MAX_STATE_BYTES, "State too large");         \
-  extern "C" const quadsmc_plugin_v1* quadsmc_plugin_entry(uint32_t host_abi_version) {           \
+  extern "C" QUADSMC_PLUGIN_API const quadsmc_plugin_v1* quadsmc_plugin_entry(                     \
+      uint32_t host_abi_version) {                                                                 \
     static const quadsmc_plugin_v1 table = {                                                       \
         QUADSMC_PLUGIN_ABI_VERSION,                                                                \
         sizeof(quadsmc_plugin_v1),                                                                 \
