@@ -24,6 +24,8 @@ if(QUADSMC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)  # cmake --install: the plugin header and package (plugin/CMakeLists.txt)
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

@@ -15,7 +15,6 @@ target_link_libraries(quadsmc_plugin_loader PUBLIC quadsmc::controller PRIVATE q
 
 # cmake --install: the header and a package config, so that an out-of-tree plugin does
 #   find_package(quadsmc REQUIRED)  +  target_link_libraries(my_law PRIVATE quadsmc::plugin)
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 install(FILES include/quadsmc/plugin/plugin.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadsmc/plugin)
 install(TARGETS quadsmc_plugin EXPORT quadsmcTargets)

@@ -41,6 +41,22 @@ quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
   integration/uncertainty_test.cpp
   integration/resync_test.cpp)
 
+# Controller plugins (docs/control-room.md): `quadsmc sim` with the example and the faulty
+# test plugins (tests/plugin), and the install + out-of-tree build of examples/plugin.
+quadsmc_test(plugin_tests integration LIBS quadsmc::sim nlohmann_json::nlohmann_json SOURCES
+  integration/plugin_test.cpp)
+add_dependencies(plugin_tests test_plugins)
+set(plugin_prefix ${PROJECT_BINARY_DIR}/test-plugin-prefix)
+add_test(NAME Plugin.InstallsHeaderAndPackageConfig
+         COMMAND bash -c "rm -rf '${plugin_prefix}' && ${CMAKE_COMMAND} --install '${PROJECT_BINARY_DIR}' --prefix '${plugin_prefix}' && test -f '${plugin_prefix}/include/quadsmc/plugin/plugin.hpp' && test -f '${plugin_prefix}/${CMAKE_INSTALL_LIBDIR}/cmake/quadsmc/quadsmcConfig.cmake'")
+add_test(NAME Plugin.ExampleBuildsOutOfTreeAndFlies
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugin/out_of_tree.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${plugin_prefix})
+set_tests_properties(Plugin.InstallsHeaderAndPackageConfig PROPERTIES LABELS integration TIMEOUT 120
+                     FIXTURES_SETUP plugin_prefix)
+set_tests_properties(Plugin.ExampleBuildsOutOfTreeAndFlies PROPERTIES LABELS integration TIMEOUT 300
+                     FIXTURES_REQUIRED plugin_prefix)
+
 # quadsmc batch (tools/batch): the grid, and the command run as a user runs it (GNU parallel).
 quadsmc_test(batch_tests integration LIBS quadsmc::batch nlohmann_json::nlohmann_json SOURCES
   integration/batch_test.cpp)

@@ -114,6 +114,12 @@ std::string PluginLaw::Who() const {
 }
 
 namespace {
+/// "step 500", "init at step 0", "align at step 10000".
+std::string At(const char* what, std::int64_t tick) {
+  return std::string(what) == "step" ? "step " + std::to_string(tick)
+                                     : std::string(what) + " at step " + std::to_string(tick);
+}
+
 template <class F>
 void Call(const PluginLaw& law, const char* what, std::int64_t tick, F&& f) {
   char err[kErrSize];
@@ -122,15 +128,15 @@ void Call(const PluginLaw& law, const char* what, std::int64_t tick, F&& f) {
   try {
     rc = f(err, sizeof err);
   } catch (const std::exception& e) {
-    throw PluginError(law.Who() + ": " + what + " at step " + std::to_string(tick) +
+    throw PluginError(law.Who() + ": " + At(what, tick) +
                       " threw: " + e.what());
   } catch (...) {
-    throw PluginError(law.Who() + ": " + what + " at step " + std::to_string(tick) +
+    throw PluginError(law.Who() + ": " + At(what, tick) +
                       " threw an unknown exception");
   }
   if (rc != 0) {
     err[sizeof err - 1] = '\0';
-    throw PluginError(law.Who() + ": " + what + " at step " + std::to_string(tick) +
+    throw PluginError(law.Who() + ": " + At(what, tick) +
                       " refused: " + (err[0] != '\0' ? err : "(no message)"));
   }
 }

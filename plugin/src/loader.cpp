@@ -18,7 +18,10 @@ std::vector<std::string> Candidates(const std::string& library, const std::strin
     return {library[0] == '/' ? library : DirOf(scenario_path) + "/" + library};
   }
   std::vector<std::string> names{library};
-  if (library.find(".so") == std::string::npos) names.push_back("lib" + library + ".so");
+  if (library.find(".so") == std::string::npos) {
+    if (library.rfind("lib", 0) != 0) names.push_back("lib" + library + ".so");
+    names.push_back(library + ".so");
+  }
   std::vector<std::string> out;
   if (const char* env = std::getenv("QUADSMC_PLUGIN_PATH"); env != nullptr) {
     std::string dirs = env;

@@ -5,9 +5,10 @@
 ///
 /// Where `library` is looked for (docs/control-room.md, Plugins):
 ///  - a path with a '/' is taken relative to the scenario file's folder (or as is, if absolute);
-///  - a bare name NAME is tried as DIR/NAME and DIR/libNAME.so for each DIR of the environment
+///  - a bare name NAME (no '/') is tried as NAME, libNAME.so and NAME.so (the last two when NAME
+///    has no ".so"; libNAME.so unless NAME starts with "lib") in each DIR of the environment
 ///    variable QUADSMC_PLUGIN_PATH (':'-separated), then by the system's dlopen search
-///    (LD_LIBRARY_PATH, the ld.so cache, /lib, /usr/lib) as NAME and libNAME.so.
+///    (LD_LIBRARY_PATH, the ld.so cache, /lib, /usr/lib) in the same order.
 #include <memory>
 #include <string>
 

@@ -197,7 +197,7 @@ class Params {
   double Number(const char* key) {
     const std::string* v = Find(key);
     if (v == nullptr) {
-      Report("", std::string("missing key '") + key + "'");
+      Report(key, "missing key");
       return 0.0;
     }
     char* end = nullptr;
@@ -210,13 +210,21 @@ class Params {
   }
   /// A number with a default when the key is absent.
   double Number(const char* key, double fallback) { return Find(key) ? Number(key) : fallback; }
-  /// Reports `message` at `key` unless `ok`.
+  /// Reports `message` at `key` unless `ok` (or `key` has been reported already: missing, not
+  /// a number).
   void Require(bool ok, const char* key, const std::string& message) {
-    if (!ok) Report(key, message);
+    if (!ok && !Reported(key)) Report(key, message);
   }
   void Report(const char* key, const std::string& message) {
     ok_ = false;
+    reported_.emplace_back(key);
     report_(sink_, key, message.c_str());
+  }
+  [[nodiscard]] bool Reported(const char* key) const {
+    for (const std::string& k : reported_) {
+      if (k == key) return true;
+    }
+    return false;
   }
   /// Every key no getter asked for is reported as unknown (strict, like the scenario's blocks).
   bool Finish() {
@@ -238,6 +246,7 @@ class Params {
   }
   std::vector<std::pair<std::string, std::string>> entries_;
   std::vector<bool> used_;
+  std::vector<std::string> reported_;
   quadsmc_plugin_report_fn report_;
   void* sink_;
   bool ok_{true};
