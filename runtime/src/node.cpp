@@ -393,6 +393,9 @@ int Main(int argc, char** argv, Role role, const char* description,
   } catch (const ConfigError& e) {
     std::cerr << e.what();
     return 2;
+  } catch (const controller::PluginError& e) {  // its command withheld: the plant fails over
+    std::cerr << name << ": " << e.what() << "; this step's command is withheld\n";
+    return kExitPluginRefused;
   } catch (const std::exception& e) {
     std::cerr << name << ": " << e.what() << '\n';
     return 3;

@@ -156,4 +156,31 @@ TEST(PluginLaunch, LiveSwapToAHotPluginAndBackIsByteIdenticalToSim) {
       << "launch and sim differ (swaps at steps " << k1 << ", " << k2 << ")";
 }
 
+TEST(PluginLaunch, ARefusingPluginWithholdsItsCommandExitsAndThePlantFailsOver) {
+  // The faulty test plugin, scheduled to take over at step 5000, throws in its step 5000: its
+  // controller withholds that command and exits (code 4, not restarted: a replay would refuse
+  // again); the plant fails over to the paper's law, which flies the run to its verdict.
+  const std::string dir = ::testing::TempDir() + "/quadsmc_plugin_refuse_" + std::to_string(::getpid());
+  const std::string sc = quadsmc::testing::WritePluginScenario(
+      dir, "  plugins: [{name: faulty, library: plugins/libqp_faulty.so, params: {fail: step, at_step: 5000}}]\n",
+      {"libqp_faulty.so"});
+  const std::string out = dir + "/launch";
+  const pid_t p = Start({kBin, "launch", sc, "--out", out, "--tag", "plugin-refuse-" + std::to_string(::getpid()),
+                         "--no-mcap", "--set", "variants.standbys=[hover, faulty]", "--set",
+                         "variants.schedule=[{t_s: 5.0, variant: faulty}]"},
+                        dir + "/launch.log");
+  KillOnExit g{p};
+  ASSERT_EQ(Wait(p, 180), 0) << ReadAll(dir + "/launch.log");
+  const std::string log = ReadAll(dir + "/launch.log");
+  EXPECT_NE(log.find("quadsmc-controller: plugin faulty (variants.plugins.0, "), std::string::npos) << log;
+  EXPECT_NE(log.find("step 5000 threw: faulty plugin: step() fails on purpose; this step's command is withheld"),
+            std::string::npos) << log;
+  EXPECT_NE(log.find("exited with code 4"), std::string::npos) << log;
+  EXPECT_NE(log.find("its plugin refused a step: not restarted"), std::string::npos) << log;
+  EXPECT_NE(log.find("failover 100 -> 0 at step 5000"), std::string::npos) << log;
+  const std::vector<int> v = VariantColumn(out + "/telemetry.csv");
+  ASSERT_EQ(v.size(), 30001u);
+  for (std::size_t k = 0; k < v.size(); ++k) ASSERT_NE(v[k], 100) << "step " << k << ": the refused plugin was applied";
+}
+
 }  // namespace

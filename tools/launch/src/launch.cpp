@@ -476,7 +476,11 @@ int Launch(const LaunchArgs& a) {
           // The back-off doubles with quick deaths in a row only: a process that ran longer
           // than 5 x backoff_max_s starts over from backoff_s.
           if (wall.seconds() - c.started_s > 5.0 * sup.backoff_max_s) c.quick_deaths = 0;
-          if (sup.RestartsControllers() && c.restarts < sup.restart_limit && !plant_done) {
+          const int st = c.process.status();
+          const bool refused = WIFEXITED(st) && WEXITSTATUS(st) == runtime::kExitPluginRefused;
+          if (refused) {
+            restart = "; its plugin refused a step: not restarted (a replay would refuse again)";
+          } else if (sup.RestartsControllers() && c.restarts < sup.restart_limit && !plant_done) {
             const double wait_s = BackoffS(sup, c.quick_deaths++);
             c.restart_at = wall.seconds() + wait_s;
             char buf[96];

@@ -39,6 +39,11 @@ const char* RoleName(std::int32_t role);
 /// lockstep plant does not count its heartbeat as the active's.
 inline constexpr const char* kRejoiningDetail = "rejoining: withholds its commands until another variant is applied";
 
+/// Exit code of a controller whose plugin refused a step (controller::PluginError: an error
+/// code, an exception, a non-finite command). It withheld that step's command; the plant fails
+/// over. Supervision does not restart it: the replay of a restart would meet the same refusal.
+inline constexpr int kExitPluginRefused = 4;
+
 /// The plant publishes its Status at least every this many steps (feeders' flow control).
 inline constexpr Tick kProgressEvery = 128;
 
