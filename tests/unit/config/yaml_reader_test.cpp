@@ -148,3 +148,50 @@ TEST(YamlReader, SimulationAndDeploymentLoadSeparately) {
 
 }  // namespace
 }  // namespace quadsmc::config
+
+namespace quadsmc::config {
+namespace {
+
+/// A block with a free-form mapping (a plugin's params: docs/control-room.md).
+struct FreeBlock {
+  FlatParams params;
+  template <class A>
+  void Visit(A& a) {
+    a("params", params);
+  }
+};
+
+TEST(YamlReader, AFreeMappingIsFlattenedInFileOrderAndItsKeysAreLocated) {
+  const std::string path = WriteTemp("free.yaml",
+                                     "free:\n"
+                                     "  params:\n"
+                                     "    gain: 2.5\n"
+                                     "    limits: {low: -1, high: 1}\n"
+                                     "    taps: [1, 2]\n"
+                                     "    mode: fast\n");
+  Document doc = Document::Load(path);
+  FreeBlock b;
+  doc.Read("free", b);
+  ASSERT_TRUE(doc.ok());
+  const std::vector<std::pair<std::string, std::string>> want = {
+      {"gain", "2.5"}, {"limits.low", "-1"}, {"limits.high", "1"}, {"taps.0", "1"}, {"taps.1", "2"},
+      {"mode", "fast"}};
+  EXPECT_EQ(b.params.entries, want);
+  // A problem its owner finds with one of them is located at that key.
+  doc.Check({{"free.params.limits.high", "must be > low"}, {"free.params.nokey", "missing key"}});
+  const std::string e = ErrorsOf([&] { doc.ThrowIfErrors(); });
+  EXPECT_NE(e.find(path + ":4:29: free.params.limits.high: must be > low"), std::string::npos) << e;
+  EXPECT_NE(e.find(path + ":3:5: free.params.nokey: missing key"), std::string::npos) << e;
+}
+
+TEST(YamlReader, AFreeMappingMustBeAMapping) {
+  const std::string path = WriteTemp("free_bad.yaml", "free:\n  params: [1, 2]\n");
+  Document doc = Document::Load(path);
+  FreeBlock b;
+  doc.Read("free", b);
+  EXPECT_NE(ErrorsOf([&] { doc.ThrowIfErrors(); }).find("free.params: expected a mapping (use {} for none)"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace quadsmc::config
