@@ -176,9 +176,9 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
   runtime::Stopwatch stuck;           // since the last logged row
   runtime::Stopwatch since_complete;  // since the last row logged with its Telemetry
   Tick logged = 0;
-  auto variant_name = [](std::int32_t id) -> std::string {
+  auto variant_name = [&sc](std::int32_t id) -> std::string {
     const auto k = controller::VariantFromId(id);
-    return k ? controller::VariantName(*k) : "variant " + std::to_string(id);
+    return k ? sc.NameOf(*k) : "variant " + std::to_string(id);
   };
   // Why the applied variant's Telemetry of step rows.next() can no longer come ("" if it still
   // may): its writer is past the step, or no live controller of that variant is left (silent

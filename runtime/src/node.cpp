@@ -175,9 +175,8 @@ void Bus::CheckClaim() {
     if (host == self_host && ::kill(key.second, 0) != 0 && errno == ESRCH) continue;
     const double their_age = s.uptime_s + AgeOf(key);
     if (their_age < my_age || (their_age == my_age && key.second > self_pid)) continue;  // younger
-    const auto kind = controller::VariantFromId(s.variant);
     const std::string what =
-        role_ == kController ? std::string("controller ") + (kind ? controller::VariantName(*kind) : "?")
+        role_ == kController ? "controller " + config::VariantNameOfId(s.variant)
                              : std::string(RoleName(role_));
     throw std::runtime_error("refused: " + what + " of vehicle " + std::to_string(vehicle) +
                              " is already held by pid " + std::to_string(key.second) + " on host " +

@@ -4,15 +4,14 @@
 #include <cstdio>
 #include <thread>
 
-#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/config/sim_config.hpp"
 
 namespace quadsmc::runtime {
 namespace {
 
 std::string Announced(Role role, std::int32_t variant) {
   if (role != kController || variant < 0) return RoleName(role);
-  const auto kind = controller::VariantFromId(variant);
-  return std::string("controller ") + (kind ? controller::VariantName(*kind) : std::to_string(variant));
+  return "controller " + config::VariantNameOfId(variant);  // "plugin 100" for a plugin
 }
 
 /// "participant P (pid N, host H, process X)", from DCPSParticipant when it says.
