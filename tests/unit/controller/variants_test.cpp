@@ -369,5 +369,35 @@ TEST_F(VariantsTest, BadParametersAndHotSetsAreConfigErrors) {
   }
 }
 
+TEST_F(VariantsTest, PluginIdsAreAboveTheBuiltinsAndNeedTheirScenariosPlugin) {
+  // Ids 100..199 denote variants.plugins[id - 100]; the builtins keep 0..4.
+  EXPECT_EQ(VariantFromId(100), PluginKind(0));
+  EXPECT_EQ(VariantFromId(199), PluginKind(99));
+  EXPECT_FALSE(VariantFromId(200).has_value());
+  EXPECT_FALSE(VariantFromId(5).has_value());
+  EXPECT_TRUE(IsPlugin(PluginKind(3)));
+  EXPECT_EQ(PluginIndex(PluginKind(3)), 3);
+  for (VariantKind k : kAllVariants) EXPECT_FALSE(IsPlugin(k));
+  EXPECT_STREQ(VariantName(PluginKind(0)), "plugin");
+  EXPECT_FALSE(ParseVariant("plugin").has_value());
+  // Without that plugin in the scenario (or not loaded) a plugin variant is refused.
+  try {
+    (void)Make(PluginKind(0));
+    FAIL() << "no variants.plugins: must throw";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("no plugin with wire id 100"), std::string::npos) << e.what();
+  }
+  VariantsParams vp = sc_.variants.params;
+  vp.plugins.push_back({});
+  vp.plugins.back().name = "x";
+  try {
+    (void)Make(PluginKind(0), &vp);
+    FAIL() << "an unloaded plugin: must throw";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("variants.plugins.0.library: plugin x is not loaded"), std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace quadsmc::controller
