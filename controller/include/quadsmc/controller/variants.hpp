@@ -70,7 +70,7 @@ constexpr std::array<VariantKind, kVariantCount> kAllVariants{
     {VariantKind::kAmsmcSsosm, VariantKind::kAmsmcFosm, VariantKind::kAmsmcSta, VariantKind::kPid,
      VariantKind::kHover}};
 
-/// Controller plugins (docs/control-room.md, Plugins): the scenario's variants.plugins[i] has
+/// Controller plugins (docs/control-room.md, Controller plugins): the scenario's variants.plugins[i] has
 /// wire id kPluginIdBase + i, and VariantKind{kPluginIdBase + i} denotes it. Their names are the
 /// scenario's (config::SimConfig::NameOf / KindOf); the builtin ids 0..4 never change.
 constexpr std::int32_t kPluginIdBase = 100;

@@ -3,7 +3,7 @@
 /// versioned entry point and checks the table (quadsmc/plugin/plugin.hpp). Used by the scenario
 /// loader; not installed (a plugin needs only plugin.hpp).
 ///
-/// Where `library` is looked for (docs/control-room.md, Plugins):
+/// Where `library` is looked for (docs/control-room.md, Controller plugins):
 ///  - a path with a '/' is taken relative to the scenario file's folder (or as is, if absolute);
 ///  - a bare name NAME (no '/') is tried as NAME, libNAME.so and NAME.so (the last two when NAME
 ///    has no ".so"; libNAME.so unless NAME starts with "lib") in each DIR of the environment

@@ -1,5 +1,5 @@
 #pragma once
-/// quadsmc controller plugins: "bring your own controller" (docs/control-room.md, Plugins).
+/// quadsmc controller plugins: "bring your own controller" (docs/control-room.md, Controller plugins).
 ///
 /// A plugin is a shared library with one C entry point,
 ///
@@ -30,14 +30,15 @@
 /// STATE_BYTES, aligned for any scalar type): the host copies it freely (a standby keeps its own
 /// trajectory and an aligned copy), so it must be trivially copyable (no pointers into itself,
 /// no heap). The instance (what `create` returns: the validated parameters) is read-only after
-/// `create`: one instance may step several state blocks.
+/// `create`: one instance may step several state blocks. Keep no global mutable state: `quadsmc
+/// batch` runs one instance per run on several threads.
 ///
 /// Refusals (the host never applies a refused command): `create` returning NULL (its reports
 /// name the parameter keys), any function returning non-zero (the message in `err`), an escaping
 /// C++ exception (caught by the host), a non-finite u0/u1 (or owned tau, or telemetry value).
 /// A refusal at load time stops everything before anything runs (exit 2); in a step the run
 /// stops with an error naming the plugin and the step (sim), or the controller process withholds
-/// that step's command and exits (launch: the plant fails over to a standby).
+/// that step's command and exits with code 4, not restarted (launch: the plant fails over).
 #include <stddef.h>
 #include <stdint.h>
 
