@@ -1,4 +1,4 @@
-// my_pd: an example controller plugin for quadsmc (docs/control-room.md, Plugins).
+// my_pd: an example controller plugin for quadsmc (docs/control-room.md, Controller plugins).
 //
 // A PD heading law and a PI speed law on the paper's chained states, as the builtin `pid`:
 //   u0 = -(kp x0 + kd x0_dot) - k_lat x1 x2                (|u0| <= yaw_rate_limit)

@@ -1,4 +1,4 @@
-// Controller plugins (docs/control-room.md, Plugins) as a user runs them: `quadsmc sim` with the
+// Controller plugins (docs/control-room.md, Controller plugins) as a user runs them: `quadsmc sim` with the
 // example plugin (examples/plugin, built in tree) as a standby and swaps to it and back; the
 // refusals at load time (exit 2, nothing runs) and in a step (exit 3, the command never
 // applied), each naming the scenario key and the plugin.

@@ -1,4 +1,4 @@
-// A controller plugin in a distributed run (docs/control-room.md, Plugins): the example plugin
+// A controller plugin in a distributed run (docs/control-room.md, Controller plugins): the example plugin
 // (examples/plugin, built in tree) as a hot standby of `quadsmc launch` (lockstep, its own
 // discovery tag), a live `quadsmc swap my-pd` and back; the telemetry byte-identical to
 // `quadsmc sim` with the same swaps scheduled at the announced steps.
