@@ -45,7 +45,10 @@ quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
 # test plugins (tests/plugin), and the install + out-of-tree build of examples/plugin.
 quadsmc_test(plugin_tests integration LIBS quadsmc::sim nlohmann_json::nlohmann_json SOURCES
   integration/plugin_test.cpp)
-add_dependencies(plugin_tests test_plugins)
+add_dependencies(plugin_tests test_plugins quadsmc)
+if(TARGET quadsmc-controller)
+  add_dependencies(plugin_tests quadsmc-controller)  # APluginNameIsKnownOnlyThroughItsScenario
+endif()
 set(plugin_prefix ${PROJECT_BINARY_DIR}/test-plugin-prefix)
 add_test(NAME Plugin.InstallsHeaderAndPackageConfig
          COMMAND bash -c "rm -rf '${plugin_prefix}' && ${CMAKE_COMMAND} --install '${PROJECT_BINARY_DIR}' --prefix '${plugin_prefix}' && test -f '${plugin_prefix}/include/quadsmc/plugin/plugin.hpp' && test -f '${plugin_prefix}/${CMAKE_INSTALL_LIBDIR}/cmake/quadsmc/quadsmcConfig.cmake'")

@@ -220,6 +220,8 @@ TEST(Plugins, ABareLibraryNameIsSearchedInQuadsmcPluginPath) {
 }
 
 TEST(Plugins, APluginNameIsKnownOnlyThroughItsScenario) {
+  const std::string controller = std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc-controller";
+  if (!std::ifstream(controller).good()) GTEST_SKIP() << "a build without DDS (no " << controller << ")";
   const std::string dir = Dir("names");
   const std::string sc = Scenario(dir, "my-pd", "libmy_pd.so", quadsmc::testing::kMyPdParams);
   // quadsmc swap without --config cannot know the name: bad argument, with the hint.
@@ -227,7 +229,7 @@ TEST(Plugins, APluginNameIsKnownOnlyThroughItsScenario) {
   EXPECT_EQ(s.code, 2) << s.out;
   EXPECT_NE(s.out.find("add --config SCENARIO"), std::string::npos) << s.out;
   // quadsmc-controller: an unknown --variant lists the scenario's plugins among the names.
-  const ShellResult c = Shell(std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc-controller " + sc +
+  const ShellResult c = Shell(controller + " " + sc +
                               " --variant my-pdd --tag nobody-runs-this");
   EXPECT_EQ(c.code, 2) << c.out;
   EXPECT_NE(c.out.find("unknown variant 'my-pdd' (known: amsmc-ssosm, amsmc-fosm, amsmc-sta, pid, hover, my-pd)"),
