@@ -45,7 +45,7 @@ quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
 # test plugins (tests/plugin), and the install + out-of-tree build of examples/plugin.
 quadsmc_test(plugin_tests integration LIBS quadsmc::sim nlohmann_json::nlohmann_json SOURCES
   integration/plugin_test.cpp)
-add_dependencies(plugin_tests test_plugins quadsmc)
+add_dependencies(plugin_tests test_plugins quadsmc_cli)
 if(TARGET quadsmc-controller)
   add_dependencies(plugin_tests quadsmc-controller)  # APluginNameIsKnownOnlyThroughItsScenario
 endif()
