@@ -24,6 +24,8 @@ if(QUADSMC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)  # cmake --install: the plugin header and package (plugin/CMakeLists.txt)
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -35,6 +37,7 @@ add_subdirectory(plant)
 add_subdirectory(guidance)
 add_subdirectory(disturbance)
 add_subdirectory(controller)
+add_subdirectory(plugin)       # controller plugins: the installed C ABI header, the loader
 add_subdirectory(monitor)
 add_subdirectory(config)
 add_subdirectory(sim)

@@ -263,7 +263,8 @@ int main(int argc, char** argv) {
                     "the multi-host run's, default quadsmc)");
     cmd->add_option("--config", x->config,
                     "a multi-host run's config (hosts:): join it with this machine's generated DDS "
-                    "config (as launch --print-dds-config HOST); --tag is then the run's tag");
+                    "config (as launch --print-dds-config HOST); --tag is then the run's tag. "
+                    "A local run's config (hosts: []) names its plugin variants, with --tag");
     cmd->add_option("--host", x->host, "with --config: this machine's hosts[].name (default: by address)");
     cmd->add_option("--set", x->sets, "with --config: override a config value as the run does");
     CLI::Option* d = cmd->add_option("--domain", x->domain,
@@ -276,7 +277,9 @@ int main(int argc, char** argv) {
   CLI::App* swap_cmd = app.add_subcommand(
       "swap", "Swap the active controller variant of a running launch at one definite step (a variant "
               "that is not running is started first, as `quadsmc start`)");
-  swap_cmd->add_option("variant", swap.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover, or a name of the run's variants.external (docs/external-controller.md)")
+  swap_cmd->add_option("variant", swap.variant,
+                       "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid, hover, a plugin of the scenario "
+                       "(variants.plugins) or a name of its variants.external (docs/external-controller.md)")
       ->required();
   swap_cmd->add_option("--at-step", swap.at_step, "effective step (default: as soon as possible)");
   swap_cmd->add_option("--on", swap.place, "multi-host run, a variant that is not running: the host whose agent "
@@ -289,7 +292,7 @@ int main(int argc, char** argv) {
   CLI::App* start_cmd = app.add_subcommand(
       "start", "Start a controller variant of a running launch as a hot standby (it re-syncs by "
                "replay) and wait until its offer is in sync with the applied command");
-  start_cmd->add_option("variant", start.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid or hover")
+  start_cmd->add_option("variant", start.variant, "amsmc-ssosm, amsmc-fosm, amsmc-sta, pid, hover or a plugin of the scenario")
       ->required();
   start_cmd->add_option("--on", start.place, "multi-host run: the host whose agent starts it (default: the "
                         "host of the lineup's first controller)");

@@ -8,15 +8,46 @@
 #include <set>
 
 #include "quadsmc/controller/chained.hpp"
+#include "quadsmc/plugin/loader.hpp"
 
 namespace quadsmc::config {
 namespace {
 
 SimConfig ReadValidSim(config::Document* doc);
 
-std::string UnknownVariant(const std::string& name) {
-  return "must be one of " + controller::VariantNameList() + " (got '" + name + "')";
+std::string UnknownVariant(const SimConfig& s, const std::string& name) {
+  return "must be one of " + s.VariantNames() + " (got '" + name + "')";
 }
+
+/// variants.plugins: names distinct, not a builtin's, spelled as a variant name can be; a
+/// library named; at most kMaxPlugins.
+void ValidatePluginList(const SimConfig& s, std::vector<FieldError>* e) {
+  const std::vector<controller::PluginSpec>& ps = s.variants.params.plugins;
+  if (ps.size() > static_cast<std::size_t>(controller::kMaxPlugins)) {
+    e->push_back({"variants.plugins", "at most " + std::to_string(controller::kMaxPlugins) +
+                                          " plugins (wire ids 100..199; got " +
+                                          std::to_string(ps.size()) + ")"});
+  }
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const std::string path = "variants.plugins." + std::to_string(i);
+    const std::string& n = ps[i].name;
+    const bool spelled = !n.empty() && n.find_first_of(" \t,=") == std::string::npos;
+    if (!spelled) {
+      e->push_back({path + ".name", "must be a non-empty name without spaces, ',' or '=' (got '" + n + "')"});
+    } else if (controller::ParseVariant(n)) {
+      e->push_back({path + ".name", "'" + n + "' is a builtin variant's name: choose another"});
+    } else {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (ps[j].name == n) {
+          e->push_back({path + ".name", "'" + n + "' is already variants.plugins." + std::to_string(j)});
+        }
+      }
+    }
+    if (ps[i].library.empty()) e->push_back({path + ".library", "must name a library"});
+  }
+}
+
+std::string NotLaunchable(const SimConfig& s, const std::string& name);
 
 /// The events' start and stop (docs/control-room.md): a variant is started at most once and
 /// stopped at most once (a started one after its start); it is not started while it runs (hot
@@ -31,9 +62,9 @@ void ValidateStartStop(const SimConfig& s, std::vector<FieldError>* e) {
     std::string name;
     const bool start = ParseStartAction(ev.action, &name);
     if (!start && !ParseStopAction(ev.action, &name)) continue;
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    const std::optional<controller::VariantKind> k = s.KindOf(name);
     if (!k) {
-      e->push_back({path, UnknownVariant(name)});
+      e->push_back({path, NotLaunchable(s, name)});
       continue;
     }
     auto& seen = start ? started : stopped;
@@ -77,19 +108,23 @@ void ValidateStartStop(const SimConfig& s, std::vector<FieldError>* e) {
     std::string name;
     const std::string path = "events." + std::to_string(i) + ".action";
     if (ParseSwapAction(ev.action, &name)) {
-      const std::optional<controller::VariantKind> to = controller::ParseVariant(name);
+      const std::optional<controller::VariantKind> to = s.KindOf(name);
       if (to && !runs_at(*to, ev.t_s)) {
         e->push_back({path, name + " is not running at t_s = " + Num(ev.t_s) + " (start it first: "
                                 "'start " + name + "' at or before it)"});
       }
     } else if (ParseStopAction(ev.action, &name)) {
-      const std::optional<controller::VariantKind> v = controller::ParseVariant(name);
+      const std::optional<controller::VariantKind> v = s.KindOf(name);
       if (!v || stopped.count(*v) == 0 || stopped[*v].second != "events." + std::to_string(i)) continue;
       if (*v == active) {
         e->push_back({path, name + " is the active variant at t_s = " + Num(ev.t_s) + ": swap to another one first"});
       }
       int others = 0;
-      for (const controller::VariantKind o : controller::kAllVariants) {
+      std::vector<controller::VariantKind> all(controller::kAllVariants.begin(), controller::kAllVariants.end());
+      for (const controller::PluginSpec& ps : s.variants.params.plugins) {
+        if (const auto pk = s.KindOf(ps.name)) all.push_back(*pk);
+      }
+      for (const controller::VariantKind o : all) {
         others += (o != *v && runs_at(o, ev.t_s)) ? 1 : 0;
       }
       if (others == 0) e->push_back({path, name + " is the last controller at t_s = " + Num(ev.t_s)});
@@ -99,7 +134,7 @@ void ValidateStartStop(const SimConfig& s, std::vector<FieldError>* e) {
   // them: a scheduled swap to a stopped variant is refused.
   for (std::size_t i = 0; i < s.variants.schedule.size(); ++i) {
     const ScheduleEntry& se = s.variants.schedule[i];
-    const std::optional<controller::VariantKind> to = controller::ParseVariant(se.variant);
+    const std::optional<controller::VariantKind> to = s.KindOf(se.variant);
     if (to && !runs_at(*to, se.t_s)) {
       e->push_back({"variants.schedule." + std::to_string(i) + ".variant",
                     se.variant + " is stopped before t_s = " + Num(se.t_s) + " (" + stopped[*to].second + ")"});
@@ -108,13 +143,14 @@ void ValidateStartStop(const SimConfig& s, std::vector<FieldError>* e) {
 }
 
 /// An unknown name in the launch-time lineup: an external variant gets its own reason.
-std::string NotLaunchable(const VariantsBlock& v, const std::string& name) {
+std::string NotLaunchable(const SimConfig& s, const std::string& name) {
+  const VariantsBlock& v = s.variants;
   if (std::find(v.external.begin(), v.external.end(), name) != v.external.end()) {
     return "'" + name + "' is an external variant (variants.external): its process is not started "
            "by quadsmc, so it cannot be in the launch-time lineup (initial, standbys, schedule, "
            "events); start it yourself and swap to it live (docs/external-controller.md)";
   }
-  return UnknownVariant(name);
+  return UnknownVariant(s, name);
 }
 
 /// variants.external: names non-empty, unique, not a builtin's, at most kMaxExternalVariants.
@@ -132,6 +168,9 @@ void ValidateExternal(const VariantsBlock& v, std::vector<FieldError>* e) {
     } else if (controller::ParseVariant(n)) {
       e->push_back({path, "'" + n + "' is a builtin variant's name (builtins: " +
                               controller::VariantNameList() + ")"});
+    } else if (std::any_of(v.params.plugins.begin(), v.params.plugins.end(),
+                           [&n](const controller::PluginSpec& p) { return p.name == n; })) {
+      e->push_back({path, "'" + n + "' is a plugin's name (variants.plugins)"});
     } else if (!seen.insert(n).second) {
       e->push_back({path, "'" + n + "' is listed twice"});
     }
@@ -144,13 +183,14 @@ void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
   const VariantsBlock& v = s.variants;
   AppendPrefixed(e, "variants", v.params.Validate());
   ValidateExternal(v, e);
+  ValidatePluginList(s, e);
   std::map<controller::VariantKind, std::string> where;  // kind -> the key that made it hot
   where[v.initial] = "variants.initial";
   for (std::size_t i = 0; i < v.standbys.size(); ++i) {
     const std::string path = "variants.standbys." + std::to_string(i);
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(v.standbys[i]);
+    const std::optional<controller::VariantKind> k = s.KindOf(v.standbys[i]);
     if (!k) {
-      e->push_back({path, NotLaunchable(v, v.standbys[i])});
+      e->push_back({path, NotLaunchable(s, v.standbys[i])});
     } else if (where.count(*k) != 0) {
       e->push_back({path, v.standbys[i] + " is already hot (" + where[*k] + ")"});
     } else {
@@ -223,9 +263,9 @@ void ValidateVariants(const SimConfig& s, std::vector<FieldError>* e) {
       e->push_back({sw.path, "a second swap at t_s = " + Num(sw.t_s) + " (" +
                                  swaps[i - 1].origin + ")"});
     }
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(sw.variant);
+    const std::optional<controller::VariantKind> k = s.KindOf(sw.variant);
     if (!k) {
-      e->push_back({sw.path, NotLaunchable(v, sw.variant)});
+      e->push_back({sw.path, NotLaunchable(s, sw.variant)});
       continue;
     }
     if (*k == active) {
@@ -448,6 +488,8 @@ SimConfig ReadValidSim(config::Document* doc) {
   doc->ThrowIfErrors();
   doc->Check(ValidateSim(s));
   doc->ThrowIfErrors();
+  LoadPlugins(doc, &s);
+  doc->ThrowIfErrors();
   FinishSim(&s);
   return s;
 }
@@ -509,16 +551,15 @@ PlantState SimConfig::InitialPlantState() const {
 
 std::vector<controller::VariantKind> SimConfig::HotVariants() const {
   std::vector<controller::VariantKind> hot{variants.initial};
-  auto add = [&hot](const std::string& name) {
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+  auto add = [&hot](std::optional<controller::VariantKind> k) {
     if (k && std::find(hot.begin(), hot.end(), *k) == hot.end()) hot.push_back(*k);
   };
-  for (const std::string& n : variants.standbys) add(n);
-  for (const ScheduleEntry& e : variants.schedule) add(e.variant);
+  for (const std::string& n : variants.standbys) add(KindOf(n));
+  for (const ScheduleEntry& e : variants.schedule) add(KindOf(e.variant));
   // A swap event's target is hot from t0, unless an event starts it (StartedVariants).
   const std::vector<controller::VariantKind> started = StartedVariants();
   for (const SwapAt& sw : SwapSchedule()) {
-    if (std::find(started.begin(), started.end(), sw.to) == started.end()) add(controller::VariantName(sw.to));
+    if (std::find(started.begin(), started.end(), sw.to) == started.end()) add(sw.to);
   }
   return hot;
 }
@@ -528,7 +569,7 @@ std::vector<controller::VariantKind> SimConfig::StartedVariants() const {
   for (const EventEntry& e : events) {
     std::string name;
     if (!ParseStartAction(e.action, &name)) continue;
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    const std::optional<controller::VariantKind> k = KindOf(name);
     if (k && *k != variants.initial &&
         std::find(variants.standbys.begin(), variants.standbys.end(), name) == variants.standbys.end() &&
         std::find(out.begin(), out.end(), *k) == out.end()) {
@@ -541,7 +582,7 @@ std::vector<controller::VariantKind> SimConfig::StartedVariants() const {
 Tick SimConfig::StartStepOf(controller::VariantKind k) const {
   for (const EventEntry& e : events) {
     std::string name;
-    if (ParseStartAction(e.action, &name) && controller::ParseVariant(name) == k) return StepOf(e.t_s);
+    if (ParseStartAction(e.action, &name) && KindOf(name) == k) return StepOf(e.t_s);
   }
   return 0;
 }
@@ -549,9 +590,52 @@ Tick SimConfig::StartStepOf(controller::VariantKind k) const {
 Tick SimConfig::StopStepOf(controller::VariantKind k) const {
   for (const EventEntry& e : events) {
     std::string name;
-    if (ParseStopAction(e.action, &name) && controller::ParseVariant(name) == k) return StepOf(e.t_s);
+    if (ParseStopAction(e.action, &name) && KindOf(name) == k) return StepOf(e.t_s);
   }
   return last_tick() + 1;
+}
+
+std::optional<controller::VariantKind> SimConfig::KindOf(const std::string& name) const {
+  if (const auto k = controller::ParseVariant(name)) return k;
+  const std::vector<controller::PluginSpec>& ps = variants.params.plugins;
+  for (std::size_t i = 0; i < ps.size() && i < static_cast<std::size_t>(controller::kMaxPlugins); ++i) {
+    if (ps[i].name == name) return controller::PluginKind(static_cast<int>(i));
+  }
+  return std::nullopt;
+}
+
+std::string SimConfig::NameOf(controller::VariantKind kind) const {
+  if (controller::IsPlugin(kind)) {
+    const auto i = static_cast<std::size_t>(controller::PluginIndex(kind));
+    return i < variants.params.plugins.size()
+               ? variants.params.plugins[i].name
+               : "plugin " + std::to_string(controller::VariantId(kind));
+  }
+  return controller::VariantName(kind);
+}
+
+std::string SimConfig::VariantNames() const {
+  std::string s = controller::VariantNameList();
+  for (const controller::PluginSpec& p : variants.params.plugins) s += ", " + p.name;
+  return s;
+}
+
+void LoadPlugins(config::Document* doc, SimConfig* s) {
+  std::vector<FieldError> e;
+  std::vector<controller::PluginSpec>& ps = s->variants.params.plugins;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    controller::PluginSpec& p = ps[i];
+    const std::string path = "variants.plugins." + std::to_string(i);
+    p.dt_s = s->dt();
+    plugin::Opened o = plugin::OpenPlugin(p.library, doc->path());
+    if (!o.library) {
+      e.push_back({path + ".library", "plugin " + p.name + ": " + o.error});
+      continue;
+    }
+    p.loaded = std::move(o.library);
+    AppendPrefixed(&e, path, controller::ProbePlugin(p, static_cast<int>(i), s->vehicle()));
+  }
+  doc->Check(e);
 }
 
 const controller::AmsmcParams* SimConfig::ParamsDueAt(Tick k, std::size_t* next) const {
@@ -573,6 +657,7 @@ std::map<std::int32_t, std::string> g_external_names;  // NoteExternalVariants
 
 std::string VariantNameOfId(std::int32_t id) {
   const auto kind = controller::VariantFromId(id);
+  if (kind && controller::IsPlugin(*kind)) return "plugin " + std::to_string(id);
   if (kind) return controller::VariantName(*kind);
   {
     const std::lock_guard<std::mutex> lock(g_external_mutex);
@@ -587,6 +672,8 @@ std::string VariantNameOfId(std::int32_t id) {
 
 std::string VariantNameOfId(std::int32_t id, const SimConfig& s) {
   if (const std::string* n = s.ExternalVariantName(id)) return *n;
+  const auto kind = controller::VariantFromId(id);
+  if (kind && controller::IsPlugin(*kind)) return s.NameOf(*kind);
   return VariantNameOfId(id);
 }
 
@@ -620,14 +707,14 @@ const std::string* SimConfig::ExternalVariantName(std::int32_t id) const {
 std::vector<SwapAt> SimConfig::SwapSchedule() const {
   std::vector<SwapAt> out;
   for (const ScheduleEntry& e : variants.schedule) {
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(e.variant);
+    const std::optional<controller::VariantKind> k = KindOf(e.variant);
     if (!k) continue;  // rejected by validation
     out.push_back({StepOf(e.t_s), *k});
   }
   for (const EventEntry& e : events) {
     std::string name;
     if (!ParseSwapAction(e.action, &name)) continue;
-    const std::optional<controller::VariantKind> k = controller::ParseVariant(name);
+    const std::optional<controller::VariantKind> k = KindOf(name);
     if (k) out.push_back({StepOf(e.t_s), *k});
   }
   std::stable_sort(out.begin(), out.end(),

@@ -396,7 +396,7 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
         std::find(started.begin(), started.end(), *kind) != started.end()) {
       continue;
     }
-    live.push_back({first, std::string("start ") + controller::VariantName(*kind)});
+    live.push_back({first, std::string("start ") + sc.NameOf(*kind)});
   }
   for (const auto& [v, latest] : offers.latest) {
     const auto kind = controller::VariantFromId(v);
@@ -407,7 +407,7 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
       stopped = stopped || st.state == runtime::kDone;
       running = running || (st.state < runtime::kDone && !bus.Gone(key));
     }
-    if (stopped && !running) live.push_back({latest + 1, std::string("stop ") + controller::VariantName(*kind)});
+    if (stopped && !running) live.push_back({latest + 1, std::string("stop ") + sc.NameOf(*kind)});
   }
   WriteOutputs(&bus, &in, sc, args, res, rows, std::move(live));
   // The verdict, and its first failure for a launcher on another host (Status.detail).

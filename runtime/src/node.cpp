@@ -177,9 +177,8 @@ void Bus::CheckClaim() {
     if (host == self_host && ::kill(key.second, 0) != 0 && errno == ESRCH) continue;
     const double their_age = s.uptime_s + AgeOf(key);
     if (their_age < my_age || (their_age == my_age && key.second > self_pid)) continue;  // younger
-    const auto kind = controller::VariantFromId(s.variant);
     const std::string what =
-        role_ == kController ? std::string("controller ") + (kind ? controller::VariantName(*kind) : "?")
+        role_ == kController ? "controller " + config::VariantNameOfId(s.variant)
                              : std::string(RoleName(role_));
     throw std::runtime_error("refused: " + what + " of vehicle " + std::to_string(vehicle) +
                              " is already held by pid " + std::to_string(key.second) + " on host " +
@@ -352,7 +351,8 @@ int Main(int argc, char** argv, Role role, const char* description,
   std::string replay_swaps;
   if (role == kController) {
     app.add_option("--variant", variant_name,
-                   "controller variant: amsmc-ssosm (default), amsmc-fosm, amsmc-sta, pid, hover");
+                   "controller variant: amsmc-ssosm (default), amsmc-fosm, amsmc-sta, pid, hover, or "
+                   "the name of one of the scenario's variants.plugins");
     app.add_option("--replay-swaps", replay_swaps,
                    "STEP:VARIANT_ID,...: the swaps that took effect before this process joined "
                    "(launch passes them; the re-sync by replay applies them)");
@@ -365,14 +365,11 @@ int Main(int argc, char** argv, Role role, const char* description,
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
+  // A builtin is checked before the scenario loads; a plugin's name is the scenario's.
+  const bool builtin = controller::ParseVariant(variant_name).has_value();
+  if (role == kController && builtin) {
+    a.variant = controller::VariantId(*controller::ParseVariant(variant_name));
   if (role == kController) {
-    const auto kind = controller::ParseVariant(variant_name);
-    if (!kind) {
-      std::cerr << name << ": --variant: unknown variant '" << variant_name << "' (known: "
-                << controller::VariantNameList() << ")\n";
-      return 2;
-    }
-    a.variant = controller::VariantId(*kind);
     std::size_t pos = 0;
     while (pos < replay_swaps.size()) {
       const std::size_t end = std::min(replay_swaps.find(',', pos), replay_swaps.size());
@@ -383,7 +380,7 @@ int Main(int argc, char** argv, Role role, const char* description,
       const long long step = colon == std::string::npos ? -1 : std::strtoll(item.c_str(), &e1, 10);
       const long id = colon == std::string::npos ? -1 : std::strtol(item.c_str() + colon + 1, &e2, 10);
       if (colon == std::string::npos || e1 != item.c_str() + colon || *e2 != '\0' || step < 0 ||
-          !controller::VariantFromId(static_cast<std::int32_t>(id))) {
+          !controller::VariantFromId(static_cast<std::int32_t>(id)).has_value()) {
         std::cerr << name << ": --replay-swaps: '" << item << "' is not STEP:VARIANT_ID\n";
         return 2;
       }
@@ -391,8 +388,18 @@ int Main(int argc, char** argv, Role role, const char* description,
       pos = end + 1;
     }
   }
+  }
   try {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);
+    if (role == kController && !builtin) {
+      const auto kind = sc.KindOf(variant_name);
+      if (!kind) {
+        std::cerr << name << ": --variant: unknown variant '" << variant_name << "' (known: "
+                  << sc.VariantNames() << ")\n";
+        return 2;
+      }
+      a.variant = controller::VariantId(*kind);
+    }
     std::fprintf(stderr, "%s: role=%s pid=%d domain=%d tag=%s config=%s hash=%s mode=%s\n",
                  name.c_str(), RoleName(role), static_cast<int>(::getpid()),
                  a.domain >= 0 ? a.domain : sc.dds.domain,
@@ -410,6 +417,9 @@ int Main(int argc, char** argv, Role role, const char* description,
   } catch (const ConfigError& e) {
     std::cerr << e.what();
     return 2;
+  } catch (const controller::PluginError& e) {  // its command withheld: the plant fails over
+    std::cerr << name << ": " << e.what() << "; this step's command is withheld\n";
+    return kExitPluginRefused;
   } catch (const std::exception& e) {
     std::cerr << name << ": " << e.what() << '\n';
     return 3;

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <thread>
 
-#include "quadsmc/controller/variants.hpp"
+#include "quadsmc/config/sim_config.hpp"
 
 namespace quadsmc::runtime {
 namespace {

@@ -8,7 +8,7 @@ ControllerLineup LineupOf(const config::Scenario& sc) {
   ControllerLineup l;
   for (const controller::VariantKind k : sc.HotVariants()) {
     l.variants.push_back(controller::VariantId(k));
-    l.names.emplace_back(controller::VariantName(k));
+    l.names.emplace_back(sc.NameOf(k));
   }
   for (const config::SwapAt& s : sc.SwapSchedule()) l.schedule.push_back({s.step, controller::VariantId(s.to)});
   for (const controller::VariantKind k : controller::kAllVariants) {
@@ -16,6 +16,13 @@ ControllerLineup LineupOf(const config::Scenario& sc) {
     if (std::find(l.variants.begin(), l.variants.end(), id) != l.variants.end()) continue;
     l.joinable.push_back(id);
     l.joinable_names.emplace_back(controller::VariantName(k));
+  }
+  // Plugins (variants.plugins) not in the lineup: `quadsmc start NAME` starts them.
+  for (const controller::PluginSpec& p : sc.variants.params.plugins) {
+    const auto k = sc.KindOf(p.name);
+    if (!k || std::find(l.variants.begin(), l.variants.end(), controller::VariantId(*k)) != l.variants.end()) continue;
+    l.joinable.push_back(controller::VariantId(*k));
+    l.joinable_names.push_back(p.name);
   }
   // External variants (variants.external): after the builtins, by index.
   for (const std::string& name : sc.variants.external) {
@@ -32,7 +39,7 @@ std::vector<std::int32_t> ControllerLineup::known() const {
 }
 
 std::int32_t VariantIdOf(const config::Scenario& sc, const std::string& name) {
-  const auto k = controller::ParseVariant(name);
+  const auto k = sc.KindOf(name);  // a builtin or a plugin
   return k ? controller::VariantId(*k) : sc.ExternalVariantId(name);
 }
 
@@ -41,7 +48,7 @@ bool IsExternalVariant(const config::Scenario& sc, std::int32_t id) {
 }
 
 std::string VariantNamesOf(const config::Scenario& sc) {
-  std::string s = controller::VariantNameList();
+  std::string s = sc.VariantNames();  // builtins and plugins
   for (const std::string& name : sc.variants.external) s += ", " + name + " (external)";
   return s;
 }

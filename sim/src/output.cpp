@@ -150,10 +150,10 @@ void WriteSummary(const std::string& path, const config::Scenario& sc, const Run
   auto name_of = [&sc](std::int32_t id) -> std::string {
     const std::optional<controller::VariantKind> k = controller::VariantFromId(id);
     if (const std::string* external = sc.ExternalVariantName(id)) return *external;
-    return k ? controller::VariantName(*k) : "unknown(" + std::to_string(id) + ")";
+    return k ? sc.NameOf(*k) : "unknown(" + std::to_string(id) + ")";
   };
   nlohmann::ordered_json hot = nlohmann::ordered_json::array();
-  for (controller::VariantKind k : sc.HotVariants()) hot.push_back(controller::VariantName(k));
+  for (controller::VariantKind k : sc.HotVariants()) hot.push_back(sc.NameOf(k));
   nlohmann::ordered_json schedule = nlohmann::ordered_json::array();
   for (const config::ScheduleEntry& e : sc.variants.schedule) {
     schedule.push_back({{"t_s", e.t_s}, {"variant", e.variant}});

@@ -165,10 +165,11 @@ TEST(Swap, CliSwapTakesEffectAtOneStepAndRefusesBadTargets) {
   ASSERT_TRUE(WaitFor(out + ".log", "launch: step ", 60)) << Slurp(out + ".log");
   // unknown name: bad argument, nothing sent
   EXPECT_EQ(Wait(Start({kBin, "swap", "warp-drive", "--tag", tag}, out + ".bad"), 60), 2);
-  // a known variant that is not running: refused with the reason
-  EXPECT_EQ(Wait(Start({kBin, "swap", "amsmc-fosm", "--tag", tag, "--timeout", "60"}, out + ".dead"), 120), 1)
+  // the variant already active: refused with the reason (a variant that is not running is
+  // started first: tests/system/ondemand_test.cpp)
+  EXPECT_EQ(Wait(Start({kBin, "swap", "amsmc-ssosm", "--tag", tag, "--timeout", "60"}, out + ".dead"), 120), 1)
       << Slurp(out + ".dead");
-  EXPECT_NE(Slurp(out + ".dead").find("refused"), std::string::npos);
+  EXPECT_NE(Slurp(out + ".dead").find("refused: variant 0 is already active"), std::string::npos) << Slurp(out + ".dead");
   // a running standby: done, at a definite step
   ASSERT_EQ(Wait(Start({kBin, "swap", "pid", "--tag", tag, "--timeout", "60"}, out + ".ok"), 120), 0)
       << Slurp(out + ".ok");

@@ -9,12 +9,14 @@
 #include <cstdio>
 #include <map>
 #include <thread>
+#include <optional>
 
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/dds/builtin.hpp"
 #include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/msg/codec.hpp"
+#include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 
 namespace quadsmc::launch {
@@ -250,9 +252,18 @@ int Swap(const SwapArgs& a) {
   if (const int rc = FindRun(a, "swap", &j); rc != 0) return rc;
   // The id: a builtin name here; a name only the run knows (a plugin) is resolved by its
   // launcher below.
-  const auto kind = controller::ParseVariant(a.variant);
-  // An external variant by name: known from --config (a run without a launcher answering).
+  // A builtin by its name; with --config, a plugin (variants.plugins) or an external variant by
+  // the scenario's name; else the run's launcher resolves the name below.
+  std::optional<config::Scenario> scenario;
+  if (!a.config.empty()) scenario = config::LoadScenario(a.config, a.sets);  // ConfigError: exit 2
+  std::optional<controller::VariantKind> kind = controller::ParseVariant(a.variant);
+  if (!kind && scenario) kind = scenario->KindOf(a.variant);
   std::int32_t target = kind ? controller::VariantId(*kind) : config::NotedExternalVariantId(a.variant);
+  if (scenario && target < 0) {  // the scenario names every variant of the run: a bad argument now
+    std::fprintf(stderr, "quadsmc swap: unknown variant '%s' (known: %s)\n", a.variant.c_str(),
+                 sim::VariantNamesOf(*scenario).c_str());
+    return 2;
+  }
   dds::Participant participant(static_cast<std::uint32_t>(j.domain), j.xml);
   dds::Topic<quadsmc_msg_SwapRequest> req_topic(participant);
   dds::Topic<quadsmc_msg_SwapResult> res_topic(participant);
@@ -299,9 +310,12 @@ int Swap(const SwapArgs& a) {
       started = a.variant + " started and in sync " + Ms(clock.s());
     }
   }
-  if (target < 0) {
-    std::fprintf(stderr, "quadsmc swap: unknown variant '%s' (known: %s)\n", a.variant.c_str(),
-                 controller::VariantNameList().c_str());
+  if (target < 0) {  // no launcher resolved it either
+    std::fprintf(stderr, "quadsmc swap: unknown variant '%s' (known: %s)%s\n", a.variant.c_str(),
+                 scenario ? scenario->VariantNames().c_str() : controller::VariantNameList().c_str(),
+                 a.config.empty() ? "; a plugin variant (variants.plugins) is named by its scenario: "
+                                    "add --config SCENARIO"
+                                  : "");
     return 2;
   }
   quadsmc_msg_SwapRequest r{};
@@ -320,8 +334,10 @@ int Swap(const SwapArgs& a) {
         if (res.ok) {
           const std::string total =
               started.empty() ? "" : "; " + started + ", active " + Ms(clock.s()) + " after the command";
+          const std::string from_name = scenario ? config::VariantNameOfId(res.from_variant, *scenario)
+                                                 : config::VariantNameOfId(res.from_variant);
           std::printf("swap: done: %s -> %s effective at step %lld, wall latency %.1f ms%s\n",
-                      config::VariantNameOfId(res.from_variant).c_str(), a.variant.c_str(),
+                      from_name.c_str(), a.variant.c_str(),
                       static_cast<long long>(res.effective_step), latency_ms, total.c_str());
           return 0;
         }
