@@ -156,6 +156,59 @@ TEST(PluginLaunch, LiveSwapToAHotPluginAndBackIsByteIdenticalToSim) {
       << "launch and sim differ (swaps at steps " << k1 << ", " << k2 << ")";
 }
 
+TEST(PluginLaunch, APluginThatIsNotRunningJoinsTheRunningLaunchOnASwapAndIsSwappedOutAgain) {
+  // The plugin is not in the lineup: `quadsmc swap my-pd` (no --config: the launcher knows the
+  // run's names) has the launcher start its controller process, which re-syncs by replay and is
+  // swapped in once in sync, then swapped out; the run is replayed from its event log.
+  const std::string dir = ::testing::TempDir() + "/quadsmc_plugin_join_" + std::to_string(::getpid());
+  const std::string sc = quadsmc::testing::WritePluginScenario(
+      dir, "  plugins:\n    - {name: my-pd, library: plugins/libmy_pd.so, params: " +
+               std::string(quadsmc::testing::kMyPdParams) + "}\n",
+      {"libmy_pd.so"});
+  const std::string tag = "plugin-join-" + std::to_string(::getpid());
+  const std::string out = dir + "/launch";
+  const pid_t p = Start({kBin, "launch", sc, "--out", out, "--tag", tag}, dir + "/launch.log");
+  KillOnExit g{p};
+  ASSERT_TRUE(WaitFor(dir + "/launch.log", "launch: step ", 90)) << ReadAll(dir + "/launch.log");
+  EXPECT_EQ(ReadAll(dir + "/launch.log").find("started quadsmc-controller[my-pd]"), std::string::npos);
+  std::smatch m;
+  const std::string progress = ReadAll(dir + "/launch.log");
+  ASSERT_TRUE(std::regex_search(progress, m, std::regex("launch: step ([0-9]+)/"))) << progress;
+  const long long now = std::stoll(m[1]);
+  const long long at1 = std::max(12000LL, (now + 5000) / 1000 * 1000);
+  const long long at2 = at1 + 8000;
+  ASSERT_LE(at2, 29000) << "the run went on too fast for this test (step " << now << ")";
+  std::string log;
+  const long long k1 = SwapAt({kBin, "swap", "my-pd", "--at-step", std::to_string(at1), "--tag", tag,
+                               "--timeout", "60"}, dir + "/swap1.log", &log);
+  ASSERT_EQ(k1, at1) << log;
+  EXPECT_NE(log.find("swap: my-pd was not running: started quadsmc-controller[my-pd]"), std::string::npos) << log;
+  EXPECT_NE(log.find("swap: my-pd in sync as a standby"), std::string::npos) << log;
+  const long long k2 = SwapAt({kBin, "swap", "amsmc-ssosm", "--at-step", std::to_string(at2), "--tag",
+                               tag, "--timeout", "60"}, dir + "/swap2.log", &log);
+  ASSERT_EQ(k2, at2) << log;
+  ASSERT_EQ(Wait(p, 180), 0) << ReadAll(dir + "/launch.log");  // the verdict passes
+  const nlohmann::json summary = nlohmann::json::parse(ReadAll(out + "/summary.json"));
+  ASSERT_EQ(summary["swaps"].size(), 2u) << summary.dump(1);
+  EXPECT_EQ(summary["swaps"][0]["to"], "my-pd");
+  for (const auto& w : summary["swaps"]) {
+    EXPECT_LE(w["du1_at_swap"].get<double>(), 10.0 * w["max_du1_100_before"].get<double>()) << w.dump();
+  }
+  ASSERT_TRUE(summary.contains("events_as_run")) << summary.dump(1);
+  EXPECT_EQ(summary["events_as_run"][0]["action"], "start my-pd");
+  const std::vector<int> v = VariantColumn(out + "/telemetry.csv");
+  ASSERT_EQ(v.size(), 30001u);
+  EXPECT_EQ(v[k1 - 1], 0);
+  EXPECT_EQ(v[k1], 100);
+  EXPECT_EQ(v[k2], 0);
+  const std::string in = dir + "/sim";
+  ASSERT_EQ(Wait(Start({kBin, "sim", sc, "--out", in, "--no-figures", "--no-mcap", "--events-from",
+                        out + "/summary.json"}, dir + "/sim.log"), 150), 0)
+      << ReadAll(dir + "/sim.log");
+  EXPECT_TRUE(ReadAll(in + "/telemetry.csv") == ReadAll(out + "/telemetry.csv"))
+      << "launch and its replay differ (swaps at steps " << k1 << ", " << k2 << ")";
+}
+
 TEST(PluginLaunch, ARefusingPluginWithholdsItsCommandExitsAndThePlantFailsOver) {
   // The faulty test plugin, scheduled to take over at step 5000, throws in its step 5000: its
   // controller withholds that command and exits (code 4, not restarted: a replay would refuse
