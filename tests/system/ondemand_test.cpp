@@ -107,26 +107,36 @@ TEST(OnDemand, SwapToAVariantThatIsNotRunningStartsItAndTheRunEqualsSimWithThatS
   EXPECT_NE(unknown.out.find("unknown variant 'warp-drive'"), std::string::npos) << unknown.out;
   const auto stop = Shell(kBin + " stop hover" + join);
   EXPECT_EQ(stop.code, 0) << stop.out;
+  // A second variant started after the live swap: its replay must apply that swap (the launcher
+  // passes the swaps so far, --replay-swaps), or its state, and the run after the swap to it,
+  // would differ from the replay below.
+  const auto sta = Shell(kBin + " swap amsmc-sta" + join);
+  ASSERT_EQ(sta.code, 0) << sta.out << Slurp(out + ".log");
+  EXPECT_NE(sta.out.find("swap: amsmc-sta was not running"), std::string::npos) << sta.out;
   // The verdict depends on when pid takes over (the classical baseline does not hold the
   // paper's s2 bound if it takes over during the transient): it must be sim's (checked below).
   const int launch_rc = WaitExit(&p, 170);
   ASSERT_TRUE(launch_rc == 0 || launch_rc == 1) << Slurp(out + ".log");
   EXPECT_NE(Slurp(out + ".log").find("stopped on request"), std::string::npos);
   const nlohmann::json s = Summary(out);
-  ASSERT_EQ(s["swaps"].size(), 1U) << s.dump(1);
+  ASSERT_EQ(s["swaps"].size(), 2U) << s.dump(1);
   EXPECT_EQ(s["swaps"][0]["step"], step);
+  EXPECT_EQ(s["swaps"][1]["to"], "amsmc-sta");
   ASSERT_TRUE(s["swaps"][0]["du1_ratio"].is_number()) << s.dump(1);
   EXPECT_LE(s["swaps"][0]["du1_ratio"].get<double>(), 10.0) << s.dump(1);
   // The events as run: pid started at its first answered step, the swap at the announced step,
   // hover stopped after its last answer.
   ASSERT_TRUE(s.contains("events_as_run")) << s.dump(1);
   const nlohmann::json& ev = s["events_as_run"];
-  ASSERT_EQ(ev.size(), 3U) << ev.dump(1);
+  ASSERT_EQ(ev.size(), 5U) << ev.dump(1);
   EXPECT_EQ(ev[0]["action"], "start pid");
   EXPECT_LT(ev[0]["step"].get<long long>(), step);
   EXPECT_EQ(ev[1]["action"], "swap pid");
   EXPECT_EQ(ev[1]["step"], step);
-  EXPECT_EQ(ev[2]["action"], "stop hover");
+  std::string actions;
+  for (const auto& e : ev) actions += e["action"].get<std::string>() + ";";
+  EXPECT_NE(actions.find("stop hover;"), std::string::npos) << actions;
+  EXPECT_NE(actions.find("start amsmc-sta;swap amsmc-sta;"), std::string::npos) << actions;
   // Replayed by `sim` from that log: byte-identical telemetry and shadow (pid's replayed state
   // is that of a standby that ran since step 0; hover's stop changes nothing that is applied).
   const std::string in = Tmp("swap_in");
