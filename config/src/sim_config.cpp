@@ -1,6 +1,7 @@
 #include "quadsmc/config/sim_config.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -333,13 +334,46 @@ bool ParseSetAction(const std::string& action, std::string* key, std::string* va
 }
 
 std::string WhyNotLive(const std::string& key) {
-  if (key.rfind("controller.", 0) != 0) {
-    return "only controller.* keys are live-settable (" + key + " needs a restart)";
-  }
   if (key.rfind("controller.fourier", 0) == 0) {
     return key + " sizes the adaptive state (the Fourier basis): it needs a restart";
   }
-  return "";
+  if (key == "guidance.law") {
+    return "guidance.law decides whether guidance publishes ahead of the plant or per step: it needs a restart";
+  }
+  if (key.rfind("controller.", 0) == 0 || key.rfind("guidance.", 0) == 0 || key.rfind("disturbance.", 0) == 0) {
+    return "";
+  }
+  return "only controller.*, guidance.* and disturbance.* keys are live-settable (" + key + " needs a restart)";
+}
+
+ParamBlock BlockOfKey(const std::string& key) {
+  if (key.rfind("guidance.", 0) == 0) return ParamBlock::kGuidance;
+  if (key.rfind("disturbance.", 0) == 0) return ParamBlock::kDisturbance;
+  return ParamBlock::kController;
+}
+
+const char* BlockName(const std::string& key) {
+  switch (BlockOfKey(key)) {
+    case ParamBlock::kGuidance: return "guidance";
+    case ParamBlock::kDisturbance: return "disturbance";
+    case ParamBlock::kController: break;
+  }
+  return "controller";
+}
+
+Tick EarliestStepOf(std::int32_t window, const std::string& key, Tick now) {
+  // The feeders publish up to (the plant's last reported step) + window; the plant's step is at
+  // most `now`. One more step for the report that may be on its way.
+  return BlockOfKey(key) == ParamBlock::kController ? now + 1 : now + window + 2;
+}
+
+const ParamAt* ParamDueAt(const std::vector<ParamAt>& timeline, Tick k, std::size_t* next, ParamBlock block) {
+  const ParamAt* due = nullptr;
+  while (*next < timeline.size() && timeline[*next].step <= k) {
+    const ParamAt& c = timeline[(*next)++];
+    if (c.block == block) due = &c;
+  }
+  return due;
 }
 
 namespace {
@@ -351,26 +385,69 @@ struct Flatten {
     const std::string k = prefix + key;
     out->push_back({k, std::move(value), WhyNotLive(k)});
   }
-  void operator()(const char* key, double& v) { Add(key, Num(v)); }
+  void operator()(const char* key, double& v) {  // the shortest text that reads back as v
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    Add(key, std::string(buf, r.ptr));
+  }
   void operator()(const char* key, bool& v) { Add(key, v ? "true" : "false"); }
   void operator()(const char* key, int& v) { Add(key, std::to_string(v)); }
+  template <class E, std::size_t N>
+  void Enum(const char* key, E& v, const EnumName<E> (&table)[N]) {
+    for (const EnumName<E>& e : table) {
+      if (e.value == v) Add(key, e.name);
+    }
+  }
   template <class T>
   auto operator()(const char* key, T& v) -> decltype(v.Visit(std::declval<Flatten&>()), void()) {
     Flatten nested{prefix + key + ".", out};
     v.Visit(nested);
   }
+  template <class T>
+  auto operator()(const char* key, std::vector<T>& v) -> decltype(v[0].Visit(std::declval<Flatten&>()), void()) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      Flatten nested{prefix + key + "." + std::to_string(i) + ".", out};
+      v[i].Visit(nested);
+    }
+  }
 };
 }  // namespace
 
 std::vector<ParamRow> ParamTable(const SimConfig& s, Tick step) {
-  std::size_t next = 0;
-  const controller::AmsmcParams* due = s.ParamsDueAt(step, &next);
-  controller::AmsmcParams p = due != nullptr ? *due : s.controller;
+  std::size_t next_c = 0, next_g = 0, next_d = 0;
+  const ParamAt* c = ParamDueAt(s.param_changes, step, &next_c, ParamBlock::kController);
+  const ParamAt* g = ParamDueAt(s.param_changes, step, &next_g, ParamBlock::kGuidance);
+  const ParamAt* d = ParamDueAt(s.param_changes, step, &next_d, ParamBlock::kDisturbance);
+  controller::AmsmcParams cp = c != nullptr ? c->controller : s.controller;
+  guidance::GuidanceParams gp = g != nullptr ? g->guidance : s.guidance;
+  disturbance::DisturbanceParams dp = d != nullptr ? d->disturbance : s.disturbance;
   std::vector<ParamRow> rows;
-  Flatten f{"controller.", &rows};
-  p.Visit(f);
+  Flatten fc{"controller.", &rows};
+  cp.Visit(fc);
+  Flatten fg{"guidance.", &rows};
+  gp.Visit(fg);
+  Flatten fd{"disturbance.", &rows};
+  dp.Visit(fd);
   return rows;
 }
+
+namespace {
+/// A validated change: the blocks of `changed` (the scenario with it and every earlier change),
+/// or why it cannot be made live (guidance publishing ahead vs per step must stay as it is).
+std::string ChangeOf(Tick step, const std::string& key, const std::string& value, const SimConfig& base,
+                     const SimConfig& changed, ParamAt* out) {
+  if (BlockOfKey(key) == ParamBlock::kGuidance &&
+      guidance::Guidance(changed.guidance, changed.plant.drag).FeedsBackPosition() !=
+          guidance::Guidance(base.guidance, base.plant.drag).FeedsBackPosition()) {
+    const bool was = guidance::Guidance(base.guidance, base.plant.drag).FeedsBackPosition();
+    return std::string("it would switch the guidance law's position feedback ") + (was ? "off" : "on") +
+           " (guidance would then publish " + (was ? "ahead of the plant instead of per step" : "per step instead of ahead of the plant") +
+           "): it needs a restart";
+  }
+  *out = {step, key, value, BlockOfKey(key), changed.controller, changed.guidance, changed.disturbance};
+  return "";
+}
+}  // namespace
 
 void ExpandParamEvents(const std::string& path, const std::vector<std::string>& overrides,
                        config::Document* doc, SimConfig* s, const config::ParsedFile* parsed) {
@@ -386,7 +463,14 @@ void ExpandParamEvents(const std::string& path, const std::vector<std::string>& 
       config::Document changed_doc = parsed != nullptr ? config::Document::Load(*parsed, sets)
                                                        : config::Document::Load(path, sets);
       const SimConfig changed = ReadValidSim(&changed_doc);
-      s->param_changes.push_back({s->StepOf(s->events[i].t_s), key, value, changed.controller});
+      ParamAt c;
+      const std::string why = ChangeOf(s->StepOf(s->events[i].t_s), key, value, *s, changed, &c);
+      if (!why.empty()) {
+        errors.push_back({"events." + std::to_string(i) + ".action", "'" + s->events[i].action + "': " + why});
+        sets.pop_back();
+        continue;
+      }
+      s->param_changes.push_back(std::move(c));
     } catch (const ConfigError& ex) {
       std::string why = ex.what();
       while (!why.empty() && why.back() == '\n') why.pop_back();
@@ -426,7 +510,10 @@ std::string MergeLiveParams(const config::ParsedFile& parsed, const std::vector<
     try {
       config::Document changed_doc = config::Document::Load(parsed, sets);
       const SimConfig changed = ReadValidSim(&changed_doc);
-      timeline.push_back({c.step, c.key, c.value, changed.controller});
+      ParamAt at;
+      const std::string why = ChangeOf(c.step, c.key, c.value, s, changed, &at);
+      if (!why.empty()) return "'" + action + "': " + why;
+      timeline.push_back(std::move(at));
     } catch (const ConfigError& ex) {
       std::string why = ex.what();
       while (!why.empty() && why.back() == '\n') why.pop_back();
@@ -639,11 +726,8 @@ void LoadPlugins(config::Document* doc, SimConfig* s) {
 }
 
 const controller::AmsmcParams* SimConfig::ParamsDueAt(Tick k, std::size_t* next) const {
-  const controller::AmsmcParams* due = nullptr;
-  while (*next < param_changes.size() && param_changes[*next].step <= k) {
-    due = &param_changes[(*next)++].controller;
-  }
-  return due;
+  const ParamAt* due = ParamDueAt(param_changes, k, next, ParamBlock::kController);
+  return due != nullptr ? &due->controller : nullptr;
 }
 
 Tick SimConfig::StepOf(double t_s) const {

@@ -41,12 +41,9 @@ int main(int argc, char** argv) {
     std::vector<config::ParamAt> timeline = sc.param_changes;
     std::vector<config::LiveParam> live;
     std::size_t next_param = 0;  // the next of timeline
-    auto params_due = [&](Tick k) -> const controller::AmsmcParams* {
-      const controller::AmsmcParams* due = nullptr;
-      while (next_param < timeline.size() && timeline[next_param].step <= k) {
-        due = &timeline[next_param++].controller;
-      }
-      return due;
+    auto params_due = [&](Tick k) -> const controller::AmsmcParams* {  // controller changes only
+      const config::ParamAt* due = config::ParamDueAt(timeline, k, &next_param, config::ParamBlock::kController);
+      return due != nullptr ? &due->controller : nullptr;
     };
     // The file, parsed once at the start as the plant does (a live change reloads it from this
     // parse, so an edit of the file during the run changes nothing).

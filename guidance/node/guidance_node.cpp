@@ -3,6 +3,8 @@
 // plant, off the lockstep critical path. A law with position feedback (Guidance::
 // FeedsBackPosition) answers each PlantState(k) with Reference(k), exactly as the in-process
 // runner computes it from the state of the same step, so the lockstep trace stays identical.
+// Live parameter changes of guidance.* (quadsmc param set, runtime/param_follower.hpp) replace
+// the law from their step on, as the in-process runner does.
 #include <thread>
 
 #include "quadsmc/sim/lineup.hpp"
@@ -13,8 +15,9 @@
 namespace {
 using namespace quadsmc;
 
-int RunPerStep(runtime::Bus* bus, const guidance::Guidance& law,
+int RunPerStep(runtime::Bus* bus, guidance::Guidance* law_in, runtime::ParamFollower* params,
                dds::Writer<quadsmc_msg_Reference>* out, std::uint32_t readers) {
+  guidance::Guidance& law = *law_in;
   const config::Scenario& sc = bus->sc;
   dds::Reader<quadsmc_msg_PlantState> states(bus->participant, bus->plant_state_topic(),
                                              runtime::Bus::DataQos());
@@ -41,6 +44,11 @@ int RunPerStep(runtime::Bus* bus, const guidance::Guidance& law,
         if (m.tick <= done) continue;  // a step already answered
         PlantState p;
         if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState: " + why);
+        // A live change due by this step that has not arrived yet: wait for it.
+        params->WaitForEpoch(p.tick, m.param_epoch, std::max(10.0, 5.0 * sc.dds.watchdog_s));
+        if (const config::ParamAt* c = params->Due(p.tick, config::ParamBlock::kGuidance)) {
+          law = guidance::Guidance(c->guidance, sc.plant.drag);
+        }
         const double t = sc.TimeOf(p.tick);
         const quadsmc_msg_Reference r = msg::Encode(law.Step({p.tick, t}, sc.dt(), &gs, &p), bus->vehicle, t);
         out->Write(r);
@@ -66,16 +74,21 @@ int main(int argc, char** argv) {
   return runtime::Main(argc, argv, runtime::kGuidance, "quadsmc guidance node: the velocity guidance law",
                     [](const config::Scenario& sc, const runtime::NodeArgs& args) {
     runtime::Bus bus(sc, args, runtime::kGuidance);
-    const guidance::Guidance law(sc.guidance, sc.plant.drag);
+    guidance::Guidance law(sc.guidance, sc.plant.drag);
+    runtime::SourcePins pins(&bus, "quadsmc-guidance");
+    runtime::ParamFollower params(&bus, &pins, args.sets);
     guidance::GuidanceState state;
     dds::Writer<quadsmc_msg_Reference> out(bus.participant, bus.reference_topic(),
                                            runtime::Bus::ReferenceQos(sc.dds.window));
     const auto controllers = static_cast<std::uint32_t>(sim::LineupOf(sc).variants.size());
-    if (law.FeedsBackPosition()) return RunPerStep(&bus, law, &out, controllers);
+    if (law.FeedsBackPosition()) return RunPerStep(&bus, &law, &params, &out, controllers);
     return runtime::RunFeeder(&bus, runtime::kGuidance, &out, controllers,
                            [&](Tick k) {
+                             if (const config::ParamAt* c = params.Due(k, config::ParamBlock::kGuidance)) {
+                               law = guidance::Guidance(c->guidance, sc.plant.drag);
+                             }
                              const double t = sc.TimeOf(k);
                              return msg::Encode(law.Step({k, t}, sc.dt(), &state), bus.vehicle, t);
-                           });
+                           }, &params);
   });
 }

@@ -25,6 +25,7 @@ Status ViewOf(const quadsmc_msg_Status& in) {
   s.lost_samples = in.lost_samples;
   s.deadline_misses = in.deadline_misses;
   s.waiting_s = in.waiting_s;
+  s.param_changes = in.param_changes;
   s.host = GetText(in.host);
   s.version = GetText(in.version);
   s.config_hash = GetText(in.config_hash);

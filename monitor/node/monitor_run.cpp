@@ -20,6 +20,7 @@
 #include "quadsmc/monitor/monitor.hpp"
 #include "quadsmc/monitor/shadow.hpp"
 #include "quadsmc/sim/lineup.hpp"
+#include "quadsmc/runtime/param_follower.hpp"
 #include "quadsmc/runtime/pins.hpp"
 #include "quadsmc/sim/runner.hpp"
 
@@ -38,12 +39,12 @@ std::string RangesText(const std::vector<monitor::StepRange>& ranges) {
 
 /// The monitor's readers and their take buffers.
 struct Inputs {
-  explicit Inputs(runtime::Bus* bus)
+  Inputs(runtime::Bus* bus, const std::vector<std::string>& sets)
       : states(bus->participant, bus->plant_state_topic(), runtime::Bus::DataQos()),
         tel(bus->participant, bus->telemetry_topic(), runtime::Bus::DataQos()),
         dist(bus->participant, bus->disturbance_topic(), runtime::Bus::DataQos()),
-        changes(bus->participant, bus->param_change_topic(), runtime::Bus::ParamChangeQos()),
-        pins(bus, "quadsmc-monitor") {
+        pins(bus, "quadsmc-monitor"),
+        params(bus, &pins, sets) {
     meta.reserve(512);
     bus->Watch(states);
     bus->Watch(tel);
@@ -52,13 +53,18 @@ struct Inputs {
   dds::Reader<quadsmc_msg_PlantState> states;
   dds::Reader<quadsmc_msg_Telemetry> tel;
   dds::Reader<quadsmc_msg_Disturbance> dist;
-  dds::Reader<quadsmc_msg_ParamChange> changes;  // live parameter changes, for summary.json
   std::vector<quadsmc_msg_PlantState> b1;
   std::vector<quadsmc_msg_Telemetry> b2;
   std::vector<quadsmc_msg_Disturbance> b3;
   std::vector<dds::SampleMeta> meta;
   // Each input only from the process that announced its role (the controller: its variant).
   runtime::SourcePins pins;
+  // The live parameter changes: guidance.* ones change the path and feasibility of the rows
+  // from their step on (as in process); all of them go to summary.json.
+  runtime::ParamFollower params;
+  // PlantState.param_epoch where it changes: (first step, epoch). Row k is logged once the
+  // changes due by k are known.
+  std::map<Tick, std::int32_t> epoch_from;
 };
 
 /// Every variant's command of the steps whose shadow row is not written yet (the standbys'
@@ -85,6 +91,11 @@ void Drain(Inputs* in, monitor::RowAssembler* rows_out, Offers* offers) {
       monitor::StateSample p;
       if (!msg::Decode(m, &p.state, &why)) throw std::runtime_error("invalid PlantState: " + why);
       p.active_variant = m.active_variant;
+      if (m.param_epoch > 0) {
+        auto it = in->epoch_from.upper_bound(m.tick);
+        const std::int32_t before = it == in->epoch_from.begin() ? 0 : std::prev(it)->second;
+        if (m.param_epoch != before) in->epoch_from[m.tick] = m.param_epoch;
+      }
       const AppliedCommand applied = msg::AppliedOf(m);
       p.applied_variant = applied.variant;
       p.applied = applied.command;
@@ -144,20 +155,8 @@ void WriteOutputs(runtime::Bus* bus_in, Inputs* in, const config::Scenario& sc,
   // What started and stopped live (see Run), then the live parameter changes (transient-local,
   // reliable: every one the plant accepted).
   stats.live_events = std::move(live_events);
-  std::vector<quadsmc_msg_ParamChange> changes;
-  std::vector<dds::SampleMeta> meta;
-  std::map<std::int32_t, std::pair<Tick, std::string>> by_epoch;
-  while (dds::TakeWithMeta(in->changes, &changes, &meta, 64) > 0) {
-    for (std::size_t i = 0; i < changes.size(); ++i) {
-      const quadsmc_msg_ParamChange& c = changes[i];
-      if (!meta[i].valid || c.vehicle_id != bus.vehicle ||
-          !in->pins.Accept(in->changes, meta[i].publication, runtime::kPlant, -1, "ParamChange")) {
-        continue;
-      }
-      by_epoch[c.epoch] = {c.step, "set " + msg::GetText(c.key) + "=" + msg::GetText(c.value)};
-    }
-  }
-  for (const auto& [epoch, change] : by_epoch) stats.live_events.push_back(change);
+  in->params.Poll();
+  for (auto& change : in->params.LiveEvents()) stats.live_events.push_back(std::move(change));
   stats.rows_without_telemetry = rows.rows_without_telemetry();
   for (const monitor::StepRange& r : rows.ranges_without_telemetry()) {
     stats.steps_without_telemetry.emplace_back(r.first, r.last);
@@ -180,7 +179,7 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
   runtime::Bus bus(sc, args, runtime::kMonitor);
   const monitor::Monitor judge(sc.monitor);
   sim::MakeDirs(args.out);
-  Inputs in(&bus);
+  Inputs in(&bus, args.sets);
   bus.PublishStatus({runtime::kStarting, -1, "waiting for discovery"});
   runtime::WaitUntil([&] {
     return in.states.MatchedCount() >= 1 && in.tel.MatchedCount() >= 1 && in.dist.MatchedCount() >= 1;
@@ -232,8 +231,9 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
   // Path laws: the vehicle against p*(t), a pure function of t (the same as the in-process run).
   // The reference of the step, as the guidance computed it from the same PlantState (the same
   // doubles), for its run-time feasibility.
-  const guidance::Guidance guid(sc.guidance, sc.plant.drag);
+  guidance::Guidance guid(sc.guidance, sc.plant.drag);  // replaced at a guidance.* change
   guidance::GuidanceState gs;
+  const double change_timeout_s = std::max(10.0, 5.0 * sc.dds.watchdog_s);
   // shadow.csv: each standby's offer of a logged row's step against the applied command. A
   // row's shadow waits until every other hot variant's Telemetry of that step is in, or that
   // variant sent a later step (one writer's samples arrive in order: it will not come), or
@@ -290,6 +290,12 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
     if (shadow_writer) {
       unshadowed.push_back({row.state.tick, row.t, row.variant, row.command});
       write_shadow(false);
+    }
+    const Tick k = row.state.tick;
+    const auto after = in.epoch_from.upper_bound(k);
+    in.params.WaitForEpoch(k, after == in.epoch_from.begin() ? 0 : std::prev(after)->second, change_timeout_s);
+    if (const config::ParamAt* c = in.params.Due(k, config::ParamBlock::kGuidance)) {
+      guid = guidance::Guidance(c->guidance, sc.plant.drag);
     }
     const guidance::PathPoint pp = guid.Path(row.t);
     if (pp.valid) {

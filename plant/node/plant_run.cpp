@@ -385,9 +385,24 @@ class DdsTransport final : public sim::PlantTransport {
       Refuse(q, "a set needs KEY=VALUE (got '" + key + "=" + value + "')");
       return;
     }
-    const Tick step = q.at_step >= 0 ? q.at_step : now + param_margin_;
+    const std::string why_not = config::WhyNotLive(key);
+    if (!why_not.empty()) {
+      Refuse(q, "'set " + key + "=" + value + "': " + why_not);
+      return;
+    }
+    // Guidance and disturbance have published up to dds.window steps ahead: their changes take
+    // effect after that (config::EarliestStepOf).
+    const Tick earliest = config::EarliestStepOf(bus_.sc.dds.window, key, now);
+    const Tick step = q.at_step >= 0 ? q.at_step : std::max(now + param_margin_, earliest);
     if (step <= now) {
       Refuse(q, "step " + std::to_string(step) + " has passed (now " + std::to_string(now) + ")");
+      return;
+    }
+    if (step < earliest) {
+      Refuse(q, "step " + std::to_string(step) + " is too soon for " + key + ": " +
+                    config::BlockName(key) + " has published up to dds.window = " +
+                    std::to_string(bus_.sc.dds.window) + " steps ahead of the plant (now " + std::to_string(now) +
+                    "); the earliest step is " + std::to_string(earliest));
       return;
     }
     if (step > last) {
@@ -456,14 +471,17 @@ class DdsTransport final : public sim::PlantTransport {
       Refuse(q, m->why);
       return;
     }
-    if (step <= now && q.at_step < 0 && v->attempt < 3) {
+    const bool too_late = step < config::EarliestStepOf(bus_.sc.dds.window, key, now);
+    if (too_late && q.at_step < 0 && v->attempt < 3) {
       // As soon as possible, and the validation outlasted the margin: again from now.
       Answer(q, v->attempt + 1, v->received_s);
       return;
     }
-    if (step <= now) {  // real time: validated after its step
-      Refuse(q, "step " + std::to_string(step) + " had passed when the change was validated (now " +
-                    std::to_string(now) + "): ask for a later --at-step");
+    if (too_late) {  // real time: validated after its step (or too close to it)
+      Refuse(q, "step " + std::to_string(step) + " was too soon when the change was validated (now " +
+                    std::to_string(now) + ", the earliest step then " +
+                    std::to_string(config::EarliestStepOf(bus_.sc.dds.window, key, now)) +
+                    "): ask for a later --at-step");
       return;
     }
     live_ = std::move(v->live);
@@ -478,6 +496,8 @@ class DdsTransport final : public sim::PlantTransport {
     msg::SetText(c.key, key);
     msg::SetText(c.value, value);
     param_changes_.Write(c);
+    // After the write: a feeder that sees this count in a later Status waits for the change.
+    bus_.set_param_changes(c.epoch);
     pending_sets_.push_back({q.request_id, v->request_step, step, v->received_s, -1, key, value});
     std::fprintf(stderr, "quadsmc-plant: param set %s=%s accepted at step %lld, effective at step %lld\n",
                  key.c_str(), value.c_str(), static_cast<long long>(now), static_cast<long long>(step));

@@ -204,6 +204,7 @@ void Bus::PublishStatus(const StatusReport& report) {
   s.wall_rate_hz = report.rate_hz;
   s.variant = variant_;
   s.rejected = rejected_;
+  s.param_changes = param_changes_;
   s.active = active_ ? 1 : 0;
   s.uptime_s = uptime_.seconds();
   s.t = report.tick >= 0 ? sc.TimeOf(report.tick) : 0.0;

@@ -104,6 +104,15 @@ class InProcessTransport final : public sim::PlantTransport {
                const AppliedCommand& applied_prev) override {
     const double h = sc_.dt();
     const double t = sc_.TimeOf(k);
+    // Guidance and disturbance changes of the events take effect at their step, as the guidance
+    // and disturbance processes apply them (docs/control-room.md, live parameters).
+    if (const config::ParamAt* p = config::ParamDueAt(sc_.param_changes, k, &next_guid_, config::ParamBlock::kGuidance)) {
+      guid_ = guidance::Guidance(p->guidance, sc_.plant.drag);
+    }
+    if (const config::ParamAt* p = config::ParamDueAt(sc_.param_changes, k, &next_dist_, config::ParamBlock::kDisturbance)) {
+      dist_ = disturbance::Disturbance(p->disturbance);
+      ds_ = dist_.MakeInitialState();
+    }
     const Reference ref = guid_.Step({k, t}, h, &gs_, &ps);  // ps: position feedback
     // The controllers see the measured state (uncertainty.sensor), the rest the true one.
     const controller::AmsmcInput cin{sensor_.Measure(ps), ref, t};
@@ -185,10 +194,12 @@ class InProcessTransport final : public sim::PlantTransport {
 
  private:
   const config::Scenario& sc_;
-  const guidance::Guidance guid_;
+  guidance::Guidance guid_;       // replaced at a guidance change of sc_.param_changes
   controller::VariantBank bank_;  // the hot variants, validated as a set
-  std::size_t next_param_{0};     // the next of sc_.param_changes
-  const disturbance::Disturbance dist_;
+  std::size_t next_param_{0};     // the next of sc_.param_changes (controller changes)
+  std::size_t next_guid_{0};      // (guidance changes)
+  std::size_t next_dist_{0};      // (disturbance changes)
+  disturbance::Disturbance dist_;  // replaced at a disturbance change
   const monitor::Monitor mon_;
   Sensor sensor_;
   monitor::TelemetryWriter* writer_;

@@ -3,6 +3,8 @@
 // leaves the rows before it untouched; the shadow file does not change the run.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -69,6 +71,46 @@ TEST(Events, AParameterChangeTakesEffectAtItsStepAndNotBefore) {
   // The same change written as the initial value differs from row 0 on: the event is not
   // applied from the start.
   EXPECT_NE(Rows(Telemetry("gamma0", {"scenario.duration_s=3", "controller.gamma=200"}))[2], changed[2]);
+}
+
+/// The first row (a step) where two telemetry texts differ, or -1.
+long FirstDifferentStep(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  for (std::size_t i = 1; i < std::min(a.size(), b.size()); ++i) {
+    if (a[i] != b[i]) return static_cast<long>(i) - 1;
+  }
+  return -1;
+}
+
+std::vector<std::string> Fields(const std::string& row) {
+  std::vector<std::string> f;
+  std::istringstream in(row);
+  for (std::string x; std::getline(in, x, ',');) f.push_back(x);
+  return f;
+}
+
+// Live guidance and disturbance keys as events: the injector and the law are replaced at their
+// step, not before, and the logged disturbance is the new one from that step on.
+TEST(Events, GuidanceAndDisturbanceChangesTakeEffectAtTheirStep) {
+  const std::vector<std::string> base = {"scenario.duration_s=3"};
+  const std::vector<std::string> rows = Rows(Telemetry("gd_base", base));
+  std::vector<std::string> sets = base;
+  sets.push_back("events=[{t_s: 1.0, action: 'set disturbance.tau_d1.0.amplitude=1.0'}]");
+  const std::vector<std::string> dist = Rows(Telemetry("gd_dist", sets));
+  ASSERT_EQ(rows.size(), dist.size());
+  EXPECT_EQ(FirstDifferentStep(rows, dist), 1000);
+  const std::vector<std::string> header = Fields(rows[0]);
+  const auto col = static_cast<std::size_t>(std::find(header.begin(), header.end(), "tau_d1") - header.begin());
+  ASSERT_LT(col, header.size());
+  for (const std::size_t row : {1u + 1000u, 1u + 2500u}) {  // twice the amplitude: twice the value
+    const double before = std::stod(Fields(rows[row])[col]);
+    const double after = std::stod(Fields(dist[row])[col]);
+    EXPECT_NEAR(after, 2.0 * before, 1e-12 * std::fabs(before)) << "row " << row;
+  }
+  sets = base;
+  sets.push_back("events=[{t_s: 1.5, action: 'set guidance.constant.vx=2.0'}]");
+  const std::vector<std::string> guid = Rows(Telemetry("gd_guid", sets));
+  ASSERT_EQ(rows.size(), guid.size());
+  EXPECT_EQ(FirstDifferentStep(rows, guid), 1500);
 }
 
 TEST(Events, TheShadowFileDoesNotChangeTheRun) {

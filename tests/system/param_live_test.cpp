@@ -207,6 +207,98 @@ TEST(ParamLive, ARestartedControllerReplaysTheLiveChanges) {
   EXPECT_GT(compared, 10000);
 }
 
+/// Live guidance and disturbance keys in lockstep: guidance and disturbance publish dds.window
+/// steps ahead, so a change takes effect after that window (as soon as possible: exactly
+/// window + 2 steps after the request's step); they hold their samples until they have every
+/// change the plant announced (Status.param_changes). The run equals `quadsmc sim --events-from`
+/// its summary.json (telemetry.csv and every run.mcap payload). Refused: a step inside the
+/// window (or passed), guidance.law (a restart key); they change nothing.
+TEST(ParamLive, GuidanceAndDisturbanceKeysSetLiveRunAsTheirEvents) {
+  const std::string out = Tmp("gd");
+  const std::string tag = "param-gd-" + std::to_string(::getpid());
+  const std::vector<std::string> window = {"--set", "dds.window=6000"};
+  std::vector<std::string> cmd = {kBin, "launch", kPaper, "--out", out, "--tag", tag};
+  cmd.insert(cmd.end(), window.begin(), window.end());
+  pid_t launch = StartLogged(cmd, out + ".log");
+  KillOnExit guard{launch};
+  ASSERT_TRUE(WaitForText(out + ".log", "launch: step ", 90)) << Slurp(out + ".log");
+  const std::vector<std::string> live = {"--tag", tag, "--timeout", "60"};
+  auto param = [&](std::vector<std::string> args) {
+    std::vector<std::string> a = {kBin, "param"};
+    a.insert(a.end(), args.begin(), args.end());
+    a.insert(a.end(), live.begin(), live.end());
+    return a;
+  };
+  pid_t dist = StartLogged(param({"set", "disturbance.tau_d1.0.amplitude=1.0"}), out + ".dist");
+  KillOnExit guard_dist{dist};
+  pid_t guid = StartLogged(param({"set", "guidance.constant.vx=2.0", "--at-step", "27000"}), out + ".guid");
+  KillOnExit guard_guid{guid};
+  std::string text;
+  EXPECT_EQ(RunTool(param({"set", "guidance.law=orbit"}), out + ".law", &text), 1) << text;
+  EXPECT_NE(text.find("guidance.law decides whether guidance publishes ahead of the plant or per step: it needs a "
+                      "restart"),
+            std::string::npos)
+      << text;
+  // Inside the window: 5000 steps after the step `param list` saw (at 6000 + 2 the earliest).
+  ASSERT_EQ(RunTool(param({"list"}), out + ".list", &text), 0) << text;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex("\\(now ([0-9]+)\\)"))) << text;
+  const long long soon = std::stoll(m[1]) + 5000;
+  EXPECT_EQ(RunTool(param({"set", "guidance.constant.psi=0.2", "--at-step", std::to_string(soon)}), out + ".soon",
+                    &text),
+            1)
+      << text;
+  if (std::regex_search(text, m, std::regex("too soon for guidance.constant.psi: guidance has published up to "
+                                            "dds.window = 6000 steps ahead of the plant \\(now ([0-9]+)\\); the "
+                                            "earliest step is ([0-9]+)"))) {
+    EXPECT_EQ(std::stoll(m[2]), std::stoll(m[1]) + 6002) << text;
+  } else {  // the plant ran 5000 steps in the meantime (a loaded machine): passed, as refused
+    EXPECT_NE(text.find("step " + std::to_string(soon) + " has passed"), std::string::npos) << text;
+  }
+  ASSERT_EQ(WaitExit(&dist, 120), 0) << Slurp(out + ".dist") << Slurp(out + ".log");
+  ASSERT_EQ(WaitExit(&guid, 120), 0) << Slurp(out + ".guid") << Slurp(out + ".log");
+  text = Slurp(out + ".dist");
+  ASSERT_TRUE(std::regex_search(text, m, std::regex("effective at step ([0-9]+) \\(requested at step ([0-9]+)\\)")))
+      << text;
+  EXPECT_EQ(std::stoll(m[1]), std::stoll(m[2]) + 6002) << text;  // as soon as possible: after the window
+  EXPECT_NE(Slurp(out + ".guid").find("effective at step 27000"), std::string::npos) << Slurp(out + ".guid");
+  const int launch_rc = WaitExit(&launch, 150);
+  ASSERT_TRUE(launch_rc == 0 || launch_rc == 1) << Slurp(out + ".log");
+  const std::string log = Slurp(out + ".log");
+  EXPECT_NE(log.find("quadsmc-disturbance: param set disturbance.tau_d1.0.amplitude=1.0 from step"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("quadsmc-guidance: param set guidance.constant.vx=2.0 from step 27000"), std::string::npos) << log;
+
+  const std::string in = Tmp("gd_sim");
+  ASSERT_EQ(RunTool({kBin, "sim", kPaper, "--out", in, "--no-figures", "--events-from", out + "/summary.json"},
+                    in + ".log", &text),
+            launch_rc)
+      << text;
+  const std::string a = Slurp(in + "/telemetry.csv");
+  ASSERT_GT(a.size(), 100000U);
+  EXPECT_TRUE(a == Slurp(out + "/telemetry.csv")) << "telemetry.csv differs from the event run's";
+  std::string error;
+  const auto sim_payloads = PayloadsByTopic(in + "/run.mcap", &error);
+  ASSERT_TRUE(error.empty()) << error;
+  const auto launch_payloads = PayloadsByTopic(out + "/run.mcap", &error);
+  ASSERT_TRUE(error.empty()) << error;
+  ASSERT_EQ(sim_payloads.size(), launch_payloads.size());
+  for (const auto& [topic, list] : sim_payloads) {
+    const auto it = launch_payloads.find(topic);
+    ASSERT_NE(it, launch_payloads.end()) << topic;
+    EXPECT_TRUE(list == it->second) << topic << ": the launch's payloads differ from the event run's";
+  }
+  const std::string summary = Slurp(out + "/summary.json");
+  EXPECT_NE(summary.find("\"action\": \"set guidance.constant.vx=2.0\""), std::string::npos) << summary;
+  EXPECT_EQ(summary.find("guidance.law=orbit"), std::string::npos) << summary;  // refused: not run
+  EXPECT_EQ(summary.find("guidance.constant.psi"), std::string::npos) << summary;
+  // And the changes did change the run: the paper run without them differs.
+  const std::string plain = Tmp("gd_plain");
+  ASSERT_EQ(RunTool({kBin, "sim", kPaper, "--out", plain, "--no-figures", "--no-mcap"}, plain + ".log", &text), 0)
+      << text;
+  EXPECT_FALSE(a == Slurp(plain + "/telemetry.csv"));
+}
+
 /// Real time: the plant validates beside its loop and the controllers compute the timeline
 /// beside theirs; the change still takes effect at its step (the tool's answer), and
 /// summary.json lists it. (A real-time run is not compared with sim: a late input is held.)

@@ -461,12 +461,81 @@ TEST(ScenarioLiveParams, MergedTimelineKeepsALiveKeyAcrossLaterEventsAndRefusesB
   why = MergeLiveParams(parsed, sets, s, {{2600, "controller.fourier.harmonics", "3"}}, &t);
   EXPECT_NE(why.find("needs a restart"), std::string::npos) << why;
   why = MergeLiveParams(parsed, sets, s, {{2600, "plant.mass", "3"}}, &t);
-  EXPECT_NE(why.find("only controller.* keys are live-settable"), std::string::npos) << why;
+  EXPECT_NE(why.find("only controller.*, guidance.* and disturbance.* keys are live-settable"), std::string::npos)
+      << why;
   // A live change that a later event's value would contradict: k0 = 150 is fine until the file's
   // k1 = 100 must exceed it.
   why = MergeLiveParams(parsed, sets, s, {{2600, "controller.k0", "150"}}, &t);
   EXPECT_NE(why.find("controller.k1: must be > k0"), std::string::npos) << why;
   EXPECT_EQ(t.size(), before.size());
+}
+
+// Guidance and disturbance keys are live too: each change carries its block, the consumers of a
+// block see only its changes, the whole blocks accumulate, and what cannot change live says why.
+TEST(ScenarioLiveParams, GuidanceAndDisturbanceChangesCarryTheirBlockAndAccumulate) {
+  const std::vector<std::string> sets = {
+      "events=[{t_s: 2.0, action: 'set disturbance.tau_d1.0.amplitude=1.0'}, "
+      "{t_s: 3.0, action: 'set guidance.constant.vx=2.0'}, {t_s: 4.0, action: 'set controller.gamma=200'}]"};
+  const Scenario s = LoadScenario(quadsmc::testing::PaperConfig(), sets);
+  ASSERT_EQ(s.param_changes.size(), 3u);
+  EXPECT_EQ(s.param_changes[0].block, ParamBlock::kDisturbance);
+  EXPECT_EQ(s.param_changes[0].disturbance.tau_d1.at(0).amplitude, 1.0);
+  EXPECT_EQ(s.param_changes[0].guidance.constant.vx, s.guidance.constant.vx);  // not yet
+  EXPECT_EQ(s.param_changes[1].block, ParamBlock::kGuidance);
+  EXPECT_EQ(s.param_changes[1].guidance.constant.vx, 2.0);
+  EXPECT_EQ(s.param_changes[1].disturbance.tau_d1.at(0).amplitude, 1.0);  // kept
+  EXPECT_EQ(s.param_changes[2].block, ParamBlock::kController);
+  EXPECT_EQ(s.param_changes[2].guidance.constant.vx, 2.0);
+  // Each block's consumer sees its own changes only.
+  std::size_t next = 0;
+  EXPECT_EQ(s.ParamsDueAt(3500, &next), nullptr);  // two changes due, neither the controller's
+  EXPECT_EQ(s.ParamsDueAt(4000, &next)->gamma, 200.0);
+  next = 0;
+  const ParamAt* g = ParamDueAt(s.param_changes, 30000, &next, ParamBlock::kGuidance);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->step, 3000);
+  next = 0;
+  EXPECT_EQ(ParamDueAt(s.param_changes, 1999, &next, ParamBlock::kDisturbance), nullptr);
+  ASSERT_NE(ParamDueAt(s.param_changes, 2000, &next, ParamBlock::kDisturbance), nullptr);
+  EXPECT_EQ(ParamDueAt(s.param_changes, 30000, &next, ParamBlock::kDisturbance), nullptr);  // returned once
+  // param list: the three blocks, values from a step on, and what needs a restart.
+  auto row = [&](Tick k, const std::string& key) {
+    for (const ParamRow& r : ParamTable(s, k)) {
+      if (r.key == key) return r;
+    }
+    return ParamRow{key, "<missing>", ""};
+  };
+  EXPECT_EQ(row(2999, "guidance.constant.vx").value, "1.5707963267948966");  // reads back exactly
+  EXPECT_EQ(row(3000, "guidance.constant.vx").value, "2");
+  EXPECT_EQ(row(3000, "guidance.constant.vx").why_not_live, "");
+  EXPECT_EQ(row(2000, "disturbance.tau_d1.0.amplitude").value, "1");
+  EXPECT_EQ(row(0, "disturbance.random_phases").value, "false");
+  EXPECT_EQ(row(0, "guidance.law").value, "constant");
+  EXPECT_NE(row(0, "guidance.law").why_not_live.find("needs a restart"), std::string::npos);
+  // The plant's rule for when a change can take effect: the feeders are dds.window ahead.
+  EXPECT_EQ(EarliestStepOf(1024, "controller.gamma", 100), 101);
+  EXPECT_EQ(EarliestStepOf(1024, "guidance.constant.vx", 100), 1126);
+  EXPECT_EQ(EarliestStepOf(1024, "disturbance.tau_d1.0.amplitude", 100), 1126);
+  // Refused: the law itself, a value the file's rules refuse, a switch of position feedback.
+  const ParsedScenario parsed = ParseScenario(quadsmc::testing::PaperConfig());
+  std::vector<ParamAt> t;
+  std::string why = MergeLiveParams(parsed, sets, s, {{5000, "guidance.law", "orbit"}}, &t);
+  EXPECT_NE(why.find("guidance.law decides whether guidance publishes ahead"), std::string::npos) << why;
+  why = MergeLiveParams(parsed, sets, s, {{5000, "disturbance.tau_d1.0.frequency_hz", "-1"}}, &t);
+  EXPECT_NE(why.find("'set disturbance.tau_d1.0.frequency_hz=-1' is refused: "), std::string::npos) << why;
+  EXPECT_TRUE(t.empty());
+  ASSERT_EQ(MergeLiveParams(parsed, sets, s, {{5000, "guidance.constant.psi", "0.5"}}, &t), "");
+  ASSERT_EQ(t.size(), 4u);
+  EXPECT_EQ(t[3].guidance.constant.psi, 0.5);
+  EXPECT_EQ(t[3].guidance.constant.vx, 2.0);  // the event's change kept
+  const std::string orbit = std::string(QUADSMC_SOURCE_DIR) + "/configs/orbit.yaml";
+  const Scenario o = LoadScenario(orbit);
+  const ParsedScenario po = ParseScenario(orbit);
+  why = MergeLiveParams(po, {}, o, {{5000, "guidance.position_gain", "0"}}, &t);
+  EXPECT_NE(why.find("position feedback off"), std::string::npos) << why;
+  ASSERT_EQ(MergeLiveParams(po, {}, o, {{5000, "guidance.orbit.radius", "12"}}, &t), "");
+  const std::string err = ErrorsOf(orbit, {"events=[{t_s: 1.0, action: 'set guidance.position_gain=0'}]"});
+  EXPECT_NE(err.find("events.0.action: 'set guidance.position_gain=0': it would switch"), std::string::npos) << err;
 }
 
 TEST(ScenarioEvents, RefusedValuesAndBadActionsNameTheEventAndTheRule) {
@@ -530,7 +599,8 @@ TEST(ScenarioEvents, BadTimesActionsAndKeysNameTheEvent) {
   EXPECT_NE(err.find("events.2.action: 'set controller.fourier.harmonics=3': controller.fourier.harmonics "
                      "sizes the adaptive state (the Fourier basis): it needs a restart"),
             std::string::npos) << err;
-  EXPECT_NE(err.find("events.3.action: 'set plant.mass=1': only controller.* keys are live-settable"),
+  EXPECT_NE(err.find("events.3.action: 'set plant.mass=1': only controller.*, guidance.* and disturbance.* keys "
+                     "are live-settable"),
             std::string::npos) << err;
   EXPECT_NE(err.find("events.4.action: must be 'swap VARIANT', 'set KEY=VALUE', 'start VARIANT' or "
                      "'stop VARIANT' (got 'warp 9')"),

@@ -131,14 +131,28 @@ struct EventEntry {
   }
 };
 
-/// A validated parameter change of the events: from `step` on, every controller variant runs
-/// with `controller` (the controller block with this and every earlier change applied).
+/// The block a live-settable key belongs to (its first path element).
+enum class ParamBlock { kController, kGuidance, kDisturbance };
+
+/// A validated parameter change of the events (or a live one): from `step` on, every controller
+/// variant runs with `controller`, guidance with `guidance` and the disturbance injector with
+/// `disturbance` (each block with this and every earlier change applied). `block` says which of
+/// them this change changes.
 struct ParamAt {
   Tick step{0};
   std::string key;    // "controller.gamma"
   std::string value;  // as written: "200"
+  ParamBlock block{ParamBlock::kController};
   controller::AmsmcParams controller;
+  guidance::GuidanceParams guidance;
+  disturbance::DisturbanceParams disturbance;
 };
+
+/// The last of timeline[*next ..] that takes effect at or before step k and changes `block`, or
+/// null when none does; *next advances past every change due by k (whatever its block). Each
+/// consumer of a block keeps its own *next.
+[[nodiscard]] const ParamAt* ParamDueAt(const std::vector<ParamAt>& timeline, Tick k, std::size_t* next,
+                                        ParamBlock block);
 
 /// A validated swap of the schedule.
 struct SwapAt {
@@ -237,17 +251,27 @@ std::string MergeLiveParams(const config::ParsedFile& parsed, const std::vector<
 /// How many of `changes` (a timeline in step order) take effect at or before step k: the
 /// PlantState.param_epoch of step k.
 [[nodiscard]] std::int32_t ParamEpochAt(const std::vector<ParamAt>& changes, Tick k);
-/// The controller.* keys a running controller can change ("set"), and why another key cannot
-/// (empty: it can). The Fourier basis sizes the adaptive state: it needs a restart.
+/// Why `key` cannot be changed in a running run ("set"), or "" when it can: controller.*,
+/// guidance.* and disturbance.* are live-settable except controller.fourier.* (the basis sizes the
+/// adaptive state) and guidance.law (the law decides whether guidance publishes ahead of the
+/// plant or per step); every other block needs a restart.
 [[nodiscard]] std::string WhyNotLive(const std::string& key);
-/// One controller.* parameter as `quadsmc param list` shows it.
+/// The block of a live-settable key (call only when WhyNotLive(key) is "").
+[[nodiscard]] ParamBlock BlockOfKey(const std::string& key);
+/// "controller", "guidance" or "disturbance": the block of a live-settable key.
+[[nodiscard]] const char* BlockName(const std::string& key);
+/// Guidance and disturbance publish up to dds.window steps ahead of the plant: a change of
+/// theirs can take effect only after what they have published. The first step a change of
+/// `key` accepted at step `now` can take effect (controller keys: now + 1).
+[[nodiscard]] Tick EarliestStepOf(std::int32_t window, const std::string& key, Tick now);
+/// One live-settable block's parameter as `quadsmc param list` shows it.
 struct ParamRow {
   std::string key;    // "controller.gamma"
-  std::string value;  // as YAML would spell it: "10", "true"
-  std::string why_not_live;  // empty: a running controller can change it (an event's "set")
+  std::string value;  // as YAML would spell it: "10", "true", "constant"
+  std::string why_not_live;  // empty: a running run can change it (an event's "set")
 };
-/// Every controller.* key with its value from step `step` on (the events' changes up to that
-/// step applied), in the file's order.
+/// Every controller.*, guidance.* and disturbance.* key with its value from step `step` on (the
+/// changes up to that step applied), in the file's order.
 [[nodiscard]] std::vector<ParamRow> ParamTable(const SimConfig& s, Tick step);
 /// "set KEY=VALUE" -> key, value; "swap NAME" -> NAME. False if `action` is not of that verb.
 bool ParseSetAction(const std::string& action, std::string* key, std::string* value);

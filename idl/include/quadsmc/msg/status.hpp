@@ -29,6 +29,7 @@ struct Status {
   std::int64_t lost_samples{0};
   std::int64_t deadline_misses{0};
   double waiting_s{0};
+  std::int32_t param_changes{0};  // plant: live parameter changes sent
   std::string host;
   std::string version;
   std::string config_hash;

@@ -6,13 +6,17 @@
 #include <thread>
 
 #include "quadsmc/runtime/node.hpp"
+#include "quadsmc/runtime/param_follower.hpp"
 #include "quadsmc/liveness.hpp"
 
 namespace quadsmc::runtime {
 
-/// `make(k)` returns the wire sample of step k; called once per step, in step order.
+/// `make(k)` returns the wire sample of step k; called once per step, in step order. With
+/// `params`, the live parameter changes: no sample goes out while the plant's Status says it
+/// has sent changes that `params` has not merged yet (make(k) takes the due ones from it).
 template <class Msg, class Make>
-int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers, Make make) {
+int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers, Make make,
+              ParamFollower* params = nullptr) {
   const config::Scenario& sc = bus->sc;
   // Progress comes from the plant's Status (published every kProgressEvery steps), not from
   // PlantState: a subscription here would add two readers to the plant's per-step fan-out.
@@ -33,8 +37,13 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
   Tick next = 0;
   Tick plant_tick = -1;
   Stopwatch heartbeat;
+  std::int32_t plant_changes = 0;  // the plant's Status.param_changes
   while (!dds::ShutdownRequested()) {
-    while (next <= last && next <= plant_tick + window) {
+    // The horizon and the changes sent come from the same Status sample: every change for a
+    // step within plant_tick + window was sent before it (the plant refuses sooner steps).
+    if (params != nullptr) params->Poll();
+    const bool held = params != nullptr && params->merged() < plant_changes;
+    while (!held && next <= last && next <= plant_tick + window) {
       const Msg m = make(next);
       out->Write(m);
       bus->Record(next++, m);
@@ -42,6 +51,7 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
     }
     if (const quadsmc_msg_Status* p = bus->PeerOf(kPlant)) {
       plant_tick = std::max(plant_tick, p->tick);
+      plant_changes = std::max(plant_changes, p->param_changes);
       if (p->state >= kDone) break;
     }
     if (heartbeat.seconds() > liveness::kHeartbeatS) {

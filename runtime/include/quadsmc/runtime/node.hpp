@@ -134,6 +134,10 @@ class Bus {
   void set_active(bool active) { active_ = active; }
   /// Invalid samples this process rejected so far (shown in Status).
   void set_rejected(std::int64_t n) { rejected_ = n; }
+  /// Plant: the live parameter changes it has sent (Status.param_changes: the feeders hold
+  /// their samples until they have them all, runtime/param_follower.hpp).
+  void set_param_changes(std::int32_t n) { param_changes_ = n; }
+  [[nodiscard]] Role role() const { return role_; }
   /// Endpoints whose DDS statuses (incompatible QoS, lost samples, missed deadlines) are summed
   /// into every Status this process publishes. They must outlive the Bus's last PublishStatus.
   void Watch(const dds::ReaderBase& reader) { watched_readers_.push_back(&reader); }
@@ -212,6 +216,7 @@ class Bus {
   std::int32_t variant_;
   bool active_{false};
   std::int64_t rejected_{0};
+  std::int32_t param_changes_{0};
   Stopwatch uptime_;
   dds::Writer<quadsmc_msg_Status> status_writer_;
   dds::Reader<quadsmc_msg_Status> status_reader_;
