@@ -198,6 +198,9 @@ int main(int argc, char** argv) {
       "--config", param_live.config, "live: a multi-host run's config (hosts:), as quadsmc swap --config");
   CLI::Option* param_host = param_cmd->add_option("--host", param_live.host,
                                                   "live, with --config: this machine's hosts[].name");
+  CLI::Option* param_security = param_cmd->add_option(
+      "--security", param_live.security,
+      "live: a secured run's security directory (security.dir): join as its tool identity (with --tag or --domain)");
 #endif
   param_cmd->footer("Prints `KEY = VALUE  live` or `restart: why` per key (list), the value (get). "
                     "A scenario file: `param list CONFIG`, `param get KEY CONFIG`. A running launch: "
@@ -272,6 +275,8 @@ int main(int argc, char** argv) {
                                      "CYCLONEDDS_URI): the isolated loopback domain of a "
                                      "launch with dds.isolation: domain");
     cmd->add_option("--vehicle", x->vehicle, "vehicle id");
+    cmd->add_option("--security", x->security, "a secured run's security directory (security.dir): join as its "
+                    "tool identity (with --tag or --domain)");
     return d;
   };
   CLI::App* swap_cmd = app.add_subcommand(
@@ -411,7 +416,7 @@ int main(int argc, char** argv) {
                         (param.action == "list" && param.key.empty()) ||
                         (param.action == "get" && param.config.empty());
       const CLI::Option* live_only[] = {param_tag, param_domain, param_vehicle, param_timeout,
-                                        param_config, param_host};
+                                        param_config, param_host, param_security};
       if (live) {
         const bool file_given = param.action == "list" ? !param.key.empty() : !param.config.empty();
         if (file_given) {

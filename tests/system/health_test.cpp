@@ -657,6 +657,20 @@ TEST(Health, ASecuredRunIsSeenOnlyWithItsCredentials) {
   const Result blind = Exec({kBin, "status", "--tag", tag, "--timeout", "1"});
   EXPECT_EQ(blind.code, 5) << blind.out << blind.err;
   EXPECT_NE(blind.err.find("--security DIR"), std::string::npos) << blind.err;
+  // The control tools reach the secured plant with the same credentials (the tool identity may
+  // publish ParamRequest and SwapRequest), and not without: no plant found, exit 3.
+  const Result get = Exec({kBin, "param", "get", "controller.gamma", "--tag", tag, "--security", pki,
+                           "--timeout", "30"}, 60);
+  EXPECT_EQ(get.code, 0) << get.out << get.err;
+  EXPECT_EQ(get.out, "10\n") << get.err;
+  const Result same = Exec({kBin, "swap", "amsmc-ssosm", "--tag", tag, "--security", pki, "--timeout", "30"}, 60);
+  EXPECT_EQ(same.code, 1) << same.out << same.err;  // refused by the plant: it answered
+  EXPECT_NE((same.out + same.err).find("already"), std::string::npos) << same.out << same.err;
+  const Result get_blind = Exec({kBin, "param", "get", "controller.gamma", "--tag", tag, "--timeout", "1"});
+  EXPECT_EQ(get_blind.code, 3) << get_blind.out << get_blind.err;
+  const Result bad = Exec({kBin, "swap", "pid", "--security", pki});
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("--security needs --tag T or --domain N"), std::string::npos) << bad.err;
   ::kill(launch.pid, SIGINT);
   Wait(&launch, 10);
 }

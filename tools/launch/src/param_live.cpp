@@ -12,6 +12,7 @@
 #include "quadsmc/dds/builtin.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 #include "quadsmc/launch/multihost.hpp"
+#include "quadsmc/launch/swap.hpp"
 #include "quadsmc/msg/codec.hpp"
 
 namespace quadsmc::launch {
@@ -59,7 +60,12 @@ int ParamLive(const ParamLiveArgs& a) {
   const char* uri = std::getenv("CYCLONEDDS_URI");
   const bool domain_isolated = a.domain_given && a.tag.empty() && a.config.empty() &&
                                (uri == nullptr || *uri == '\0');
-  std::string xml = a.tag.empty() && !domain_isolated ? std::string() : dds::LoopbackConfigXml(a.tag);
+  std::string error;
+  std::string xml = ToolJoinXml(kWho, a.tag, !a.tag.empty() || domain_isolated, a.security, &error);
+  if (!error.empty()) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 2;
+  }
   std::int32_t domain = a.domain;
   std::string looked = domain_isolated ? "--domain " + std::to_string(a.domain)
                        : a.tag.empty() ? "CYCLONEDDS_URI" : "--tag " + a.tag;

@@ -17,9 +17,31 @@
 #include "quadsmc/launch/multihost.hpp"
 #include "quadsmc/msg/codec.hpp"
 #include "quadsmc/sim/lineup.hpp"
+#include "quadsmc/dds/security.hpp"
 #include "quadsmc/dds/wrapper.hpp"
 
 namespace quadsmc::launch {
+
+std::string ToolJoinXml(const std::string& tool, const std::string& tag, bool local, const std::string& security,
+                        std::string* error) {
+  if (!security.empty() && !local) {
+    *error = tool + ": --security needs --tag T or --domain N (a local run; a secured multi-host run is joined "
+                    "with --config FILE, whose security.dir is used, without --security)";
+    return "";
+  }
+  if (!local) return "";
+  dds::LoopbackOptions o;
+  if (!security.empty()) {
+    try {
+      o.security_xml = dds::SecurityConfigXml(security, "tool");  // the identity that may ask
+    } catch (const std::exception& e) {
+      *error = tool + ": --security " + security + ": " + e.what();
+      return "";
+    }
+  }
+  return dds::LoopbackConfigXml(tag, o);
+}
+
 namespace {
 
 /// How a tool joins the run its options name, and what to say when nothing answers.
@@ -30,14 +52,19 @@ struct Joined {
   std::string hint;    // what else finds a run
 };
 
-/// Fills *j from the options (--tag, --domain, --config [--host], CYCLONEDDS_URI); returns 0, or
-/// the exit code after printing why (2: bad arguments).
+/// Fills *j from the options (--tag, --domain, --config [--host], CYCLONEDDS_URI, --security);
+/// returns 0, or the exit code after printing why (2: bad arguments).
 int FindRun(const SwapArgs& a, const char* tool, Joined* j) {
   const char* uri = std::getenv("CYCLONEDDS_URI");
   // --domain N alone: the isolated loopback domain of a launch with dds.isolation: domain.
   const bool domain_isolated = a.domain_given && a.tag.empty() && a.config.empty() &&
                                (uri == nullptr || *uri == '\0');
-  j->xml = a.tag.empty() && !domain_isolated ? std::string() : dds::LoopbackConfigXml(a.tag);
+  std::string error;
+  j->xml = ToolJoinXml(std::string("quadsmc ") + tool, a.tag, !a.tag.empty() || domain_isolated, a.security, &error);
+  if (!error.empty()) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 2;
+  }
   j->domain = a.domain;
   j->looked = domain_isolated ? "--domain " + std::to_string(a.domain)
               : a.tag.empty() ? "CYCLONEDDS_URI" : "--tag " + a.tag;

@@ -341,8 +341,9 @@ const std::vector<SecurityGrant>& SecurityGrants() {
   static const std::vector<SecurityGrant> grants = {
       {"plant", {kPlantState, kSwapResult, kParamChange, kParamResult, kStatus},
        {kCommand, kDisturbance, kSwapRequest, kParamRequest, kStatus}},
-      {"guidance", {kReference, kStatus}, {kStatus}},
-      {"disturbance", {kDisturbance, kStatus}, {kStatus}},
+      // Guidance and disturbance follow the live changes of their blocks (ParamChange).
+      {"guidance", {kReference, kStatus}, {kParamChange, kStatus}},
+      {"disturbance", {kDisturbance, kStatus}, {kParamChange, kStatus}},
       {"controller", {kCommand, kTelemetry, kStatus}, {kPlantState, kReference, kParamChange, kStatus}},
       {"monitor", {kStatus}, {kPlantState, kTelemetry, kDisturbance, kParamChange, kStatus}},
       // Also the multi-host launcher and `quadsmc agent` (docs/multihost.md): the launcher asks

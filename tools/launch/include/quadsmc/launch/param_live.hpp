@@ -21,6 +21,7 @@ struct ParamLiveArgs {
   std::string config;        // a multi-host run's config (hosts:), as `quadsmc swap --config`
   std::string host;
   std::vector<std::string> sets;
+  std::string security;  // a secured local run: its security directory (the `tool` identity)
 };
 
 /// Exit codes: 0 done, 1 refused (the plant's reason on stderr), 2 bad arguments, 3 no plant or

@@ -26,7 +26,17 @@ struct SwapArgs {
   /// start, swap: a multi-host run's host whose agent starts the variant (`--on HOST`; "": the
   /// host of the lineup's first controller).
   std::string place;
+  /// A secured local run (security.dir in its config): the security directory; the tool joins
+  /// as its `tool` identity (with --tag or --domain).
+  std::string security;
 };
+
+/// The Cyclone DDS XML a tool joins a local run with: the loopback domain of `tag` (the launch's
+/// tag; "" with domain isolation), as the `tool` identity of `security` when it is given (a
+/// secured run). Returns "" and sets *error when `security` is given without a local run to join
+/// (`tool` names the command in the message).
+std::string ToolJoinXml(const std::string& tool, const std::string& tag, bool local, const std::string& security,
+                        std::string* error);
 
 /// `quadsmc swap VARIANT`: when VARIANT is not running and a launcher runs the run, it is started
 /// first (as `quadsmc start`), then swapped to once in sync.
