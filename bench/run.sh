@@ -19,6 +19,8 @@ target() {
 }
 echo "== closed loop (in process) ==" >&2
 "$BUILD/bench/bench_closed_loop" --benchmark_counters_tabular=true || failed+=("closed loop")
+echo "== fleets in process: cost per vehicle-step, N = 1, 10, 100, 1000 (docs/fleet.md) ==" >&2
+"$BUILD/bench/bench_fleet" --benchmark_counters_tabular=true || failed+=("fleet")
 if [ -x "$BUILD/bench/dds/bench_dds_roundtrip" ]; then
   echo "== lockstep vs round trip ==" >&2
   "$HERE/lockstep.sh" "$BUILD" || failed+=("lockstep")

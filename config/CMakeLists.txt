@@ -20,7 +20,7 @@ add_library(quadsmc_deployment STATIC src/deployment.cpp)
 add_library(quadsmc::deployment ALIAS quadsmc_deployment)
 target_link_libraries(quadsmc_deployment PUBLIC quadsmc::yaml_reader PRIVATE quadsmc_warnings)
 
-add_library(quadsmc_config STATIC src/scenario.cpp)
+add_library(quadsmc_config STATIC src/scenario.cpp src/fleet.cpp)
 add_library(quadsmc::config ALIAS quadsmc_config)
 target_link_libraries(quadsmc_config PUBLIC quadsmc::sim_config quadsmc::deployment
   PRIVATE quadsmc_warnings)

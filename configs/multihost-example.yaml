@@ -225,6 +225,13 @@ uncertainty:                 # realism options, all off here (docs/robustness.md
     phase_spread: 0.0        # [rad]
 
 events: []                   # live changes at given times: [{t_s: 10.0, action: "swap pid"}, {t_s: 12.0, action: "set controller.gamma=200"}] (docs/control-room.md)
+fleet:                       # many vehicles in one run (docs/fleet.md): this file's vehicle x count
+  count: 1                   # 1: one vehicle; N: ids scenario.vehicle_id .. + N - 1
+  pattern: grid              # start positions about initial.position: grid (rows of columns along y, behind each other along -x) or line (along y)
+  spacing_m: 5.0             # between neighbours [m]
+  columns: 0                 # grid: vehicles per row (0: ceil(sqrt(count)))
+  vehicles: []               # per-vehicle overrides, as --set takes them: [{index: 3, set: ["initial.psi=0.3", "variants.initial=pid"]}]
+  min_separation_m: 0.0      # > 0: the fleet verdict fails when two vehicles come closer [m]
 dds:                         # distributed runs only (quadsmc launch / the quadsmc-* nodes)
   domain: 0                  # isolation domain: a local launch picks a free id for 0
   window: 1024               # guidance and disturbance run this many steps ahead of the plant

@@ -39,7 +39,8 @@ quadsmc_test(integration_tests integration LIBS quadsmc::sim SOURCES
   integration/cli_test.cpp
   integration/guidance_test.cpp
   integration/uncertainty_test.cpp
-  integration/resync_test.cpp)
+  integration/resync_test.cpp
+  integration/fleet_test.cpp)
 
 # Controller plugins (docs/control-room.md): `quadsmc sim` with the example and the faulty
 # test plugins (tests/plugin), and the install + out-of-tree build of examples/plugin.

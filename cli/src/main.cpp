@@ -4,6 +4,7 @@
 //   2 bad input: command line or configuration (every problem listed, nothing run)
 //   3 runtime failure (I/O, figures, a process or DDS error)
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -11,6 +12,7 @@
 
 #include "batch_verbs.hpp"
 #include "quadsmc/sim/lineup.hpp"
+#include "quadsmc/sim/fleet.hpp"
 #include "quadsmc/sim/runner.hpp"
 #include "quadsmc/config/scenario.hpp"
 #ifdef QUADSMC_HAVE_DDS
@@ -41,12 +43,92 @@ struct SimArgs {
   bool no_mcap{false};
   std::string mcap_compression{"zstd"};
   std::string events_from;  // a run's summary.json: its events_as_run replace the events
+  std::int32_t vehicle{-1};  // a fleet: run only the vehicle with this id (a one-vehicle run)
+  int jobs{0};               // a fleet: threads (0: the cores)
 };
+
+/// `quadsmc sim` of a fleet (fleet.count > 1, docs/fleet.md): every vehicle in process, per
+/// vehicle telemetry and summary, the fleet summary, separation and top view.
+int RunFleetSim(const SimArgs& a, const config::Scenario& base) {
+  const config::ParsedScenario parsed = config::ParseScenario(a.config);
+  std::fprintf(stderr, "sim: fleet of %d vehicles of %s (config %s, hash %s): loading each\n", base.fleet.count,
+               base.scenario.name.c_str(), a.config.c_str(), base.config_hash.c_str());
+  const std::vector<quadsmc::sim::FleetVehicleRun> vehicles = quadsmc::sim::LoadFleet(parsed, a.sets, base);
+  quadsmc::sim::MakeDirs(a.out);
+  quadsmc::sim::FleetOptions o;
+  o.out = a.out;
+  o.jobs = a.jobs;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_print = t0;
+  o.progress = [&](std::size_t done, std::size_t n) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_print > std::chrono::seconds(1) || done == n) {
+      last_print = now;
+      const double el = std::chrono::duration<double>(now - t0).count();
+      std::fprintf(stderr, "sim: fleet: %zu/%zu vehicles done (%.0f%%), %.1f s, ETA %.0f s\n", done, n,
+                   100.0 * static_cast<double>(done) / static_cast<double>(n), el,
+                   el / static_cast<double>(done) * static_cast<double>(n - done));
+    }
+  };
+  const quadsmc::sim::FleetResult r = quadsmc::sim::RunFleet(vehicles, base.fleet, o);
+  quadsmc::sim::WriteFleetSummary(a.out, base, r);
+  std::vector<std::string> figs;
+  if (!a.no_figures) {
+    figs.push_back(quadsmc::sim::RenderFleetTopView(a.out, r));
+    for (const std::string& f : quadsmc::sim::RenderFigures(a.out + "/vehicles/" + std::to_string(r.vehicles[0].plan.id))) {
+      figs.push_back(f);
+    }
+  }
+  const double steps = static_cast<double>(base.last_tick() + 1) * static_cast<double>(r.vehicles.size());
+  std::printf("fleet verdict: %s (%d of %zu vehicles pass the verdict", r.pass ? "PASS" : "FAIL", r.passed,
+              r.vehicles.size());
+  if (base.fleet.min_separation_m > 0) {
+    std::printf("; separation bound %g m %s", base.fleet.min_separation_m, r.separation_ok ? "held" : "BROKEN");
+  }
+  std::printf(")\n");
+  std::printf("minimum separation: %.6g m at t = %.3f s (vehicles %d and %d)\n", r.min_separation_m,
+              static_cast<double>(r.min_separation_step) * base.dt(), r.min_pair_a, r.min_pair_b);
+  int shown = 0;
+  for (const quadsmc::sim::FleetVehicleResult& v : r.vehicles) {
+    if (v.result.verdict.pass || shown >= 10) continue;
+    ++shown;
+    std::printf("  vehicle %d FAIL: %s\n", v.plan.id,
+                v.result.verdict.failures.empty() ? "" : v.result.verdict.failures[0].c_str());
+  }
+  if (r.vehicles.size() - static_cast<std::size_t>(r.passed) > 10) {
+    std::printf("  ... (%zu failing vehicles in all: summary.json)\n", r.vehicles.size() - static_cast<std::size_t>(r.passed));
+  }
+  std::printf("cost: %.3f s wall, %.3f s CPU for %.0f vehicle-steps (%.3f us CPU per vehicle-step)\n", r.wall_s,
+              r.cpu_s, steps, 1e6 * r.cpu_s / steps);
+  std::printf("summary: %s/summary.json\nper vehicle: %s/vehicles/ID/{telemetry.csv,summary.json}\n", a.out.c_str(),
+              a.out.c_str());
+  for (const std::string& f : figs) std::printf("figure: %s\n", f.c_str());
+  return r.pass ? 0 : 1;
+}
 
 int RunSim(const SimArgs& a_in) {
   SimArgs a = a_in;
   if (!a.events_from.empty()) a.sets.push_back(quadsmc::sim::EventsOverrideOf(a.events_from));
   config::Scenario sc = quadsmc::config::LoadScenario(a.config, a.sets);
+  if (a.vehicle >= 0) {  // one vehicle of the fleet, as a one-vehicle run (docs/fleet.md)
+    const std::vector<config::VehiclePlan> plan =
+        config::PlanFleet(sc.fleet, sc.scenario.vehicle_id, sc.initial.position);
+    const auto it = std::find_if(plan.begin(), plan.end(), [&](const config::VehiclePlan& p) { return p.id == a.vehicle; });
+    if (it == plan.end()) {
+      std::cerr << "quadsmc sim: --vehicle " << a.vehicle << ": the fleet of " << a.config << " has ids "
+                << plan.front().id << ".." << plan.back().id << "\n";
+      return 2;
+    }
+    std::vector<std::string> sets = a.sets;
+    sets.insert(sets.end(), it->overrides.begin(), it->overrides.end());
+    sc = quadsmc::config::LoadScenario(a.config, sets);
+  } else if (sc.fleet.count > 1 && !a.print_config) {
+    if (!a.events_from.empty()) {
+      std::cerr << "quadsmc sim: --events-from runs one vehicle's events: add --vehicle ID\n";
+      return 2;
+    }
+    return RunFleetSim(a, sc);
+  }
   if (a.print_config) {
     std::cout << sc.effective_yaml << '\n';
     return 0;
@@ -165,6 +247,11 @@ int main(int argc, char** argv) {
                       "a run's summary.json: run its events as run (the scenario's and the live ones: "
                       "swaps, starts, stops) in place of the file's events (docs/control-room.md)");
   sim_cmd->add_flag("--print-config", sim.print_config, "print the effective config and exit");
+  sim_cmd->add_option("--vehicle", sim.vehicle,
+                      "a fleet (fleet.count > 1): run only the vehicle with this id, as a one-vehicle run "
+                      "with its overrides (docs/fleet.md)");
+  sim_cmd->add_option("--jobs", sim.jobs, "a fleet: threads running its vehicles (default: the cores)")
+      ->check(CLI::NonNegativeNumber);
   ParamArgs param;
   CLI::App* param_cmd = app.add_subcommand(
       "param", "The controller parameters of a scenario file or of a running launch, and which can "

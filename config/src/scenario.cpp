@@ -52,11 +52,15 @@ Scenario LoadFrom(config::Document doc, const std::vector<std::string>& override
   s.source = path;
   ReadSimBlocks(&doc, &s);
   ReadDeploymentBlocks(&doc, &s);
+  doc.Read("fleet", s.fleet);
   doc.RejectUnreadBlocks();  // the whole file: a block nobody reads is a typo
   doc.ThrowIfErrors();
   doc.Check(ValidateSim(s));
   doc.Check(ValidateDeployment(s));
   doc.Check(ValidatePlacement(s));
+  std::vector<FieldError> fleet;
+  AppendPrefixed(&fleet, "fleet", s.fleet.Validate());
+  doc.Check(fleet);
   doc.ThrowIfErrors();
   LoadPlugins(&doc, &s);  // opens each plugin and has it validate its params
   doc.ThrowIfErrors();

@@ -392,6 +392,11 @@ int Main(int argc, char** argv, Role role, const char* description,
   }
   try {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);
+    if (sc.fleet.count > 1) {  // docs/fleet.md: fleets run in process only, for now
+      std::cerr << name << ": " << a.config << ": fleet.count = " << sc.fleet.count
+                << ": a distributed fleet is not supported yet (quadsmc sim runs it in process)\n";
+      return 2;
+    }
     if (role == kController && !builtin) {
       const auto kind = sc.KindOf(variant_name);
       if (!kind) {

@@ -96,6 +96,7 @@ class InProcessTransport final : public sim::PlantTransport {
     return nullptr;
   }
   [[nodiscard]] const Sensor& sensor() const { return sensor_; }
+  void set_track(std::vector<double>* track) { track_ = track; }
 
   double Now() override { return 0; }  // no clock: every input is there when it is looked for
   void SleepUntil(double /*t_s*/) override {}
@@ -167,6 +168,11 @@ class InProcessTransport final : public sim::PlantTransport {
                    monitor::InfeasibleLine(result_->monitor.m).c_str());
     }
     if (writer_ != nullptr) writer_->Write(row);
+    if (track_ != nullptr) {
+      track_->push_back(ps.x);
+      track_->push_back(ps.y);
+      track_->push_back(ps.z);
+    }
     if (progress_ && (k & 1023) == 0) progress_(k, sc_.last_tick());
   }
 
@@ -220,17 +226,22 @@ class InProcessTransport final : public sim::PlantTransport {
   Tick pending_{-1};
   monitor::ShadowWriter* shadow_writer_;
   monitor::ShadowTracker shadow_;
+  std::vector<double>* track_{nullptr};  // per step x, y, z (RunInProcess's track)
 };
 
 }  // namespace
 
 RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress, SampleObserver* observer,
-                       monitor::ShadowWriter* shadow) {
+                       monitor::ShadowWriter* shadow, std::vector<double>* track) {
   const auto wall0 = std::chrono::steady_clock::now();
   RunResult res;
   const plant::Plant plant(sc.plant);
   InProcessTransport transport(sc, writer, progress, observer, &res, shadow);
+  if (track != nullptr) {
+    track->reserve(track->size() + 3 * static_cast<std::size_t>(sc.last_tick() + 1));
+    transport.set_track(track);
+  }
   sim::PlantStepper stepper(plant, sim::StepperConfigOf(sc, false));
   stepper.Run(sc.InitialPlantState(), &transport);
   res.verdict = monitor::Monitor(sc.monitor).Judge(res.monitor);

@@ -35,6 +35,32 @@ TEST(Cli, BadConfigExitsTwoNamingEveryProblemAndWritesNothing) {
   EXPECT_FALSE(std::ifstream(out + "/telemetry.csv").good());
 }
 
+// A fleet from the command line (docs/fleet.md): the fleet verdict is the exit code, one vehicle
+// alone with --vehicle, a launch refused before anything starts.
+TEST(Cli, AFleetRunsInProcessAndItsVerdictIsTheExitCode) {
+  const std::string fleet = std::string(QUADSMC_SOURCE_DIR) + "/configs/fleet.yaml";
+  const std::string out = ::testing::TempDir() + "/cli_fleet";
+  Result r = RunCli("sim " + fleet + " --out " + out + " --no-figures --set fleet.count=3 --set scenario.duration_s=2");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("fleet verdict: PASS (3 of 3 vehicles pass the verdict; separation bound 4 m held)"),
+            std::string::npos) << r.out;
+  std::ifstream summary(out + "/summary.json");
+  std::string s((std::istreambuf_iterator<char>(summary)), std::istreambuf_iterator<char>());
+  EXPECT_NE(s.find("\"fleet_verdict\": \"PASS\""), std::string::npos) << s;
+  EXPECT_TRUE(std::ifstream(out + "/vehicles/3/telemetry.csv").good());
+  r = RunCli("sim " + fleet + " --out " + out + "_sep --no-figures --set fleet.count=3 --set scenario.duration_s=2 "
+             "--set fleet.min_separation_m=6");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("separation bound 6 m BROKEN"), std::string::npos) << r.out;
+  r = RunCli("sim " + fleet + " --out " + out + "_one --no-figures --no-mcap --vehicle 2 --set scenario.duration_s=2");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(std::ifstream(out + "_one/telemetry.csv").good());
+  EXPECT_EQ(RunCli("sim " + fleet + " --out " + out + "_x --vehicle 99").code, 2);
+  r = RunCli("launch " + fleet + " --out " + out + "_launch");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("a distributed fleet is not supported yet"), std::string::npos) << r.out;
+}
+
 TEST(Cli, UnknownOptionIsAUsageError) {
   EXPECT_EQ(RunCli("sim " + kPaper + " --bogus").code, 2);
   EXPECT_EQ(RunCli("nosuchverb").code, 2);

@@ -184,6 +184,12 @@ DomainLock TakeDomain(const config::Scenario& sc) {
 
 int Launch(const LaunchArgs& a) {
   const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // bad input: nothing is started
+  if (sc.fleet.count > 1) {  // docs/fleet.md
+    throw ConfigError(sc.source + ": fleet.count = " + std::to_string(sc.fleet.count) +
+                      ": a distributed fleet is not supported yet; run the fleet in process (quadsmc sim " +
+                      a.config + ") or one of its vehicles (quadsmc launch ... --set fleet.count=1, or quadsmc "
+                      "sim --vehicle ID)\n");
+  }
   if (!sc.hosts.empty()) return LaunchAcrossHosts(sc, a);  // docs/multihost.md
   const bool by_domain = sc.dds.isolation == "domain";
   if (by_domain && !a.tag.empty()) {

@@ -7,12 +7,14 @@
 #include <vector>
 
 #include "quadsmc/config/deployment.hpp"
+#include "quadsmc/config/fleet.hpp"
 #include "quadsmc/config/sim_config.hpp"
 #include "quadsmc/config/yaml_reader.hpp"
 
 namespace quadsmc::config {
 
 struct Scenario : SimConfig, Deployment {
+  FleetBlock fleet;          // the `fleet:` block (docs/fleet.md); count 1: one vehicle
   std::string source;        // file path
   std::string config_hash;   // FNV-1a 64 of the effective YAML (after --set), hex
   std::string effective_yaml;

@@ -49,10 +49,11 @@ class SampleObserver {
 
 /// Runs the scenario; writes every row to `writer` when it is not null, shows every sample
 /// to `observer` and writes the shadow comparison of every step to `shadow` when they are not
-/// null (the run itself is the same either way).
+/// null, and appends the position (x, y, z) of every step to `track` when it is not null (a
+/// fleet's separation, sim/fleet.hpp); the run itself is the same either way.
 RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress = {}, SampleObserver* observer = nullptr,
-                       monitor::ShadowWriter* shadow = nullptr);
+                       monitor::ShadowWriter* shadow = nullptr, std::vector<double>* track = nullptr);
 
 /// What a controller restarted mid-run needs to continue as if it had never died
 /// (docs/faults.md, re-sync by replay): its variant's state at the start of step k and the
