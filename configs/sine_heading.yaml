@@ -77,6 +77,12 @@ guidance:
     turn_radius: 4.0         # R [m]: smallest turn radius (0: use switching_radius)
     switching_radius: 0.0    # r [m]: turns start r before a corner (0: use turn_radius)
     transition_length: 2.0   # L_r [m]: each curvature ramp (turn_radius)
+  follow:                    # follow another vehicle of a fleet (docs/fleet.md): pursue its point back/left of it; needs plant.drag > 0
+    leader: 0                # the leader's fleet index
+    back: 5.0                # [m] behind the leader along its course
+    left: 0.0                # [m] to its left
+    gain: 1.0                # K [1/s]
+    max_closing_speed: 2.0   # c [m/s]
   limits:                    # what CheckFlyable lets through (the config check samples the run)
     max_yaw_rate: 3.0        # |psi*'| [rad/s]
     max_yaw_accel: 20.0      # |psi*''| [rad/s^2]

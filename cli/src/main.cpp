@@ -129,6 +129,13 @@ int RunSim(const SimArgs& a_in) {
     }
     return RunFleetSim(a, sc);
   }
+  if (sc.guidance.law == quadsmc::guidance::GuidanceLaw::kFollow && !a.print_config) {
+    throw quadsmc::ConfigError(
+        a.config + ": guidance.law follow: a follower flies only in its fleet, after its leader (give the law "
+        "to a vehicle of fleet.vehicles and run the fleet" +
+        std::string(a.vehicle >= 0 ? "; --vehicle " + std::to_string(a.vehicle) + " is a follower" : "") +
+        "; docs/fleet.md)\n");
+  }
   if (a.print_config) {
     std::cout << sc.effective_yaml << '\n';
     return 0;

@@ -606,7 +606,7 @@ controller::VehicleConstants SimConfig::vehicle() const {
   return v;
 }
 
-PlantState SimConfig::InitialPlantState() const {
+PlantState SimConfig::InitialPlantState(const guidance::LeaderState* leader) const {
   const guidance::Guidance g(guidance, plant.drag);
   guidance::GuidanceState gs;
   PlantState p;
@@ -614,14 +614,14 @@ PlantState SimConfig::InitialPlantState() const {
   p.x = initial.position[0];
   p.y = initial.position[1];
   p.z = initial.position[2];
-  Reference r0 = g.Step({0, TimeOf(0)}, dt(), &gs);
+  Reference r0 = g.Step({0, TimeOf(0), leader}, dt(), &gs, leader != nullptr ? &p : nullptr);
   if (g.FeedsBackPosition()) {
     // The x1, x2 of `initial` are relative to the commanded v_c = v* + K (p* - p), which depends
     // on the position only; evaluate it at the initial position moving at v_c (two passes).
     for (int pass = 0; pass < 2; ++pass) {
       p.vx = r0.vx;
       p.vy = r0.vy;
-      r0 = g.Step({0, TimeOf(0)}, dt(), &gs, &p);
+      r0 = g.Step({0, TimeOf(0), leader}, dt(), &gs, &p);
     }
   }
   p.theta = initial.theta;

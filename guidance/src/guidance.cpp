@@ -131,6 +131,7 @@ Kinematics Evaluate(const GuidanceParams& p, const WaypointPath& path, double t)
     case GuidanceLaw::kLemniscate:
       return Lemniscate(p.lemniscate, t);
     case GuidanceLaw::kConstant:
+    case GuidanceLaw::kFollow:  // its target comes with the step (Step), not from t
       break;
   }
   Kinematics k;
@@ -194,6 +195,11 @@ std::vector<FieldError> GuidanceParams::Validate() const {
   std::vector<FieldError> wp;
   const WaypointPath path(waypoints, &wp);
   AppendPrefixed(&e, "waypoints", wp);
+  Require(&e, follow.leader >= 0, "follow.leader", ">= 0 (a vehicle index of the fleet)", follow.leader);
+  Require(&e, std::isfinite(follow.back), "follow.back", "finite [m]", follow.back);
+  Require(&e, std::isfinite(follow.left), "follow.left", "finite [m]", follow.left);
+  Require(&e, follow.gain > 0, "follow.gain", "> 0 [1/s]", follow.gain);
+  Require(&e, follow.max_closing_speed > 0, "follow.max_closing_speed", "> 0 [m/s]", follow.max_closing_speed);
   Require(&e, position_gain >= 0, "position_gain", ">= 0 [1/s]", position_gain);
   if (position_gain > 0 && law != GuidanceLaw::kOrbit && law != GuidanceLaw::kLemniscate &&
       law != GuidanceLaw::kWaypoints) {
@@ -212,7 +218,7 @@ Guidance::Guidance(GuidanceParams params, double drag) : params_(params), drag_(
 }
 
 bool Guidance::FeedsBackPosition() const {
-  if (params_.law == GuidanceLaw::kPursuit) return true;
+  if (params_.law == GuidanceLaw::kPursuit || params_.law == GuidanceLaw::kFollow) return true;
   return params_.position_gain > 0 &&
          (params_.law == GuidanceLaw::kOrbit || params_.law == GuidanceLaw::kLemniscate ||
           params_.law == GuidanceLaw::kWaypoints);
@@ -234,9 +240,36 @@ Reference Guidance::Step(const GuidanceInput& in, double /*dt*/, GuidanceState* 
     return r;
   }
   Kinematics k = Evaluate(params_, path_, in.t);
-  if (params_.law == GuidanceLaw::kPursuit) {
+  double pursuit_gain = params_.pursuit.gain;
+  double closing = params_.pursuit.max_closing_speed;
+  if (params_.law == GuidanceLaw::kFollow) {  // the target: the leader's offset point (FollowLaw)
+    // Without a leader (only outside a fleet, which the runners refuse: a config check, the
+    // fuzzer): a target at rest where the vehicle is.
+    LeaderState still;
+    if (measured != nullptr) still = {measured->x, measured->y, 0.0, 0.0};
+    const LeaderState& leader = in.leader != nullptr ? *in.leader : still;
+    const FollowLaw& f = params_.follow;
+    const V2 vl{leader.vx, leader.vy};
+    const V2 al{leader.ax, leader.ay};
+    const double v2 = Dot(vl, vl);
+    const double speed = std::sqrt(v2);
+    const V2 tt = speed > 0 ? (1.0 / speed) * vl : V2{1.0, 0.0};
+    const V2 nn{-tt.y, tt.x};
+    const double w = v2 > 0 ? Cross(vl, al) / v2 : 0.0;
+    const V2 o = in.leader != nullptr ? (-f.back) * tt + f.left * nn : V2{0.0, 0.0};
+    k = Kinematics{};
+    k.has_position = true;
+    k.p = V2{leader.x, leader.y} + o;
+    k.v = vl + w * V2{-o.y, o.x};
+    k.a = al + (-w * w) * o;
+    pursuit_gain = f.gain;
+    closing = f.max_closing_speed;
+  }
+  if (params_.law == GuidanceLaw::kPursuit || params_.law == GuidanceLaw::kFollow) {
     // v_c = v_T + sigma(K e), e = p_T - p (PursuitLaw). Without a measured state: on the target.
-    const PursuitLaw& q = params_.pursuit;
+    struct {
+      double gain, max_closing_speed;
+    } const q{pursuit_gain, closing};
     V2 e{0.0, 0.0};
     V2 e_dot{0.0, 0.0};
     if (measured != nullptr) {
@@ -347,6 +380,13 @@ std::vector<FieldError> Guidance::CheckFlyable(double duration_s, double dt) con
     const double need = drag_ * std::hypot(c.vx, c.vy);
     Require(&e, need <= lim.max_accel, "constant",
             "within limits.max_accel = " + Num(lim.max_accel) + " m/s^2 (drag D V)", need);
+    return e;
+  }
+  if (params_.law == GuidanceLaw::kFollow) {  // its target is the leader's flight: no nominal check
+    if (!(drag_ > 0)) {
+      e.push_back({"follow", "needs plant.drag > 0: on station a follower needs no acceleration, so without "
+                             "drag its heading is undefined (docs/guidance.md)"});
+    }
     return e;
   }
   if (!(dt > 0) || !(duration_s >= 0)) return e;

@@ -392,8 +392,10 @@ int Main(int argc, char** argv, Role role, const char* description,
   }
   try {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);
-    if (sc.fleet.count > 1) {  // docs/fleet.md: fleets run in process only, for now
-      std::cerr << name << ": " << a.config << ": fleet.count = " << sc.fleet.count
+    if (sc.fleet.count > 1 || sc.guidance.law == guidance::GuidanceLaw::kFollow) {  // docs/fleet.md
+      std::cerr << name << ": " << a.config << ": "
+                << (sc.fleet.count > 1 ? "fleet.count = " + std::to_string(sc.fleet.count)
+                                       : std::string("guidance.law follow"))
                 << ": a distributed fleet is not supported yet (quadsmc sim runs it in process)\n";
       return 2;
     }

@@ -86,6 +86,33 @@ std::vector<FleetVehicleRun> LoadFleet(const config::ParsedScenario& parsed, con
     }
   }
   if (!errors.empty()) throw ConfigError(errors);
+  // Followers (guidance.law follow): a leader of the fleet, not itself, no cycle.
+  const auto n = static_cast<std::int32_t>(out.size());
+  auto leader_of = [&](std::int32_t i) {
+    const config::Scenario& s = out[static_cast<std::size_t>(i)].scenario;
+    return s.guidance.law == guidance::GuidanceLaw::kFollow ? s.guidance.follow.leader : -1;
+  };
+  for (std::int32_t i = 0; i < n; ++i) {
+    const std::int32_t l = leader_of(i);
+    if (l < 0) continue;
+    const std::string who = VehicleName(out[static_cast<std::size_t>(i)].plan) + ": guidance.follow.leader: ";
+    if (l >= n) {
+      errors += who + "must be a vehicle of the fleet, in [0, " + std::to_string(n - 1) + "] (got " +
+                std::to_string(l) + ")\n";
+    } else if (l == i) {
+      errors += who + "a vehicle cannot follow itself\n";
+    } else {
+      std::int32_t j = l;
+      for (std::int32_t hops = 0; j >= 0 && j < n && hops <= n; ++hops) {
+        if (j == i) {
+          errors += who + "the leaders form a cycle back to vehicle " + std::to_string(i) + "\n";
+          break;
+        }
+        j = leader_of(j);
+      }
+    }
+  }
+  if (!errors.empty()) throw ConfigError(errors);
   return out;
 }
 
@@ -96,15 +123,44 @@ FleetResult RunFleet(const std::vector<FleetVehicleRun>& vehicles, const config:
   const std::size_t n = vehicles.size();
   r.vehicles.resize(n);
   std::vector<std::vector<double>> tracks(n);
+  std::vector<std::vector<double>> velocities(n);  // of the leaders only
+  std::vector<std::int32_t> leader(n, -1);
+  std::vector<bool> is_leader(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const config::Scenario& s = vehicles[i].scenario;
+    if (s.guidance.law == guidance::GuidanceLaw::kFollow) {
+      leader[i] = s.guidance.follow.leader;
+      is_leader[static_cast<std::size_t>(leader[i])] = true;
+    }
+  }
+  // Waves: the vehicles that follow nobody, then their followers, ...: a wave runs in parallel
+  // once every leader of it has flown (LoadFleet refused cycles).
+  std::vector<int> wave(n, -1);
+  int waves = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    int depth = 0;
+    for (std::int32_t j = leader[i]; j >= 0; j = leader[static_cast<std::size_t>(j)]) ++depth;
+    wave[i] = depth;
+    waves = std::max(waves, depth + 1);
+  }
+  std::vector<std::size_t> queue;  // the vehicles of the wave being run
   std::atomic<std::size_t> next{0};
   std::size_t done = 0;
   std::mutex mu;
   std::vector<std::string> failures;
   std::vector<double> cpu(n, 0.0);
   auto work = [&] {
-    for (std::size_t i = next++; i < n; i = next++) {
+    for (std::size_t q = next++; q < queue.size(); q = next++) {
+      const std::size_t i = queue[q];
       const FleetVehicleRun& v = vehicles[i];
       const double c0 = ThreadCpuSeconds();
+      FleetLink link;
+      link.position = &tracks[i];
+      if (is_leader[i]) link.velocity = &velocities[i];
+      if (leader[i] >= 0) {
+        link.leader_position = &tracks[static_cast<std::size_t>(leader[i])];
+        link.leader_velocity = &velocities[static_cast<std::size_t>(leader[i])];
+      }
       try {
         RunResult res;
         if (!options.out.empty()) {
@@ -112,12 +168,12 @@ FleetResult RunFleet(const std::vector<FleetVehicleRun>& vehicles, const config:
           MakeDirs(dir);
           {
             monitor::TelemetryWriter writer(dir + "/telemetry.csv");
-            res = RunInProcess(v.scenario, &writer, {}, nullptr, nullptr, &tracks[i]);
+            res = RunInProcess(v.scenario, &writer, {}, nullptr, nullptr, &link);
             writer.Flush();
           }
           WriteSummary(dir + "/summary.json", v.scenario, res, RunStats{});
         } else {
-          res = RunInProcess(v.scenario, nullptr, {}, nullptr, nullptr, &tracks[i]);
+          res = RunInProcess(v.scenario, nullptr, {}, nullptr, nullptr, &link);
         }
         r.vehicles[i] = {v.plan, std::move(res)};
       } catch (const std::exception& e) {
@@ -130,12 +186,19 @@ FleetResult RunFleet(const std::vector<FleetVehicleRun>& vehicles, const config:
       if (options.progress) options.progress(done, n);
     }
   };
-  unsigned jobs = options.jobs > 0 ? static_cast<unsigned>(options.jobs) : std::thread::hardware_concurrency();
-  jobs = std::max(1u, std::min<unsigned>(jobs, static_cast<unsigned>(n)));
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < jobs; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  const unsigned cores = options.jobs > 0 ? static_cast<unsigned>(options.jobs) : std::thread::hardware_concurrency();
+  for (int w = 0; w < waves && failures.empty(); ++w) {
+    queue.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (wave[i] == w) queue.push_back(i);
+    }
+    next = 0;
+    const unsigned jobs = std::max(1u, std::min<unsigned>(cores, static_cast<unsigned>(queue.size())));
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < jobs; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+  }
   if (!failures.empty()) {
     std::sort(failures.begin(), failures.end());
     std::string all;

@@ -96,7 +96,7 @@ class InProcessTransport final : public sim::PlantTransport {
     return nullptr;
   }
   [[nodiscard]] const Sensor& sensor() const { return sensor_; }
-  void set_track(std::vector<double>* track) { track_ = track; }
+  void set_link(const FleetLink* link) { link_ = link; }
 
   double Now() override { return 0; }  // no clock: every input is there when it is looked for
   void SleepUntil(double /*t_s*/) override {}
@@ -114,7 +114,16 @@ class InProcessTransport final : public sim::PlantTransport {
       dist_ = disturbance::Disturbance(p->disturbance);
       ds_ = dist_.MakeInitialState();
     }
-    const Reference ref = guid_.Step({k, t}, h, &gs_, &ps);  // ps: position feedback
+    guidance::LeaderState leader;
+    const guidance::LeaderState* leader_now = nullptr;
+    if (link_ != nullptr && link_->leader_position != nullptr) {  // a follower (checked at the start)
+      const auto i = static_cast<std::size_t>(k);
+      const std::vector<double>& v = *link_->leader_velocity;
+      leader = {(*link_->leader_position)[3 * i], (*link_->leader_position)[3 * i + 1],
+                v[4 * i], v[4 * i + 1], v[4 * i + 2], v[4 * i + 3]};
+      leader_now = &leader;
+    }
+    const Reference ref = guid_.Step({k, t, leader_now}, h, &gs_, &ps);  // ps: position feedback
     // The controllers see the measured state (uncertainty.sensor), the rest the true one.
     const controller::AmsmcInput cin{sensor_.Measure(ps), ref, t};
     if (observer_ != nullptr) {
@@ -168,10 +177,16 @@ class InProcessTransport final : public sim::PlantTransport {
                    monitor::InfeasibleLine(result_->monitor.m).c_str());
     }
     if (writer_ != nullptr) writer_->Write(row);
-    if (track_ != nullptr) {
-      track_->push_back(ps.x);
-      track_->push_back(ps.y);
-      track_->push_back(ps.z);
+    if (link_ != nullptr && link_->position != nullptr) {
+      link_->position->push_back(ps.x);
+      link_->position->push_back(ps.y);
+      link_->position->push_back(ps.z);
+    }
+    if (link_ != nullptr && link_->velocity != nullptr) {  // a leader: its commanded motion
+      link_->velocity->push_back(ref.vx);
+      link_->velocity->push_back(ref.vy);
+      link_->velocity->push_back(ref.ax);
+      link_->velocity->push_back(ref.ay);
     }
     if (progress_ && (k & 1023) == 0) progress_(k, sc_.last_tick());
   }
@@ -226,24 +241,38 @@ class InProcessTransport final : public sim::PlantTransport {
   Tick pending_{-1};
   monitor::ShadowWriter* shadow_writer_;
   monitor::ShadowTracker shadow_;
-  std::vector<double>* track_{nullptr};  // per step x, y, z (RunInProcess's track)
+  const FleetLink* link_{nullptr};  // a fleet's vehicle: its tracks and its leader's
 };
 
 }  // namespace
 
 RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress, SampleObserver* observer,
-                       monitor::ShadowWriter* shadow, std::vector<double>* track) {
+                       monitor::ShadowWriter* shadow, const FleetLink* link) {
   const auto wall0 = std::chrono::steady_clock::now();
   RunResult res;
   const plant::Plant plant(sc.plant);
   InProcessTransport transport(sc, writer, progress, observer, &res, shadow);
-  if (track != nullptr) {
-    track->reserve(track->size() + 3 * static_cast<std::size_t>(sc.last_tick() + 1));
-    transport.set_track(track);
+  const auto steps = static_cast<std::size_t>(sc.last_tick() + 1);
+  if (sc.guidance.law == guidance::GuidanceLaw::kFollow &&
+      (link == nullptr || link->leader_position == nullptr || link->leader_velocity == nullptr ||
+       link->leader_position->size() < 3 * steps || link->leader_velocity->size() < 4 * steps)) {
+    throw std::invalid_argument("guidance.law follow: a follower flies only in its fleet, after its leader "
+                                "(guidance.follow.leader; docs/fleet.md)");
+  }
+  if (link != nullptr) {
+    if (link->position != nullptr) link->position->reserve(link->position->size() + 3 * steps);
+    if (link->velocity != nullptr) link->velocity->reserve(link->velocity->size() + 4 * steps);
+    transport.set_link(link);
   }
   sim::PlantStepper stepper(plant, sim::StepperConfigOf(sc, false));
-  stepper.Run(sc.InitialPlantState(), &transport);
+  guidance::LeaderState leader0;  // a follower starts against its leader's step 0
+  const bool follows = link != nullptr && link->leader_position != nullptr;
+  if (follows) {
+    const std::vector<double>& v = *link->leader_velocity;
+    leader0 = {(*link->leader_position)[0], (*link->leader_position)[1], v[0], v[1], v[2], v[3]};
+  }
+  stepper.Run(sc.InitialPlantState(follows ? &leader0 : nullptr), &transport);
   res.verdict = monitor::Monitor(sc.monitor).Judge(res.monitor);
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;

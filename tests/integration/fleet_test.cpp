@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -166,6 +167,51 @@ TEST(Fleet, SeparationIsTheClosestPairAndItsBoundDecidesTheFleetVerdict) {
   EXPECT_FALSE(r.separation_ok);
   EXPECT_FALSE(r.pass);
   EXPECT_EQ(r.passed, 3);  // every vehicle flies well: the fleet fails on separation alone
+}
+
+// Coupled vehicles (configs/formation.yaml): two followers pursue the points 4 m behind their
+// leader and 2.5 m to either side. Once formed, each is at its point: the closest pair is a
+// follower and the leader, sqrt(4^2 + 2.5^2) = 4.717 m apart, and the leader flies as alone.
+TEST(Fleet, FollowersHoldTheirPlacesBehindTheLeader) {
+  const std::string formation = std::string(QUADSMC_SOURCE_DIR) + "/configs/formation.yaml";
+  const Loaded l = Load(formation, {"scenario.duration_s=20"});
+  ASSERT_EQ(l.vehicles.size(), 3u);
+  const std::string out = ::testing::TempDir() + "/fleet_formation";
+  sim::FleetOptions o;
+  o.out = out;
+  const sim::FleetResult r = sim::RunFleet(l.vehicles, l.base.fleet, o);
+  ASSERT_EQ(r.separation.size(), 20001u);
+  for (const std::size_t k : {15000u, 20000u}) {
+    EXPECT_NEAR(r.separation[k], std::sqrt(4.0 * 4.0 + 2.5 * 2.5), 0.05) << "step " << k;
+  }
+  EXPECT_GT(r.min_separation_m, 1.5);
+  EXPECT_TRUE(r.separation_ok);
+  EXPECT_TRUE(r.vehicles[0].result.verdict.pass);  // the leader: its orbit, as alone
+  const std::string alone = TelemetryOf(config::LoadScenario(std::string(QUADSMC_SOURCE_DIR) + "/configs/orbit.yaml",
+                                                             {"scenario.duration_s=20"}),
+                                        "orbit");
+  EXPECT_TRUE(alone == Slurp(out + "/vehicles/1/telemetry.csv")) << "the leader is not configs/orbit.yaml's run";
+  // Without its leader's flight (its fleet off) a follower is refused, not run open-loop.
+  EXPECT_THROW(sim::RunInProcess(l.vehicles[1].scenario, nullptr), std::invalid_argument);
+}
+
+TEST(Fleet, LeadersMustBeOtherVehiclesOfTheFleetWithoutACycle) {
+  const std::string formation = std::string(QUADSMC_SOURCE_DIR) + "/configs/formation.yaml";
+  const std::string f = "[\"guidance.law=follow\", \"guidance.position_gain=0\", \"guidance.follow.leader=";
+  std::string err;
+  try {
+    Load(formation, {"fleet.count=4", "fleet.vehicles=[{index: 1, set: " + f + "2\"]}, {index: 2, set: " + f +
+                                          "1\"]}, {index: 3, set: " + f + "3\"]}, {index: 0, set: " + f + "7\"]}]"});
+  } catch (const ConfigError& e) {
+    err = e.what();
+  }
+  EXPECT_NE(err.find("fleet vehicle 1 (id 2, fleet.vehicles.0): guidance.follow.leader: the leaders form a cycle"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("fleet vehicle 3 (id 4, fleet.vehicles.2): guidance.follow.leader: a vehicle cannot follow itself"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("fleet vehicle 0 (id 1, fleet.vehicles.3): guidance.follow.leader: must be a vehicle of the fleet, "
+                     "in [0, 3] (got 7)"),
+            std::string::npos) << err;
 }
 
 }  // namespace

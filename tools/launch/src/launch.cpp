@@ -184,6 +184,9 @@ DomainLock TakeDomain(const config::Scenario& sc) {
 
 int Launch(const LaunchArgs& a) {
   const config::Scenario sc = config::LoadScenario(a.config, a.sets);  // bad input: nothing is started
+  if (sc.guidance.law == guidance::GuidanceLaw::kFollow) {  // docs/fleet.md
+    throw ConfigError(sc.source + ": guidance.law follow: a follower flies only in its fleet, in process (quadsmc sim)\n");
+  }
   if (sc.fleet.count > 1) {  // docs/fleet.md
     throw ConfigError(sc.source + ": fleet.count = " + std::to_string(sc.fleet.count) +
                       ": a distributed fleet is not supported yet; run the fleet in process (quadsmc sim " +

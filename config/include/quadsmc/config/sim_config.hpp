@@ -180,7 +180,8 @@ struct SimConfig {
   [[nodiscard]] double TimeOf(Tick k) const { return quadsmc::TimeOf(k, scenario.tick_ns); }
   /// The controllers' model of the vehicle: the plant's, times uncertainty.model's factors.
   [[nodiscard]] controller::VehicleConstants vehicle() const;
-  [[nodiscard]] PlantState InitialPlantState() const;
+  /// `leader`: a follower's leader at step 0 (guidance.law follow, in a fleet).
+  [[nodiscard]] PlantState InitialPlantState(const guidance::LeaderState* leader = nullptr) const;
   /// A variant by name: a builtin (controller/variants.hpp) or one of variants.plugins (wire id
   /// 100 + its index), or nullopt.
   [[nodiscard]] std::optional<controller::VariantKind> KindOf(const std::string& name) const;

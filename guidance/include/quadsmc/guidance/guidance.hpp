@@ -36,7 +36,7 @@
 
 namespace quadsmc::guidance {
 
-enum class GuidanceLaw { kConstant, kSineHeading, kOrbit, kLemniscate, kPursuit, kWaypoints };
+enum class GuidanceLaw { kConstant, kSineHeading, kOrbit, kLemniscate, kPursuit, kWaypoints, kFollow };
 
 struct ConstantLaw {
   double vx{1.5707963267948966};  // x_dot* [m/s]
@@ -129,6 +129,30 @@ struct PursuitLaw {
   }
 };
 
+/// Following another vehicle of a fleet (docs/fleet.md): the pursuit law above with the target at
+/// the leader's position of the same step, `back` metres behind it along its course and `left`
+/// metres to its left, turning with it:
+///   o = -back T + left N,  p_T = p_L + o,  v_T = v_L + w J o,  a_T = a_L - w^2 o,
+///   T = v_L / |v_L|, N = J T (T turned by +90 deg), w = (v_L x a_L) / |v_L|^2 (its turn rate)
+/// (the target's jerk and snap taken as zero: the feedback absorbs them). Flies only
+/// in a fleet, whose runner gives the leader's state (GuidanceInput::leader); needs plant.drag > 0
+/// (on station the follower needs no acceleration, so without drag its heading is undefined).
+struct FollowLaw {
+  int leader{0};                  // the leader's index in the fleet (fleet.vehicles: index)
+  double back{5.0};               // [m] behind the leader along its course
+  double left{0.0};               // [m] to the leader's left
+  double gain{1.0};               // K [1/s], > 0
+  double max_closing_speed{2.0};  // c [m/s], > 0
+  template <class A>
+  void Visit(A& a) {
+    a("leader", leader);
+    a("back", back);
+    a("left", left);
+    a("gain", gain);
+    a("max_closing_speed", max_closing_speed);
+  }
+};
+
 /// What the vehicle can fly; CheckFlyable refuses a reference beyond them.
 struct FlyableLimits {
   double max_yaw_rate{3.0};    // |psi*'| [rad/s], > 0
@@ -150,6 +174,7 @@ struct GuidanceParams {
   LemniscateLaw lemniscate;
   PursuitLaw pursuit;
   WaypointsLaw waypoints;
+  FollowLaw follow;
   FlyableLimits limits;
   double position_gain{0.0};  // K [1/s] >= 0: position feedback of orbit / lemniscate / waypoints
   template <class A>
@@ -159,7 +184,8 @@ struct GuidanceParams {
                                                       {"orbit", GuidanceLaw::kOrbit},
                                                       {"lemniscate", GuidanceLaw::kLemniscate},
                                                       {"pursuit", GuidanceLaw::kPursuit},
-                                                      {"waypoints", GuidanceLaw::kWaypoints}};
+                                                      {"waypoints", GuidanceLaw::kWaypoints},
+                                                      {"follow", GuidanceLaw::kFollow}};
     a.Enum("law", law, kLaws);
     a("constant", constant);
     a("sine_heading", sine_heading);
@@ -167,15 +193,23 @@ struct GuidanceParams {
     a("lemniscate", lemniscate);
     a("pursuit", pursuit);
     a("waypoints", waypoints);
+    a("follow", follow);
     a("limits", limits);
     a("position_gain", position_gain);
   }
   [[nodiscard]] std::vector<FieldError> Validate() const;
 };
 
+/// The leader's state at the step (the follow law, in a fleet).
+struct LeaderState {
+  double x{0}, y{0};    // its position [m]
+  double vx{0}, vy{0};  // its commanded velocity (its Reference: smooth, unlike the flown one) [m/s]
+  double ax{0}, ay{0};  // its commanded acceleration [m/s^2]
+};
 struct GuidanceInput {
   Tick tick{0};
   double t{0};  // simulated time of the tick [s]
+  const LeaderState* leader{nullptr};  // the follow law: its leader now (null for every other law)
 };
 struct GuidanceState {};  // the laws are stateless; kept for the common Step shape
 

@@ -47,13 +47,23 @@ class SampleObserver {
   virtual void DisturbanceOut(Tick k, const DisturbanceSample& d) = 0;
 };
 
+/// A vehicle of a fleet (sim/fleet.hpp): what its run records for the fleet, and its leader's
+/// flight when it follows one (guidance.law follow).
+struct FleetLink {
+  std::vector<double>* position{nullptr};  // out: x, y, z of every step (the separation)
+  // out (when it is a leader): its commanded motion, the reference's vx, vy, ax, ay of every step
+  std::vector<double>* velocity{nullptr};
+  const std::vector<double>* leader_position{nullptr};  // in: the leader's x, y, z of every step
+  const std::vector<double>* leader_velocity{nullptr};  // in: its reference's vx, vy, ax, ay
+};
+
 /// Runs the scenario; writes every row to `writer` when it is not null, shows every sample
 /// to `observer` and writes the shadow comparison of every step to `shadow` when they are not
-/// null, and appends the position (x, y, z) of every step to `track` when it is not null (a
-/// fleet's separation, sim/fleet.hpp); the run itself is the same either way.
+/// null, and records and reads a fleet's tracks with `link`; the run itself is the same either
+/// way (but a follower, guidance.law follow, runs only with its leader's tracks).
 RunResult RunInProcess(const config::Scenario& sc, monitor::TelemetryWriter* writer,
                        const ProgressFn& progress = {}, SampleObserver* observer = nullptr,
-                       monitor::ShadowWriter* shadow = nullptr, std::vector<double>* track = nullptr);
+                       monitor::ShadowWriter* shadow = nullptr, const FleetLink* link = nullptr);
 
 /// What a controller restarted mid-run needs to continue as if it had never died
 /// (docs/faults.md, re-sync by replay): its variant's state at the start of step k and the
