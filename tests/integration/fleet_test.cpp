@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/process.hpp"
 #include "quadsmc/config/scenario.hpp"
 #include "quadsmc/sim/fleet.hpp"
 
@@ -19,12 +20,7 @@ namespace {
 const std::string kFleet = std::string(QUADSMC_SOURCE_DIR) + "/configs/fleet.yaml";
 const std::string kPaper = std::string(QUADSMC_SOURCE_DIR) + "/configs/paper.yaml";
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using quadsmc::testing::Slurp;
 
 std::string TelemetryOf(const config::Scenario& sc, const std::string& name) {
   const std::string path = ::testing::TempDir() + "/fleet_single_" + name + ".csv";

@@ -50,6 +50,23 @@ std::map<std::string, std::vector<std::string>> PayloadsByTopic(const std::strin
   return out;
 }
 
+/// Every topic of the sim run's run.mcap has the same payloads in the launch's (per topic, as a
+/// multiset).
+void ExpectSamePayloads(const std::string& sim_mcap, const std::string& launch_mcap) {
+  std::string error;
+  const auto sim_payloads = PayloadsByTopic(sim_mcap, &error);
+  ASSERT_TRUE(error.empty()) << error;
+  const auto launch_payloads = PayloadsByTopic(launch_mcap, &error);
+  ASSERT_TRUE(error.empty()) << error;
+  ASSERT_EQ(sim_payloads.size(), launch_payloads.size());
+  for (const auto& [topic, list] : sim_payloads) {
+    const auto it = launch_payloads.find(topic);
+    ASSERT_NE(it, launch_payloads.end()) << topic;
+    EXPECT_EQ(list.size(), it->second.size()) << topic;
+    EXPECT_TRUE(list == it->second) << topic << ": the launch's payloads differ from the event run's";
+  }
+}
+
 /// The text of summary.json's "metrics" object (everything the monitor measured).
 std::string MetricsOf(const std::string& summary) {
   const std::size_t a = summary.find("\"metrics\":");
@@ -119,18 +136,7 @@ TEST(ParamLive, SetInLockstepIsTheEventRunAndRefusedOnesChangeNothing) {
   const std::string a = Slurp(in + "/telemetry.csv");
   ASSERT_GT(a.size(), 100000U);
   EXPECT_TRUE(a == Slurp(out + "/telemetry.csv")) << "telemetry.csv differs from the event run's";
-  std::string error;
-  const auto sim_payloads = PayloadsByTopic(in + "/run.mcap", &error);
-  ASSERT_TRUE(error.empty()) << error;
-  const auto launch_payloads = PayloadsByTopic(out + "/run.mcap", &error);
-  ASSERT_TRUE(error.empty()) << error;
-  ASSERT_EQ(sim_payloads.size(), launch_payloads.size());
-  for (const auto& [topic, list] : sim_payloads) {
-    const auto it = launch_payloads.find(topic);
-    ASSERT_NE(it, launch_payloads.end()) << topic;
-    EXPECT_EQ(list.size(), it->second.size()) << topic;
-    EXPECT_TRUE(list == it->second) << topic << ": the launch's payloads differ from the event run's";
-  }
+  ExpectSamePayloads(in + "/run.mcap", out + "/run.mcap");
   const std::string ls = Slurp(out + "/summary.json");
   const std::string ss = Slurp(in + "/summary.json");
   EXPECT_FALSE(MetricsOf(ss).empty()) << ss;
@@ -277,17 +283,7 @@ TEST(ParamLive, GuidanceAndDisturbanceKeysSetLiveRunAsTheirEvents) {
   const std::string a = Slurp(in + "/telemetry.csv");
   ASSERT_GT(a.size(), 100000U);
   EXPECT_TRUE(a == Slurp(out + "/telemetry.csv")) << "telemetry.csv differs from the event run's";
-  std::string error;
-  const auto sim_payloads = PayloadsByTopic(in + "/run.mcap", &error);
-  ASSERT_TRUE(error.empty()) << error;
-  const auto launch_payloads = PayloadsByTopic(out + "/run.mcap", &error);
-  ASSERT_TRUE(error.empty()) << error;
-  ASSERT_EQ(sim_payloads.size(), launch_payloads.size());
-  for (const auto& [topic, list] : sim_payloads) {
-    const auto it = launch_payloads.find(topic);
-    ASSERT_NE(it, launch_payloads.end()) << topic;
-    EXPECT_TRUE(list == it->second) << topic << ": the launch's payloads differ from the event run's";
-  }
+  ExpectSamePayloads(in + "/run.mcap", out + "/run.mcap");
   const std::string summary = Slurp(out + "/summary.json");
   EXPECT_NE(summary.find("\"action\": \"set guidance.constant.vx=2.0\""), std::string::npos) << summary;
   EXPECT_EQ(summary.find("guidance.law=orbit"), std::string::npos) << summary;  // refused: not run
