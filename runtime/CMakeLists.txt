@@ -7,3 +7,4 @@ target_include_directories(quadsmc_runtime PUBLIC include)
 target_link_libraries(quadsmc_runtime PUBLIC quadsmc::config quadsmc::msg quadsmc::mcap
                       PRIVATE quadsmc_warnings CLI11::CLI11)
 target_compile_definitions(quadsmc_runtime PRIVATE QUADSMC_VERSION="${PROJECT_VERSION}")
+

@@ -1,7 +1,7 @@
 # The in-process simulation (quadsmc sim, the tests, the benchmarks) and what every run shares:
 # the controller lineup, summary.json, the printed report and the figures.
 add_library(quadsmc_sim STATIC src/runner.cpp src/stepper.cpp src/lineup.cpp src/output.cpp
-  src/uncertainty.cpp src/fleet.cpp)
+  src/uncertainty.cpp src/fleet.cpp src/fleet_distributed.cpp)
 add_library(quadsmc::sim ALIAS quadsmc_sim)
 target_include_directories(quadsmc_sim PUBLIC include)
 target_link_libraries(quadsmc_sim

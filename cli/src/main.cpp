@@ -79,30 +79,7 @@ int RunFleetSim(const SimArgs& a, const config::Scenario& base) {
       figs.push_back(f);
     }
   }
-  const double steps = static_cast<double>(base.last_tick() + 1) * static_cast<double>(r.vehicles.size());
-  std::printf("fleet verdict: %s (%d of %zu vehicles pass the verdict", r.pass ? "PASS" : "FAIL", r.passed,
-              r.vehicles.size());
-  if (base.fleet.min_separation_m > 0) {
-    std::printf("; separation bound %g m %s", base.fleet.min_separation_m, r.separation_ok ? "held" : "BROKEN");
-  }
-  std::printf(")\n");
-  std::printf("minimum separation: %.6g m at t = %.3f s (vehicles %d and %d)\n", r.min_separation_m,
-              static_cast<double>(r.min_separation_step) * base.dt(), r.min_pair_a, r.min_pair_b);
-  int shown = 0;
-  for (const quadsmc::sim::FleetVehicleResult& v : r.vehicles) {
-    if (v.result.verdict.pass || shown >= 10) continue;
-    ++shown;
-    std::printf("  vehicle %d FAIL: %s\n", v.plan.id,
-                v.result.verdict.failures.empty() ? "" : v.result.verdict.failures[0].c_str());
-  }
-  if (r.vehicles.size() - static_cast<std::size_t>(r.passed) > 10) {
-    std::printf("  ... (%zu failing vehicles in all: summary.json)\n", r.vehicles.size() - static_cast<std::size_t>(r.passed));
-  }
-  std::printf("cost: %.3f s wall, %.3f s CPU for %.0f vehicle-steps (%.3f us CPU per vehicle-step)\n", r.wall_s,
-              r.cpu_s, steps, 1e6 * r.cpu_s / steps);
-  std::printf("summary: %s/summary.json\nper vehicle: %s/vehicles/ID/{telemetry.csv,summary.json}\n", a.out.c_str(),
-              a.out.c_str());
-  for (const std::string& f : figs) std::printf("figure: %s\n", f.c_str());
+  quadsmc::sim::PrintFleetReport(base, r, a.out, figs);
   return r.pass ? 0 : 1;
 }
 
@@ -323,6 +300,9 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--set", launch.sets, "override a config value: key.path=value (repeatable)");
   launch_cmd->add_option("--tag", launch.tag, "discovery tag (default: a fresh one per launch; "
                          "with hosts: the agents' tag, \"quadsmc\")");
+  launch_cmd->add_option("--shards", launch.shards,
+                         "a fleet (docs/fleet.md): controller processes, each serving a slice of the vehicles")
+      ->check(CLI::Range(1, 64));
   launch_cmd->add_flag("--record", launch.record,
                        "record every topic, Status and swaps included, into OUT/run.mcap with "
                        "quadsmc record (one more reliable reader per topic: costs the lockstep run "

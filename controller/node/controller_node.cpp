@@ -14,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "fleet_controller.hpp"
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/liveness.hpp"
 #include "quadsmc/runtime/node.hpp"
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   return runtime::Main(argc, argv, runtime::kController,
                     "quadsmc controller node: one controller variant (AMSMC with SSOSM by default)",
                     [](const config::Scenario& sc, const runtime::NodeArgs& args) {
+    if (sc.fleet.count > 1) return controller_node::RunFleet(sc, args);
     runtime::Bus bus(sc, args, runtime::kController);
     const auto kind = controller::VariantFromId(args.variant);
     controller::VariantController law(*kind, sc.controller, sc.variants.params, sc.vehicle());

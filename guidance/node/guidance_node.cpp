@@ -10,6 +10,8 @@
 #include "quadsmc/sim/lineup.hpp"
 #include "quadsmc/guidance/guidance.hpp"
 #include "quadsmc/runtime/feeder.hpp"
+#include "quadsmc/runtime/fleet.hpp"
+#include "quadsmc/sim/fleet.hpp"
 #include "quadsmc/liveness.hpp"
 
 namespace {
@@ -67,12 +69,37 @@ int RunPerStep(runtime::Bus* bus, guidance::Guidance* law_in, runtime::ParamFoll
   bus->PublishStatus({runtime::kDone, done});
   return 0;
 }
+/// A fleet (docs/fleet.md): every vehicle's law, its References of step k in chunks, ahead of
+/// the plant as for one vehicle; read by the controller shards.
+int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
+  const sim::DistributedFleet fleet = sim::LoadDistributedFleet(base, args.sets, args.shards);
+  runtime::Bus bus(base, args, runtime::kGuidance);
+  bus.set_fleet(static_cast<std::int32_t>(fleet.vehicles.size()));
+  std::vector<guidance::Guidance> laws;
+  std::vector<guidance::GuidanceState> states(fleet.vehicles.size());
+  for (const sim::FleetVehicleRun& v : fleet.vehicles) laws.emplace_back(v.scenario.guidance, v.scenario.plant.drag);
+  dds::Writer<quadsmc_msg_FleetReference> out(bus.participant, bus.fleet_reference_topic(),
+                                              runtime::Bus::ReferenceQos(base.dds.window));
+  runtime::ChunkWriter<quadsmc_msg_FleetReference, quadsmc_msg_Reference> chunks(&out, 0);
+  return runtime::RunFeederLoop(&bus, runtime::kGuidance, &out, static_cast<std::uint32_t>(args.shards),
+                                [&](Tick k) {
+                                  chunks.Begin(k);
+                                  for (std::size_t i = 0; i < laws.size(); ++i) {
+                                    const config::Scenario& sc = fleet.vehicles[i].scenario;
+                                    const double t = sc.TimeOf(k);
+                                    chunks.Add(msg::Encode(laws[i].Step({k, t}, sc.dt(), &states[i]),
+                                                           fleet.vehicles[i].plan.id, t));
+                                  }
+                                  chunks.End();
+                                });
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace quadsmc;
   return runtime::Main(argc, argv, runtime::kGuidance, "quadsmc guidance node: the velocity guidance law",
                     [](const config::Scenario& sc, const runtime::NodeArgs& args) {
+    if (sc.fleet.count > 1) return RunFleet(sc, args);
     runtime::Bus bus(sc, args, runtime::kGuidance);
     guidance::Guidance law(sc.guidance, sc.plant.drag);
     runtime::SourcePins pins(&bus, "quadsmc-guidance");

@@ -26,6 +26,9 @@ Status ViewOf(const quadsmc_msg_Status& in) {
   s.deadline_misses = in.deadline_misses;
   s.waiting_s = in.waiting_s;
   s.param_changes = in.param_changes;
+  s.fleet_vehicles = in.fleet_vehicles;
+  s.shard = in.shard;
+  s.shards = in.shards;
   s.host = GetText(in.host);
   s.version = GetText(in.version);
   s.config_hash = GetText(in.config_hash);

@@ -23,6 +23,11 @@ QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentRequest)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_AgentReport)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_ControlRequest)
 QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_ControlResult)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_FleetPlantState)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_FleetReference)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_FleetDisturbance)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_FleetCommand)
+QUADSMC_DDS_DESCRIPTOR(quadsmc_msg_FleetTelemetry)
 #undef QUADSMC_DDS_DESCRIPTOR
 
 }  // namespace quadsmc::dds

@@ -135,23 +135,7 @@ void WriteOutputs(runtime::Bus* bus_in, Inputs* in, const config::Scenario& sc,
                   const runtime::NodeArgs& args, const sim::RunResult& res,
                   const monitor::RowAssembler& rows,
                   std::vector<std::pair<Tick, std::string>> live_events) {
-  runtime::Bus& bus = *bus_in;
-  const Tick last = sc.last_tick();
-  sim::RunStats stats;
-  stats.kind = "distributed";
-  stats.realtime = sc.scenario.mode == config::RunMode::kRealtime;
-  // The plant reports its misses and achieved rate once it has published the last step.
-  try {
-    runtime::WaitUntil([&] {
-      const quadsmc_msg_Status* p = bus.PeerOf(runtime::kPlant);
-      return p != nullptr && p->tick >= last;
-    }, liveness::kLostAfterS, "the plant's final status");
-    const quadsmc_msg_Status* p = bus.PeerOf(runtime::kPlant);
-    stats.misses = p->misses;
-    stats.achieved_rate_hz = p->wall_rate_hz;
-  } catch (const std::exception&) {
-    stats.misses = -1;
-  }
+  sim::RunStats stats = DistributedStats(bus_in, sc);
   // What started and stopped live (see Run), then the live parameter changes (transient-local,
   // reliable: every one the plant accepted).
   stats.live_events = std::move(live_events);
@@ -174,6 +158,26 @@ void WriteOutputs(runtime::Bus* bus_in, Inputs* in, const config::Scenario& sc,
 }
 
 }  // namespace
+
+sim::RunStats DistributedStats(runtime::Bus* bus, const config::Scenario& sc) {
+  const Tick last = sc.last_tick();
+  sim::RunStats stats;
+  stats.kind = "distributed";
+  stats.realtime = sc.scenario.mode == config::RunMode::kRealtime;
+  // The plant reports its misses and achieved rate once it has published the last step.
+  try {
+    runtime::WaitUntil([&] {
+      const quadsmc_msg_Status* p = bus->PeerOf(runtime::kPlant);
+      return p != nullptr && p->tick >= last;
+    }, liveness::kLostAfterS, "the plant's final status");
+    const quadsmc_msg_Status* p = bus->PeerOf(runtime::kPlant);
+    stats.misses = p->misses;
+    stats.achieved_rate_hz = p->wall_rate_hz;
+  } catch (const std::exception&) {
+    stats.misses = -1;
+  }
+  return stats;
+}
 
 int Run(const config::Scenario& sc, const runtime::NodeArgs& args) {
   runtime::Bus bus(sc, args, runtime::kMonitor);

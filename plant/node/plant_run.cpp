@@ -690,18 +690,7 @@ int Run(const config::Scenario& sc, const runtime::NodeArgs& args, const Hooks& 
     return std::runtime_error(std::string(e.what()) + "; seen:" + runtime::DescribePeers(&bus));
   };
   bus.PublishStatus({runtime::kStarting, -1, "waiting for every role"});
-  auto all_ready = [&] {
-    std::uint32_t controllers = 0;
-    bool others = true;
-    for (runtime::Role r : {runtime::kGuidance, runtime::kDisturbance, runtime::kMonitor}) {
-      const quadsmc_msg_Status* s = bus.PeerOf(r);
-      others = others && s != nullptr && s->state >= runtime::kReady;
-    }
-    for (const auto& [key, s] : bus.Peers()) {
-      if (key.first == runtime::kController && s.state >= runtime::kReady) ++controllers;
-    }
-    return others && controllers >= n_controllers && transport.Matched(n_controllers);
-  };
+  auto all_ready = [&] { return runtime::RolesReady(&bus, n_controllers) && transport.Matched(n_controllers); };
   try {
     runtime::WaitUntil(all_ready, sc.dds.discovery_timeout_s, "every role to be ready");
   } catch (const std::exception& e) {

@@ -173,6 +173,7 @@ void Bus::CheckClaim() {
   for (const auto& [key, s] : Peers()) {
     if (key.first != role_ || key.second == self_pid || Gone(key) || s.state >= kDone) continue;
     if (role_ == kController && s.variant != variant_) continue;
+    if (s.shard != shard_) continue;  // a fleet's controller shards: each holds its own slice
     const std::string host = msg::GetText(s.host);
     if (host == self_host && ::kill(key.second, 0) != 0 && errno == ESRCH) continue;
     const double their_age = s.uptime_s + AgeOf(key);
@@ -205,6 +206,9 @@ void Bus::PublishStatus(const StatusReport& report) {
   s.variant = variant_;
   s.rejected = rejected_;
   s.param_changes = param_changes_;
+  s.fleet_vehicles = fleet_vehicles_;
+  s.shard = shard_;
+  s.shards = shards_;
   s.active = active_ ? 1 : 0;
   s.uptime_s = uptime_.seconds();
   s.t = report.tick >= 0 ? sc.TimeOf(report.tick) : 0.0;
@@ -291,6 +295,18 @@ const quadsmc_msg_Status* Bus::PeerOf(Role role) {
   return best;
 }
 
+bool RolesReady(Bus* bus, std::uint32_t controllers) {
+  for (const Role r : {kGuidance, kDisturbance, kMonitor}) {
+    const quadsmc_msg_Status* s = bus->PeerOf(r);
+    if (s == nullptr || s->state < kReady) return false;
+  }
+  std::uint32_t ready = 0;
+  for (const auto& [key, s] : bus->Peers()) {
+    if (key.first == kController && s.state >= kReady) ++ready;
+  }
+  return ready >= controllers;
+}
+
 std::string DescribePeers(Bus* bus) {
   std::string out;
   for (const auto& [key, s] : bus->Peers()) {
@@ -348,6 +364,15 @@ int Main(int argc, char** argv, Role role, const char* description,
                    "wait for this many readers of launch's recorder (launch --record) on each data "
                    "writer before the first sample");
   }
+  std::string shard_text;
+  if (role == kController) {
+    app.add_option("--shard", shard_text,
+                   "a fleet (docs/fleet.md): I/N, this controller serves the I-th of N slices of the "
+                   "fleet's vehicles (default 0/1: all of them)");
+  } else if (role == kPlant || role == kMonitor) {
+    app.add_option("--shards", a.shards, "a fleet (docs/fleet.md): the number of controller shards")
+        ->check(CLI::Range(1, 64));
+  }
   std::string variant_name = "amsmc-ssosm";
   std::string replay_swaps;
   if (role == kController) {
@@ -365,6 +390,20 @@ int Main(int argc, char** argv, Role role, const char* description,
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
+  }
+  if (!shard_text.empty()) {
+    const std::size_t slash = shard_text.find('/');
+    char* e1 = nullptr;
+    char* e2 = nullptr;
+    const long i = slash == std::string::npos ? -1 : std::strtol(shard_text.c_str(), &e1, 10);
+    const long n = slash == std::string::npos ? -1 : std::strtol(shard_text.c_str() + slash + 1, &e2, 10);
+    if (slash == std::string::npos || e1 != shard_text.c_str() + slash || *e2 != '\0' || n < 1 || n > 64 ||
+        i < 0 || i >= n) {
+      std::cerr << name << ": --shard: '" << shard_text << "' is not I/N with 0 <= I < N <= 64\n";
+      return 2;
+    }
+    a.shard = static_cast<std::int32_t>(i);
+    a.shards = static_cast<std::int32_t>(n);
   }
   // A builtin is checked before the scenario loads; a plugin's name is the scenario's.
   const bool builtin = controller::ParseVariant(variant_name).has_value();
@@ -392,11 +431,13 @@ int Main(int argc, char** argv, Role role, const char* description,
   }
   try {
     const config::Scenario sc = config::LoadScenario(a.config, a.sets);
-    if (sc.fleet.count > 1 || sc.guidance.law == guidance::GuidanceLaw::kFollow) {  // docs/fleet.md
-      std::cerr << name << ": " << a.config << ": "
-                << (sc.fleet.count > 1 ? "fleet.count = " + std::to_string(sc.fleet.count)
-                                       : std::string("guidance.law follow"))
-                << ": a distributed fleet is not supported yet (quadsmc sim runs it in process)\n";
+    if (sc.fleet.count <= 1 && sc.guidance.law == guidance::GuidanceLaw::kFollow) {  // docs/fleet.md
+      std::cerr << name << ": " << a.config
+                << ": guidance.law follow: a follower flies only in its fleet (quadsmc sim runs it)\n";
+      return 2;
+    }
+    if (sc.fleet.count <= 1 && (a.shards != 1 || a.shard != 0)) {
+      std::cerr << name << ": --shard/--shards: " << a.config << " is not a fleet (fleet.count = 1)\n";
       return 2;
     }
     if (role == kController && !builtin) {

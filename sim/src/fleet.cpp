@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <mutex>
@@ -206,6 +207,16 @@ FleetResult RunFleet(const std::vector<FleetVehicleRun>& vehicles, const config:
     throw std::runtime_error(all);
   }
   for (const double c : cpu) r.cpu_s += c;
+  FinishFleet(vehicles, fleet, tracks, options.out, &r);
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return r;
+}
+
+void FinishFleet(const std::vector<FleetVehicleRun>& vehicles, const config::FleetBlock& fleet,
+                 const std::vector<std::vector<double>>& tracks, const std::string& out, FleetResult* result) {
+  FleetResult& r = *result;
+  const std::size_t n = vehicles.size();
+  r.passed = 0;
   for (const FleetVehicleResult& v : r.vehicles) r.passed += v.result.verdict.pass ? 1 : 0;
   // The separation, step by step (every vehicle has the same steps: the pattern changes only
   // positions and ids; a vehicle's own set may change its duration, then the common steps).
@@ -234,9 +245,9 @@ FleetResult RunFleet(const std::vector<FleetVehicleRun>& vehicles, const config:
   }
   r.separation_ok = !(fleet.min_separation_m > 0) || r.min_separation_m >= fleet.min_separation_m;
   r.pass = r.separation_ok && r.passed == static_cast<std::int32_t>(n);
-  if (!options.out.empty() && n >= 1) {
+  if (!out.empty() && n >= 1) {
     // The tracks for the top view, every 100th step and the last (fleet_tracks.csv).
-    std::ofstream csv(options.out + "/fleet_tracks.csv");
+    std::ofstream csv(out + "/fleet_tracks.csv");
     csv << "t,id,x,y,z\n";
     const double dt = vehicles[0].scenario.dt();
     for (std::size_t i = 0; i < n; ++i) {
@@ -247,18 +258,17 @@ FleetResult RunFleet(const std::vector<FleetVehicleRun>& vehicles, const config:
         if (k + 1 == m) break;
       }
     }
-    if (!csv) throw std::runtime_error("cannot write " + options.out + "/fleet_tracks.csv");
+    if (!csv) throw std::runtime_error("cannot write " + out + "/fleet_tracks.csv");
   }
-  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  return r;
 }
 
-void WriteFleetSummary(const std::string& out, const config::Scenario& base, const FleetResult& r) {
+void WriteFleetSummary(const std::string& out, const config::Scenario& base, const FleetResult& r,
+                       const std::string& kind) {
   nlohmann::json j;
   j["scenario"] = base.scenario.name;
   j["config"] = base.source;
   j["config_hash"] = base.config_hash;
-  j["kind"] = "fleet, in-process";
+  j["kind"] = kind;
   j["vehicles_count"] = r.vehicles.size();
   j["passed"] = r.passed;
   j["fleet_verdict"] = r.pass ? "PASS" : "FAIL";
@@ -301,6 +311,39 @@ void WriteFleetSummary(const std::string& out, const config::Scenario& base, con
     csv << static_cast<double>(k) * base.dt() << ',' << r.separation[k] << '\n';
   }
   if (!csv) throw std::runtime_error("cannot write " + out + "/separation.csv");
+}
+
+void PrintFleetReport(const config::Scenario& base, const FleetResult& r, const std::string& out,
+                      const std::vector<std::string>& figs) {
+  const double steps = static_cast<double>(base.last_tick() + 1) * static_cast<double>(r.vehicles.size());
+  std::printf("fleet verdict: %s (%d of %zu vehicles pass the verdict", r.pass ? "PASS" : "FAIL", r.passed,
+              r.vehicles.size());
+  if (base.fleet.min_separation_m > 0) {
+    std::printf("; separation bound %g m %s", base.fleet.min_separation_m, r.separation_ok ? "held" : "BROKEN");
+  }
+  std::printf(")\n");
+  std::printf("minimum separation: %.6g m at t = %.3f s (vehicles %d and %d)\n", r.min_separation_m,
+              static_cast<double>(r.min_separation_step) * base.dt(), r.min_pair_a, r.min_pair_b);
+  int shown = 0;
+  for (const FleetVehicleResult& v : r.vehicles) {
+    if (v.result.verdict.pass || shown >= 10) continue;
+    ++shown;
+    std::printf("  vehicle %d FAIL: %s\n", v.plan.id,
+                v.result.verdict.failures.empty() ? "" : v.result.verdict.failures[0].c_str());
+  }
+  if (r.vehicles.size() - static_cast<std::size_t>(r.passed) > 10) {
+    std::printf("  ... (%zu failing vehicles in all: summary.json)\n", r.vehicles.size() - static_cast<std::size_t>(r.passed));
+  }
+  if (r.cpu_s > 0) {
+    std::printf("cost: %.3f s wall, %.3f s CPU for %.0f vehicle-steps (%.3f us CPU per vehicle-step)\n", r.wall_s,
+                r.cpu_s, steps, 1e6 * r.cpu_s / steps);
+  } else {
+    std::printf("cost: %.3f s wall for %.0f vehicle-steps (%.3f us wall per vehicle-step)\n", r.wall_s, steps,
+                1e6 * r.wall_s / steps);
+  }
+  std::printf("summary: %s/summary.json\nper vehicle: %s/vehicles/ID/{telemetry.csv,summary.json}\n", out.c_str(),
+              out.c_str());
+  for (const std::string& f : figs) std::printf("figure: %s\n", f.c_str());
 }
 
 std::string RenderFleetTopView(const std::string& out, const FleetResult& /*r*/) {

@@ -160,86 +160,103 @@ PlantStepper::PlantStepper(const plant::Plant& model, StepperConfig config)
 }
 
 void PlantStepper::Run(const PlantState& initial, PlantTransport* tr) {
+  Start(initial, tr);
   const bool realtime = config_.protocol.realtime;
-  state_ = initial;
-  AppliedCommand applied;
-  DisturbanceSample held_disturbance;
-  auto fail = [&](Tick k, const std::string& reason, bool stalled) {
-    throw std::runtime_error(reason + tr->Failing(k, reason, stalled));
-  };
-  for (Tick k = 0; k <= config_.last; ++k) {
-    if (realtime) tr->SleepUntil(static_cast<double>(k) * config_.protocol.wall_per_step_s);
-    if (const auto e = protocol_.BeginStep(k)) tr->Announce(*e, true, "swap");
-    tr->Publish(k, state_, protocol_.active(), applied);
-    if (k == config_.last) break;
-    requests_.clear();
-    tr->TakeSwapRequests(&requests_);
-    for (const SwapRequestIn& r : requests_) {
-      std::string refusal;
-      if (protocol_.Request(r.request_id, r.variant, r.at_step, k, inbox_.last_command_tick(),
-                            &refusal) < 0) {
-        plant::SwapEvent e;
-        e.request_id = r.request_id;
-        e.from = protocol_.active();
-        e.to = r.variant;
-        tr->Announce(e, false, refusal);
-      }
-    }
-    inbox_.Advance(k);
-    const double wait_start = tr->Now();
-    plant::StepDecision d;
-    while (true) {
-      tr->Poll(&inbox_);
-      plant::StepTimes times;
-      times.run_s = tr->Now();
-      times.waited_s = times.run_s - wait_start;
-      if (protocol_.WantsHeartbeatAge(times.waited_s)) {
-        times.active_heartbeat_age_s = tr->HeartbeatAge(protocol_.active());
-      }
-      const bool have_disturbance = inbox_.HasDisturbance(k);
-      d = protocol_.Decide(k, {have_disturbance, &inbox_.Answered(k)}, times);
-      if (d.action == plant::StepAction::kIntegrate) break;
-      if (d.action == plant::StepAction::kStall) {
-        fail(k, "lockstep stalled at step " + std::to_string(k) + " (t = " + config_.time_of(k) +
-                    " s): held up by " + tr->Culprit(k, inbox_) + " for " +
-                    quadsmc::Num(config_.protocol.watchdog_s) + " s",
-             true);
-      }
-      tr->Waiting(k, !have_disturbance, times.waited_s, protocol_.misses());
-      tr->Wait(k, realtime ? 100e-6 : 10e-3);
-    }
-    if (d.failover) tr->Announce(*d.failover, true, "failover");
-    const Command* chosen = d.chosen ? inbox_.CommandOf(k, *d.chosen) : nullptr;
-    const DisturbanceSample* dist = inbox_.DisturbanceAt(k);
-    const plant::Settlement s =
-        protocol_.Settle(d, chosen != nullptr, dist != nullptr, tr->Now());
-    switch (s.command) {
-      case plant::CommandUse::kApply:
-        applied = {*d.chosen, *chosen};
-        break;
-      case plant::CommandUse::kFail: {
-        std::string who = "?";
-        for (std::size_t i = 0; i < config_.variants.size() && i < config_.names.size(); ++i) {
-          if (config_.variants[i] == *d.chosen) who = config_.names[i];
-        }
-        fail(k, "controller " + who +
-                    " sent " + std::to_string(protocol_.invalid_in_a_row()) +
-                    " invalid commands in a row (held the last valid one " +
-                    std::to_string(config_.protocol.invalid_hold_steps) + " steps); last: " +
-                    inbox_.WhyInvalid(k, *d.chosen),
-             false);
-        break;
-      }
-      case plant::CommandUse::kHoldInvalid:
-      case plant::CommandUse::kHoldMissing:
-        applied.variant = -1;  // the last applied command is held
-        break;
-    }
-    if (dist != nullptr) held_disturbance = *dist;
-    model_.Step({actuator_.Apply(applied.command), held_disturbance}, config_.dt, &state_);
-    tr->Stepped(k, protocol_.misses());
-    if (on_step_) on_step_(k);
+  while (Begin()) {
+    while (!TryIntegrate()) tr->Wait(k_, realtime ? 100e-6 : 10e-3);
   }
+}
+
+void PlantStepper::Start(const PlantState& initial, PlantTransport* tr) {
+  tr_ = tr;
+  state_ = initial;
+  applied_ = AppliedCommand();
+  held_disturbance_ = DisturbanceSample();
+  k_ = 0;
+}
+
+void PlantStepper::Fail(const std::string& reason, bool stalled) {
+  throw std::runtime_error(reason + tr_->Failing(k_, reason, stalled));
+}
+
+bool PlantStepper::Begin() {
+  PlantTransport* tr = tr_;
+  const Tick k = k_;
+  if (config_.protocol.realtime) tr->SleepUntil(static_cast<double>(k) * config_.protocol.wall_per_step_s);
+  if (const auto e = protocol_.BeginStep(k)) tr->Announce(*e, true, "swap");
+  tr->Publish(k, state_, protocol_.active(), applied_);
+  if (k == config_.last) return false;
+  requests_.clear();
+  tr->TakeSwapRequests(&requests_);
+  for (const SwapRequestIn& r : requests_) {
+    std::string refusal;
+    if (protocol_.Request(r.request_id, r.variant, r.at_step, k, inbox_.last_command_tick(),
+                          &refusal) < 0) {
+      plant::SwapEvent e;
+      e.request_id = r.request_id;
+      e.from = protocol_.active();
+      e.to = r.variant;
+      tr->Announce(e, false, refusal);
+    }
+  }
+  inbox_.Advance(k);
+  wait_start_ = tr->Now();
+  return true;
+}
+
+bool PlantStepper::TryIntegrate() {
+  PlantTransport* tr = tr_;
+  const Tick k = k_;
+  tr->Poll(&inbox_);
+  plant::StepTimes times;
+  times.run_s = tr->Now();
+  times.waited_s = times.run_s - wait_start_;
+  if (protocol_.WantsHeartbeatAge(times.waited_s)) {
+    times.active_heartbeat_age_s = tr->HeartbeatAge(protocol_.active());
+  }
+  const bool have_disturbance = inbox_.HasDisturbance(k);
+  const plant::StepDecision d = protocol_.Decide(k, {have_disturbance, &inbox_.Answered(k)}, times);
+  if (d.action == plant::StepAction::kStall) {
+    Fail("lockstep stalled at step " + std::to_string(k) + " (t = " + config_.time_of(k) +
+             " s): held up by " + tr->Culprit(k, inbox_) + " for " +
+             quadsmc::Num(config_.protocol.watchdog_s) + " s",
+         true);
+  }
+  if (d.action != plant::StepAction::kIntegrate) {
+    tr->Waiting(k, !have_disturbance, times.waited_s, protocol_.misses());
+    return false;
+  }
+  if (d.failover) tr->Announce(*d.failover, true, "failover");
+  const Command* chosen = d.chosen ? inbox_.CommandOf(k, *d.chosen) : nullptr;
+  const DisturbanceSample* dist = inbox_.DisturbanceAt(k);
+  const plant::Settlement s = protocol_.Settle(d, chosen != nullptr, dist != nullptr, tr->Now());
+  switch (s.command) {
+    case plant::CommandUse::kApply:
+      applied_ = {*d.chosen, *chosen};
+      break;
+    case plant::CommandUse::kFail: {
+      std::string who = "?";
+      for (std::size_t i = 0; i < config_.variants.size() && i < config_.names.size(); ++i) {
+        if (config_.variants[i] == *d.chosen) who = config_.names[i];
+      }
+      Fail("controller " + who + " sent " + std::to_string(protocol_.invalid_in_a_row()) +
+               " invalid commands in a row (held the last valid one " +
+               std::to_string(config_.protocol.invalid_hold_steps) + " steps); last: " +
+               inbox_.WhyInvalid(k, *d.chosen),
+           false);
+      break;
+    }
+    case plant::CommandUse::kHoldInvalid:
+    case plant::CommandUse::kHoldMissing:
+      applied_.variant = -1;  // the last applied command is held
+      break;
+  }
+  if (dist != nullptr) held_disturbance_ = *dist;
+  model_.Step({actuator_.Apply(applied_.command), held_disturbance_}, config_.dt, &state_);
+  tr->Stepped(k, protocol_.misses());
+  if (on_step_) on_step_(k);
+  ++k_;
+  return true;
 }
 
 }  // namespace quadsmc::sim

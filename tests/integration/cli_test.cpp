@@ -56,9 +56,12 @@ TEST(Cli, AFleetRunsInProcessAndItsVerdictIsTheExitCode) {
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(std::ifstream(out + "_one/telemetry.csv").good());
   EXPECT_EQ(RunCli("sim " + fleet + " --out " + out + "_x --vehicle 99").code, 2);
-  r = RunCli("launch " + fleet + " --out " + out + "_launch");
+  // launch of a fleet runs it distributed (tests/system/fleet_launch_test.cpp); a fleet it does
+  // not run yet is refused before anything starts.
+  r = RunCli("launch " + std::string(QUADSMC_SOURCE_DIR) + "/configs/formation.yaml --out " + out + "_launch");
   EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find("a distributed fleet is not supported yet"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("guidance.law: follow: a coupled fleet runs in process only yet"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("launch: started"), std::string::npos) << r.out;
 }
 
 TEST(Cli, UnknownOptionIsAUsageError) {

@@ -1,7 +1,7 @@
 # System tests (label system): quadsmc launch with real processes over Cyclone DDS.
 # RUN_SERIAL: each launch uses both cores; one at a time keeps the hang deadlines far away.
 add_executable(system_tests launch_test.cpp swap_test.cpp uncertainty_launch_test.cpp control_room_test.cpp
-               param_live_test.cpp plugin_launch_test.cpp)
+               param_live_test.cpp plugin_launch_test.cpp fleet_launch_test.cpp)
 add_dependencies(system_tests test_plugins)  # plugin_launch_test.cpp flies the example plugin
 target_link_libraries(system_tests PRIVATE quadsmc::mcap nlohmann_json::nlohmann_json GTest::gtest_main
                       quadsmc_warnings)

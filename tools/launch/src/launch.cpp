@@ -30,6 +30,7 @@
 #include "quadsmc/launch/supervisor.hpp"
 #include "quadsmc/record/parts.hpp"
 #include "quadsmc/recorder/recorder.hpp"
+#include "quadsmc/sim/fleet.hpp"
 #include "quadsmc/runtime/node.hpp"
 
 namespace quadsmc::launch {
@@ -180,6 +181,90 @@ DomainLock TakeDomain(const config::Scenario& sc) {
                            "are in use)");
 }
 
+/// A fleet (docs/fleet.md): one process per role serves every vehicle, the controllers in
+/// `--shards` slices; the monitor's exit code (the fleet verdict) is the launch's.
+int LaunchFleet(const LaunchArgs& a, const config::Scenario& sc) {
+  const sim::DistributedFleet fleet = sim::LoadDistributedFleet(sc, a.sets, a.shards);  // bad input: nothing starts
+  if (a.record) throw ConfigError("--record: a distributed fleet records no run.mcap yet (docs/fleet.md)\n");
+  const bool by_domain = sc.dds.isolation == "domain";
+  if (by_domain && !a.tag.empty()) {
+    throw ConfigError("--tag " + a.tag + ": " + sc.source + " has dds.isolation: domain (no discovery tag)\n");
+  }
+  const DomainLock domain = by_domain ? TakeDomain(sc) : DomainLock();
+  sim::MakeDirs(a.out);
+  std::remove((a.out + "/summary.json").c_str());  // a stale one must not pass for this run's
+  const std::string tag = by_domain ? std::string() : a.tag.empty() ? FreshTag() : a.tag;
+  const std::vector<std::string> join =
+      by_domain ? std::vector<std::string>{"--domain", std::to_string(domain.domain())}
+                : std::vector<std::string>{"--tag", tag};
+  const std::string bin = ExecutableDir();
+  dds::InstallSignalHandlers();
+  runtime::NodeArgs watch_args;
+  watch_args.tag = tag;
+  watch_args.domain = by_domain ? domain.domain() : -1;
+  runtime::Bus bus(sc, watch_args, runtime::kTool);
+  std::fprintf(stderr, "launch: fleet of %zu vehicles, %d controller shard(s), one process per role (%s %s)\n",
+               fleet.vehicles.size(), a.shards, join[0].c_str(), join[1].c_str());
+  std::vector<Child> kids;
+  auto start = [&](runtime::Role r, std::vector<std::string> extra, const std::string& name) {
+    const std::string exe = std::string("quadsmc-") + runtime::RoleName(r);
+    std::vector<std::string> argv = {exe, a.config, join[0], join[1]};
+    for (const std::string& s : a.sets) {
+      argv.push_back("--set");
+      argv.push_back(s);
+    }
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    Child child{r, name, Subprocess::Start(bin + "/" + exe, argv, "launch: "), false, bin + "/" + exe,
+                argv, 0, -1, "", 0.0, 0, false, "", false};
+    kids.push_back(std::move(child));
+    std::fprintf(stderr, "launch: started %s pid %d\n", name.c_str(), static_cast<int>(kids.back().process.pid()));
+  };
+  const std::string shards = std::to_string(a.shards);
+  start(runtime::kMonitor, {"--out", a.out, "--shards", shards}, "quadsmc-monitor");
+  for (int i = 0; i < a.shards; ++i) {
+    start(runtime::kController, {"--shard", std::to_string(i) + "/" + shards},
+          "quadsmc-controller[shard " + std::to_string(i) + "/" + shards + "]");
+  }
+  start(runtime::kGuidance, {}, "quadsmc-guidance");
+  start(runtime::kDisturbance, {}, "quadsmc-disturbance");
+  start(runtime::kPlant, {"--shards", shards}, "quadsmc-plant");
+  std::fprintf(stderr, "launch: watch it: quadsmc status %s %s (or top, doctor, hz)\n", join[0].c_str(), join[1].c_str());
+  const Tick last = sc.last_tick();
+  const runtime::Stopwatch wall;
+  runtime::Stopwatch progress;
+  while (true) {
+    if (dds::ShutdownRequested()) {
+      std::fprintf(stderr, "launch: interrupted; stopping every role\n");
+      StopAll(ProcessesOf(&kids), 1.5);
+      return 130;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    for (Child& c : kids) c.process.Poll();
+    for (Child& c : kids) {
+      if (c.process.alive()) continue;
+      const int status = c.process.status();
+      if (c.role == runtime::kMonitor && WIFEXITED(status) && WEXITSTATUS(status) <= 1) {
+        const runtime::Stopwatch sw;
+        while (AnyAlive(&kids) && sw.seconds() < 3.0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        StopAll(ProcessesOf(&kids), 1.0);
+        if (a.progress) std::fprintf(stderr, "launch: finished in %.2f s wall\n", wall.seconds());
+        return WEXITSTATUS(status);
+      }
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // done, after the plant
+      const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
+      std::fprintf(stderr, "launch: error: %s (pid %d) %s%s%s\n", c.name.c_str(), static_cast<int>(c.process.pid()),
+                   c.process.Describe().c_str(), plant ? (" at step " + std::to_string(plant->tick)).c_str() : "",
+                   plant != nullptr && plant->state == runtime::kFailed ? ("; plant: " + msg::GetText(plant->detail)).c_str() : "");
+      StopAll(ProcessesOf(&kids), 1.5);
+      return 3;
+    }
+    if (a.progress && progress.seconds() >= 1.0) {
+      progress.Reset();
+      PrintProgress(bus.PeerOf(runtime::kPlant), last, wall.seconds());
+    }
+  }
+}
+
 }  // namespace
 
 int Launch(const LaunchArgs& a) {
@@ -187,11 +272,9 @@ int Launch(const LaunchArgs& a) {
   if (sc.guidance.law == guidance::GuidanceLaw::kFollow) {  // docs/fleet.md
     throw ConfigError(sc.source + ": guidance.law follow: a follower flies only in its fleet, in process (quadsmc sim)\n");
   }
-  if (sc.fleet.count > 1) {  // docs/fleet.md
-    throw ConfigError(sc.source + ": fleet.count = " + std::to_string(sc.fleet.count) +
-                      ": a distributed fleet is not supported yet; run the fleet in process (quadsmc sim " +
-                      a.config + ") or one of its vehicles (quadsmc launch ... --set fleet.count=1, or quadsmc "
-                      "sim --vehicle ID)\n");
+  if (sc.fleet.count > 1) return LaunchFleet(a, sc);  // docs/fleet.md
+  if (a.shards != 1) {
+    throw ConfigError("--shards " + std::to_string(a.shards) + ": " + sc.source + " is not a fleet (fleet.count = 1)\n");
   }
   if (!sc.hosts.empty()) return LaunchAcrossHosts(sc, a);  // docs/multihost.md
   const bool by_domain = sc.dds.isolation == "domain";
@@ -332,7 +415,7 @@ int Launch(const LaunchArgs& a) {
     }
     if (during_run) argv = with_swaps(argv);  // it re-syncs by replay
     Child child{r, name, Subprocess::Start(bin + "/" + exe, argv, "launch: "), false, bin + "/" + exe,
-                argv, 0, -1, "", 0.0, 0};
+                argv, 0, -1, "", 0.0, 0, false, "", false};
     child.variant = variant;
     own_pids.insert(static_cast<std::int32_t>(child.process.pid()));
     kids.push_back(std::move(child));

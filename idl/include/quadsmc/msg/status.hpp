@@ -30,6 +30,9 @@ struct Status {
   std::int64_t deadline_misses{0};
   double waiting_s{0};
   std::int32_t param_changes{0};  // plant: live parameter changes sent
+  std::int32_t fleet_vehicles{0};  // a fleet's role: the vehicles it serves (0: not a fleet)
+  std::int32_t shard{-1};          // a fleet's controller: its shard
+  std::int32_t shards{0};
   std::string host;
   std::string version;
   std::string config_hash;

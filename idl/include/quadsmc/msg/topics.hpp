@@ -29,6 +29,11 @@ QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_AgentRequest, "quadsmc_AgentRequest")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_AgentReport, "quadsmc_AgentReport")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_ControlRequest, "quadsmc_ControlRequest")
 QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_ControlResult, "quadsmc_ControlResult")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_FleetPlantState, "quadsmc_FleetPlantState")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_FleetReference, "quadsmc_FleetReference")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_FleetDisturbance, "quadsmc_FleetDisturbance")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_FleetCommand, "quadsmc_FleetCommand")
+QUADSMC_DDS_TOPIC_TRAITS(quadsmc_msg_FleetTelemetry, "quadsmc_FleetTelemetry")
 #undef QUADSMC_DDS_TOPIC_TRAITS
 
 }  // namespace quadsmc::dds

@@ -14,9 +14,10 @@ namespace quadsmc::runtime {
 /// `make(k)` returns the wire sample of step k; called once per step, in step order. With
 /// `params`, the live parameter changes: no sample goes out while the plant's Status says it
 /// has sent changes that `params` has not merged yet (make(k) takes the due ones from it).
-template <class Msg, class Make>
-int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers, Make make,
-              ParamFollower* params = nullptr) {
+/// The loop itself: `emit(k)` writes step k's samples on `out` (a fleet's: its chunks).
+template <class Emit>
+int RunFeederLoop(Bus* bus, Role role, dds::WriterBase* out, std::uint32_t readers, Emit emit,
+                  ParamFollower* params = nullptr) {
   const config::Scenario& sc = bus->sc;
   // Progress comes from the plant's Status (published every kProgressEvery steps), not from
   // PlantState: a subscription here would add two readers to the plant's per-step fan-out.
@@ -44,9 +45,7 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
     if (params != nullptr) params->Poll();
     const bool held = params != nullptr && params->merged() < plant_changes;
     while (!held && next <= last && next <= plant_tick + window) {
-      const Msg m = make(next);
-      out->Write(m);
-      bus->Record(next++, m);
+      emit(next++);
       if (next > last) bus->CloseRecording();
     }
     if (const quadsmc_msg_Status* p = bus->PeerOf(kPlant)) {
@@ -64,6 +63,16 @@ int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers,
   }
   bus->PublishStatus({kDone, next - 1});
   return 0;
+}
+
+template <class Msg, class Make>
+int RunFeeder(Bus* bus, Role role, dds::Writer<Msg>* out, std::uint32_t readers, Make make,
+              ParamFollower* params = nullptr) {
+  return RunFeederLoop(bus, role, out, readers, [&](Tick k) {
+    const Msg m = make(k);
+    out->Write(m);
+    bus->Record(k, m);
+  }, params);
 }
 
 }  // namespace quadsmc::runtime

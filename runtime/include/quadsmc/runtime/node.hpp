@@ -68,6 +68,10 @@ struct NodeArgs {
   /// Controllers started during a run (restarted, `quadsmc start`): the swaps that took effect
   /// so far, (effective step, variant id), for the re-sync by replay (--replay-swaps S:V,...).
   std::vector<std::pair<Tick, std::int32_t>> replay_swaps;
+  /// Fleets (docs/fleet.md): the controller shards of the run (--shards N; a controller's
+  /// --shard I/N), and this controller's shard.
+  std::int32_t shard{0};
+  std::int32_t shards{1};
 };
 
 /// Wall-clock helper for timeouts in node loops (never used inside component libraries).
@@ -137,6 +141,13 @@ class Bus {
   /// Plant: the live parameter changes it has sent (Status.param_changes: the feeders hold
   /// their samples until they have them all, runtime/param_follower.hpp).
   void set_param_changes(std::int32_t n) { param_changes_ = n; }
+  /// A fleet's role (docs/fleet.md): the vehicles it serves, and a controller's shard of
+  /// `shards` (Status.fleet_vehicles, shard, shards). Before the first PublishStatus.
+  void set_fleet(std::int32_t vehicles, std::int32_t shard = -1, std::int32_t shards = 0) {
+    fleet_vehicles_ = vehicles;
+    shard_ = shard;
+    shards_ = shards;
+  }
   [[nodiscard]] Role role() const { return role_; }
   /// Endpoints whose DDS statuses (incompatible QoS, lost samples, missed deadlines) are summed
   /// into every Status this process publishes. They must outlive the Bus's last PublishStatus.
@@ -192,6 +203,12 @@ class Bus {
   const dds::Topic<quadsmc_msg_ParamRequest>& param_request_topic() { return Get(&param_request_); }
   const dds::Topic<quadsmc_msg_ParamChange>& param_change_topic() { return Get(&param_change_); }
   const dds::Topic<quadsmc_msg_ParamResult>& param_result_topic() { return Get(&param_result_); }
+  // Fleets (docs/fleet.md): the per-step chunks of many vehicles' samples.
+  const dds::Topic<quadsmc_msg_FleetPlantState>& fleet_state_topic() { return Get(&fleet_state_); }
+  const dds::Topic<quadsmc_msg_FleetReference>& fleet_reference_topic() { return Get(&fleet_reference_); }
+  const dds::Topic<quadsmc_msg_FleetDisturbance>& fleet_disturbance_topic() { return Get(&fleet_disturbance_); }
+  const dds::Topic<quadsmc_msg_FleetCommand>& fleet_command_topic() { return Get(&fleet_command_); }
+  const dds::Topic<quadsmc_msg_FleetTelemetry>& fleet_telemetry_topic() { return Get(&fleet_telemetry_); }
   /// ParamChange: DataQos, transient-local, every change kept (a restarted controller gets them).
   static dds::Qos ParamChangeQos() { return DataQos().TransientLocal(4096); }
 
@@ -211,12 +228,20 @@ class Bus {
   std::unique_ptr<dds::Topic<quadsmc_msg_ParamRequest>> param_request_;
   std::unique_ptr<dds::Topic<quadsmc_msg_ParamChange>> param_change_;
   std::unique_ptr<dds::Topic<quadsmc_msg_ParamResult>> param_result_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_FleetPlantState>> fleet_state_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_FleetReference>> fleet_reference_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_FleetDisturbance>> fleet_disturbance_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_FleetCommand>> fleet_command_;
+  std::unique_ptr<dds::Topic<quadsmc_msg_FleetTelemetry>> fleet_telemetry_;
   dds::Topic<quadsmc_msg_Status> status_topic_;
   Role role_;
   std::int32_t variant_;
   bool active_{false};
   std::int64_t rejected_{0};
   std::int32_t param_changes_{0};
+  std::int32_t fleet_vehicles_{0};
+  std::int32_t shard_{-1};
+  std::int32_t shards_{0};
   Stopwatch uptime_;
   dds::Writer<quadsmc_msg_Status> status_writer_;
   dds::Reader<quadsmc_msg_Status> status_reader_;
@@ -253,6 +278,10 @@ void WaitUntil(const std::function<bool()>& ready, double timeout_s, const std::
 /// logs one start line, calls body and maps exceptions to exit codes (2 bad input, 3 runtime).
 int Main(int argc, char** argv, Role role, const char* description,
          const std::function<int(const config::Scenario&, const NodeArgs&)>& body);
+
+/// The plant's start: guidance, disturbance and monitor say ready, and `controllers` controller
+/// processes do.
+bool RolesReady(Bus* bus, std::uint32_t controllers);
 
 /// The current Status snapshot as "role state tick" lines, for error messages.
 std::string DescribePeers(Bus* bus);

@@ -142,6 +142,16 @@ class PlantStepper {
   /// std::runtime_error naming the step when the run stops (stalled, invalid commands, or the
   /// transport's Wait throwing).
   void Run(const PlantState& initial, PlantTransport* transport);
+  /// Run, one phase at a time, for a process that steps many vehicles in one loop (a fleet's
+  /// plant, docs/fleet.md): Start once; then per step Begin (PlantState(k) out; false once the
+  /// last step is published: the run is done) and TryIntegrate until it returns true (it polls
+  /// the transport and decides; false: step k still waits, the caller waits for inputs). Run is
+  /// exactly Start, then Begin and TryIntegrate with the transport's Wait between tries.
+  void Start(const PlantState& initial, PlantTransport* transport);
+  bool Begin();
+  bool TryIntegrate();
+  /// The step being run (Begin published it; TryIntegrate integrates it).
+  [[nodiscard]] Tick step() const { return k_; }
   /// Called after each integrated step k (the allocation test counts around it).
   void set_on_step(std::function<void(Tick)> f) { on_step_ = std::move(f); }
   [[nodiscard]] std::int64_t misses() const { return protocol_.misses(); }
@@ -156,6 +166,12 @@ class PlantStepper {
   Inbox inbox_;
   Actuator actuator_;
   PlantState state_;
+  PlantTransport* tr_{nullptr};
+  Tick k_{0};
+  AppliedCommand applied_;
+  DisturbanceSample held_disturbance_;
+  double wait_start_{0};
+  [[noreturn]] void Fail(const std::string& reason, bool stalled);
   std::vector<SwapRequestIn> requests_;
   std::function<void(Tick)> on_step_;
 };

@@ -16,6 +16,7 @@ struct LaunchArgs {
   std::string firewall;          // with print_dds_config: "nft" prints the firewall commands
   bool record{false};            // write OUT/run.mcap with `quadsmc record` instead (every topic)
   bool no_mcap{false};           // no OUT/run.mcap (by default the roles record their samples)
+  int shards{1};                 // a fleet (docs/fleet.md): controller processes, each a slice
 };
 
 /// Starts plant, guidance, disturbance, controller and monitor; returns the monitor's exit code
