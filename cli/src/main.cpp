@@ -303,6 +303,9 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--shards", launch.shards,
                          "a fleet (docs/fleet.md): controller processes, each serving a slice of the vehicles")
       ->check(CLI::Range(1, 64));
+  launch_cmd->add_flag("--no-telemetry", launch.no_telemetry,
+                       "a fleet: judge every vehicle but write no per-vehicle telemetry.csv (a 100-vehicle, "
+                       "30 s run writes about 1.2 GB of it)");
   launch_cmd->add_flag("--record", launch.record,
                        "record every topic, Status and swaps included, into OUT/run.mcap with "
                        "quadsmc record (one more reliable reader per topic: costs the lockstep run "

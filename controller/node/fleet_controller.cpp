@@ -35,7 +35,8 @@ struct Vehicle {
   controller::HotState hot;
   sim::Sensor sensor;
   runtime::TickWindow<Reference> references;
-  std::deque<quadsmc_msg_PlantState> pending;
+  std::deque<quadsmc_msg_PlantState> pending;  // PlantStates that wait for their Reference
+  Tick done{-1};                                // the last step answered
 };
 
 }  // namespace
@@ -76,7 +77,6 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   meta.reserve(64);
   runtime::ChunkWriter<quadsmc_msg_FleetTelemetry, quadsmc_msg_Telemetry> tel_out(&telemetry, args.shard);
   runtime::ChunkWriter<quadsmc_msg_FleetCommand, quadsmc_msg_Command> cmd_out(&commands, args.shard);
-  std::vector<quadsmc_msg_Command> cmds(mine.size());
   std::int64_t rejected = 0;
   std::string why;
   auto mine_of = [&](std::int32_t id) -> Vehicle* {
@@ -85,53 +85,79 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     return &mine[static_cast<std::size_t>(i) - first];
   };
   const Tick last = base.last_tick();
-  Tick done = -1;
+  // Answers vehicle v's pending steps that have their Reference, into the open chunks.
+  std::vector<quadsmc_msg_Command> cmds;
+  cmds.reserve(mine.size());
+  auto answer = [&](Vehicle* v) {
+    while (!v->pending.empty()) {
+      const quadsmc_msg_PlantState& m = v->pending.front();
+      const Tick k = m.tick;
+      const Reference* ref = v->references.Find(k);
+      if (ref == nullptr) return;  // guidance is behind: wait for Reference(k)
+      PlantState p;
+      if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState of vehicle " + std::to_string(v->id) + ": " + why);
+      const config::Scenario& sc = *v->sc;
+      const double t = sc.TimeOf(k);
+      const PlantState& measured = v->sensor.Measure(p);  // uncertainty.sensor, as in `sim`
+      const controller::AmsmcOutput out =
+          v->law.StepHot({measured, *ref, t}, msg::AppliedOf(m), true, sc.dt(), &v->hot);
+      tel_out.Add(msg::Encode(out.surfaces, out.command, v->id, v->variant, t));
+      cmds.push_back(msg::Encode(out.command, v->id, v->variant, t));
+      v->done = k;
+      v->pending.pop_front();
+      v->references.DropBefore(k + 1);
+    }
+  };
+  // Telemetry first: a command that reaches the plant has its telemetry out already.
+  auto flush = [&](Tick k, std::int32_t part) {
+    tel_out.End();
+    cmd_out.Begin(k, part);
+    for (const quadsmc_msg_Command& c : cmds) cmd_out.Add(c);
+    cmd_out.End();
+    cmds.clear();
+  };
+  std::vector<Vehicle*> touched;
+  touched.reserve(static_cast<std::size_t>(runtime::kFleetChunk));
+  Tick done = -1;  // every vehicle of the shard has answered up to here
   runtime::Stopwatch heartbeat;
   runtime::Stopwatch after_last;
   while (!dds::ShutdownRequested()) {
     ws.Wait(std::chrono::milliseconds(50), &fired);
-    runtime::TakeItems(&refs, &ref_buf, &meta, &rejected, [&](const quadsmc_msg_Reference& m) {
+    const std::size_t ref_chunks = runtime::TakeItems(&refs, &ref_buf, &meta, &rejected, [&](const quadsmc_msg_Reference& m) {
       Vehicle* v = mine_of(m.vehicle_id);
       if (v == nullptr) return;  // another shard's
       Reference r;
       if (!msg::Decode(m, &r, &why)) throw std::runtime_error("invalid Reference of vehicle " + std::to_string(m.vehicle_id) + ": " + why);
-      if (r.tick > done && v->references.Find(r.tick) == nullptr) v->references.Put(r.tick, r);
+      if (r.tick > v->done && v->references.Find(r.tick) == nullptr) v->references.Put(r.tick, r);
     });
-    runtime::TakeItems(&states, &state_buf, &meta, &rejected, [&](const quadsmc_msg_PlantState& m) {
-      Vehicle* v = mine_of(m.vehicle_id);
-      if (v != nullptr && m.tick > done) v->pending.push_back(m);
-    });
-    // Step k once every vehicle of the shard has PlantState(k) and Reference(k).
-    while (done < last) {
-      const Tick k = done + 1;
-      bool ready = true;
+    if (ref_chunks > 0) {  // a PlantState that waited for its Reference may go now
+      tel_out.Begin(done + 1, runtime::kFleetChunk);  // parts past those of the plant's chunks
       for (Vehicle& v : mine) {
-        while (!v.pending.empty() && v.pending.front().tick < k) v.pending.pop_front();
-        ready = ready && !v.pending.empty() && v.pending.front().tick == k && v.references.Find(k) != nullptr;
+        if (!v.pending.empty()) answer(&v);
       }
-      if (!ready) break;
-      tel_out.Begin(k);
-      for (std::size_t i = 0; i < mine.size(); ++i) {
-        Vehicle& v = mine[i];
-        const quadsmc_msg_PlantState& m = v.pending.front();
-        PlantState p;
-        if (!msg::Decode(m, &p, &why)) throw std::runtime_error("invalid PlantState of vehicle " + std::to_string(v.id) + ": " + why);
-        const config::Scenario& sc = *v.sc;
-        const double t = sc.TimeOf(k);
-        const PlantState& measured = v.sensor.Measure(p);  // uncertainty.sensor, as in `sim`
-        const controller::AmsmcOutput out =
-            v.law.StepHot({measured, *v.references.Find(k), t}, msg::AppliedOf(m), true, sc.dt(), &v.hot);
-        tel_out.Add(msg::Encode(out.surfaces, out.command, v.id, v.variant, t));
-        cmds[i] = msg::Encode(out.command, v.id, v.variant, t);
-        v.pending.pop_front();
-        v.references.DropBefore(k + 1);
+      flush(done + 1, runtime::kFleetChunk);
+    }
+    // Each chunk of PlantState(k) is answered as it comes: the plant integrates a vehicle as
+    // soon as its Command is in, so the two processes overlap.
+    runtime::TakeChunks(&states, &state_buf, &meta, &rejected, [&](const quadsmc_msg_FleetPlantState& c) {
+      touched.clear();
+      for (std::int32_t j = 0; j < c.count; ++j) {
+        const quadsmc_msg_PlantState& m = c.items[j];
+        Vehicle* v = mine_of(m.vehicle_id);
+        if (v == nullptr || m.tick <= v->done) continue;  // another shard's, or a step answered
+        v->pending.push_back(m);
+        touched.push_back(v);
       }
-      tel_out.End();  // telemetry first: a command that reaches the plant has its telemetry out
-      cmd_out.Begin(k);
-      for (const quadsmc_msg_Command& c : cmds) cmd_out.Add(c);
-      cmd_out.End();
-      done = k;
-      if (done == last) after_last.Reset();
+      if (touched.empty()) return;
+      tel_out.Begin(c.tick, c.part);
+      for (Vehicle* v : touched) answer(v);
+      flush(c.tick, c.part);
+    });
+    if (done < last) {
+      Tick all = last;
+      for (const Vehicle& v : mine) all = std::min(all, v.done);
+      if (all != done && all == last) after_last.Reset();
+      done = all;
     }
     if (heartbeat.seconds() > liveness::kHeartbeatS) {
       heartbeat.Reset();

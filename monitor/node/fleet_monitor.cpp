@@ -24,13 +24,13 @@ namespace quadsmc::monitor_node {
 namespace {
 
 struct Vehicle {
-  Vehicle(const sim::FleetVehicleRun& v, const std::string& dir)
+  Vehicle(const sim::FleetVehicleRun& v, const std::string& dir, bool telemetry)
       : sc(&v.scenario),
         id(v.plan.id),
         rows(v.scenario.last_tick(), v.scenario.scenario.tick_ns),
         judge(v.scenario.monitor),
         guid(v.scenario.guidance, v.scenario.plant.drag),
-        writer(dir + "/telemetry.csv") {
+        writer(telemetry ? std::make_unique<monitor::TelemetryWriter>(dir + "/telemetry.csv") : nullptr) {
     track.reserve(3 * static_cast<std::size_t>(v.scenario.last_tick() + 1));
   }
   const config::Scenario* sc;
@@ -39,7 +39,7 @@ struct Vehicle {
   const monitor::Monitor judge;
   guidance::Guidance guid;
   guidance::GuidanceState gs;
-  monitor::TelemetryWriter writer;
+  std::unique_ptr<monitor::TelemetryWriter> writer;  // null: --no-telemetry
   sim::RunResult res;
   std::vector<double> track;
 };
@@ -55,7 +55,7 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   for (const sim::FleetVehicleRun& v : fleet.vehicles) {
     const std::string dir = args.out + "/vehicles/" + std::to_string(v.plan.id);
     sim::MakeDirs(dir);
-    vehicles.emplace_back(v, dir);
+    vehicles.emplace_back(v, dir, !args.no_telemetry);
   }
   dds::Reader<quadsmc_msg_FleetPlantState> states(bus.participant, bus.fleet_state_topic(), runtime::Bus::DataQos());
   dds::Reader<quadsmc_msg_FleetTelemetry> tel(bus.participant, bus.fleet_telemetry_topic(), runtime::Bus::DataQos());
@@ -125,7 +125,7 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     const guidance::Feasibility fe = v->guid.CheckReference(ref);
     row.flyable = {fe.rule, fe.value, fe.limit};
     v->judge.Step(row, &v->res.monitor);
-    v->writer.Write(row);
+    if (v->writer) v->writer->Write(row);
     v->track.push_back(row.state.x);
     v->track.push_back(row.state.y);
     v->track.push_back(row.state.z);
@@ -170,7 +170,7 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   stats.rows_without_telemetry = 0;
   for (std::size_t i = 0; i < vehicles.size(); ++i) {
     Vehicle& v = vehicles[i];
-    v.writer.Flush();
+    if (v.writer) v.writer->Flush();
     v.res.verdict = v.judge.Judge(v.res.monitor);
     v.res.wall_s = wall.seconds();
     sim::WriteSummary(args.out + "/vehicles/" + std::to_string(v.id) + "/summary.json", *v.sc, v.res, stats);
@@ -182,8 +182,10 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   sim::WriteFleetSummary(args.out, base, r, "fleet, distributed");
   std::vector<std::string> figs;
   figs.push_back(sim::RenderFleetTopView(args.out, r));
-  for (const std::string& f : sim::RenderFigures(args.out + "/vehicles/" + std::to_string(r.vehicles[0].plan.id))) {
-    figs.push_back(f);
+  if (!args.no_telemetry) {  // the first vehicle's paper figures, from its telemetry.csv
+    for (const std::string& f : sim::RenderFigures(args.out + "/vehicles/" + std::to_string(r.vehicles[0].plan.id))) {
+      figs.push_back(f);
+    }
   }
   sim::PrintFleetReport(base, r, args.out, figs);
   std::fflush(stdout);

@@ -373,6 +373,10 @@ int Main(int argc, char** argv, Role role, const char* description,
     app.add_option("--shards", a.shards, "a fleet (docs/fleet.md): the number of controller shards")
         ->check(CLI::Range(1, 64));
   }
+  if (role == kMonitor) {
+    app.add_flag("--no-telemetry", a.no_telemetry,
+                 "a fleet (docs/fleet.md): judge every vehicle's rows but write no telemetry.csv");
+  }
   std::string variant_name = "amsmc-ssosm";
   std::string replay_swaps;
   if (role == kController) {
@@ -436,8 +440,8 @@ int Main(int argc, char** argv, Role role, const char* description,
                 << ": guidance.law follow: a follower flies only in its fleet (quadsmc sim runs it)\n";
       return 2;
     }
-    if (sc.fleet.count <= 1 && (a.shards != 1 || a.shard != 0)) {
-      std::cerr << name << ": --shard/--shards: " << a.config << " is not a fleet (fleet.count = 1)\n";
+    if (sc.fleet.count <= 1 && (a.shards != 1 || a.shard != 0 || a.no_telemetry)) {
+      std::cerr << name << ": --shard/--shards/--no-telemetry: " << a.config << " is not a fleet (fleet.count = 1)\n";
       return 2;
     }
     if (role == kController && !builtin) {

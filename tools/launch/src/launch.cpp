@@ -220,7 +220,9 @@ int LaunchFleet(const LaunchArgs& a, const config::Scenario& sc) {
     std::fprintf(stderr, "launch: started %s pid %d\n", name.c_str(), static_cast<int>(kids.back().process.pid()));
   };
   const std::string shards = std::to_string(a.shards);
-  start(runtime::kMonitor, {"--out", a.out, "--shards", shards}, "quadsmc-monitor");
+  std::vector<std::string> monitor_args = {"--out", a.out, "--shards", shards};
+  if (a.no_telemetry) monitor_args.push_back("--no-telemetry");
+  start(runtime::kMonitor, monitor_args, "quadsmc-monitor");
   for (int i = 0; i < a.shards; ++i) {
     start(runtime::kController, {"--shard", std::to_string(i) + "/" + shards},
           "quadsmc-controller[shard " + std::to_string(i) + "/" + shards + "]");
@@ -273,8 +275,9 @@ int Launch(const LaunchArgs& a) {
     throw ConfigError(sc.source + ": guidance.law follow: a follower flies only in its fleet, in process (quadsmc sim)\n");
   }
   if (sc.fleet.count > 1) return LaunchFleet(a, sc);  // docs/fleet.md
-  if (a.shards != 1) {
-    throw ConfigError("--shards " + std::to_string(a.shards) + ": " + sc.source + " is not a fleet (fleet.count = 1)\n");
+  if (a.shards != 1 || a.no_telemetry) {
+    throw ConfigError(std::string(a.shards != 1 ? "--shards " + std::to_string(a.shards) : "--no-telemetry") + ": " +
+                      sc.source + " is not a fleet (fleet.count = 1)\n");
   }
   if (!sc.hosts.empty()) return LaunchAcrossHosts(sc, a);  // docs/multihost.md
   const bool by_domain = sc.dds.isolation == "domain";

@@ -22,9 +22,9 @@ template <class Chunk, class Item>
 class ChunkWriter {
  public:
   ChunkWriter(dds::Writer<Chunk>* writer, std::int32_t source) : writer_(writer) { chunk_.source = source; }
-  void Begin(Tick k) {
+  void Begin(Tick k, std::int32_t first_part = 0) {
     chunk_.tick = k;
-    chunk_.part = 0;
+    chunk_.part = first_part;
     chunk_.count = 0;
   }
   void Add(const Item& item) {
@@ -46,15 +46,20 @@ class ChunkWriter {
   Chunk chunk_{};
 };
 
-/// Takes every chunk that arrived and calls f(item) for each item of each valid one; a chunk
-/// whose count is outside [0, kFleetChunk] is rejected (counted, never read past its array).
-/// Returns the chunks taken.
+/// Takes every chunk that arrived and calls f(chunk) for each valid one; a chunk whose count is
+/// outside [0, kFleetChunk] is rejected (counted, never read past its array). Returns the chunks
+/// taken. `buf` and `meta` keep their size (16) between calls: a chunk is a few KiB, and
+/// resizing the buffer per take would clear it each time.
 template <class Chunk, class F>
-std::size_t TakeItems(dds::Reader<Chunk>* reader, std::vector<Chunk>* buf, std::vector<dds::SampleMeta>* meta,
-                      std::int64_t* rejected, F f) {
+std::size_t TakeChunks(dds::Reader<Chunk>* reader, std::vector<Chunk>* buf, std::vector<dds::SampleMeta>* meta,
+                       std::int64_t* rejected, F f) {
+  constexpr std::size_t kTake = 16;
+  if (buf->size() != kTake) buf->resize(kTake);
+  if (meta->size() != kTake) meta->resize(kTake);
   std::size_t chunks = 0;
-  while (dds::TakeWithMeta(*reader, buf, meta, 64) > 0) {
-    for (std::size_t i = 0; i < buf->size(); ++i) {
+  while (true) {
+    const std::size_t n = dds::TakeWithMetaRaw(*reader, buf->data(), sizeof(Chunk), kTake, meta->data());
+    for (std::size_t i = 0; i < n; ++i) {
       if (!(*meta)[i].valid) continue;
       const Chunk& c = (*buf)[i];
       ++chunks;
@@ -62,10 +67,19 @@ std::size_t TakeItems(dds::Reader<Chunk>* reader, std::vector<Chunk>* buf, std::
         ++*rejected;
         continue;
       }
-      for (std::int32_t j = 0; j < c.count; ++j) f(c.items[j]);
+      f(c);
     }
+    if (n < kTake) return chunks;
   }
-  return chunks;
+}
+
+/// TakeChunks, calling f(item) for each item of each valid chunk.
+template <class Chunk, class F>
+std::size_t TakeItems(dds::Reader<Chunk>* reader, std::vector<Chunk>* buf, std::vector<dds::SampleMeta>* meta,
+                      std::int64_t* rejected, F f) {
+  return TakeChunks(reader, buf, meta, rejected, [&](const Chunk& c) {
+    for (std::int32_t j = 0; j < c.count; ++j) f(c.items[j]);
+  });
 }
 
 }  // namespace quadsmc::runtime

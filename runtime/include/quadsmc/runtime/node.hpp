@@ -72,6 +72,7 @@ struct NodeArgs {
   /// --shard I/N), and this controller's shard.
   std::int32_t shard{0};
   std::int32_t shards{1};
+  bool no_telemetry{false};  // a fleet's monitor: judge every row, write no telemetry.csv
 };
 
 /// Wall-clock helper for timeouts in node loops (never used inside component libraries).

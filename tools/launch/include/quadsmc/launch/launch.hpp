@@ -17,6 +17,7 @@ struct LaunchArgs {
   bool record{false};            // write OUT/run.mcap with `quadsmc record` instead (every topic)
   bool no_mcap{false};           // no OUT/run.mcap (by default the roles record their samples)
   int shards{1};                 // a fleet (docs/fleet.md): controller processes, each a slice
+  bool no_telemetry{false};      // a fleet: no per-vehicle telemetry.csv (verdicts, summaries only)
 };
 
 /// Starts plant, guidance, disturbance, controller and monitor; returns the monitor's exit code
