@@ -398,6 +398,9 @@ Report Assess(const Snapshot& s, bool deep) {
     r.state = p.last.state;
     r.variant = p.last.variant;
     r.active = p.last.active != 0;
+    r.fleet_vehicles = p.last.fleet_vehicles;
+    r.shard = p.last.shard;
+    r.shards = p.last.shards;
     r.tick = p.last.tick;
     r.t = p.last.t;
     r.age_s = AgeOf(c, p);
@@ -601,6 +604,8 @@ Report Assess(const Snapshot& s, bool deep) {
       if (std::get<0>(k) != v || r.gone) continue;
       ++count[std::get<1>(k)];
       if (std::get<1>(k) == kController) controllers.push_back(&r);
+      if (std::get<1>(k) == kPlant) vr.fleet_vehicles = r.fleet_vehicles;
+      if (std::get<1>(k) == kController && r.shards > 0) vr.fleet_shards = r.shards;
     }
     for (const std::int32_t role : kNeeded) {
       if (count[role] == 0) {
@@ -620,7 +625,7 @@ Report Assess(const Snapshot& s, bool deep) {
     if (active == 0 && controllers.size() == 1) {
       vr.active_variant = controllers[0]->variant;
       vr.active_pid = std::get<2>(controllers[0]->key);
-    } else if (active == 0 && controllers.size() > 1) {
+    } else if (active == 0 && controllers.size() > 1 && vr.fleet_vehicles == 0) {  // a fleet's shards: none is
       Add(&vr, Level::kWarn, std::to_string(controllers.size()) + " controllers, none reports active");
     } else if (active > 1) {
       Add(&vr, Level::kError, std::to_string(active) + " controllers report active at once");

@@ -83,6 +83,10 @@ json ProcessJson(const ProcessReport& r) {
             {"reasons", r.reasons},          {"variant", r.variant}, {"active", r.active},
             {"variant_name", std::get<1>(r.key) == 3 ? json(config::VariantNameOfId(r.variant)) : json(nullptr)},
             {"gone", r.gone}};
+  if (r.fleet_vehicles > 0) {  // a fleet's role (docs/fleet.md)
+    j["fleet_vehicles"] = r.fleet_vehicles;
+    if (r.shards > 0) j["shard"] = {r.shard, r.shards};
+  }
   j["status_interval_s"] = r.interval_s >= 0 ? json(r.interval_s) : json(nullptr);
   j["lag_steps"] = r.lag_steps ? json(*r.lag_steps) : json(nullptr);
   j["proc_state"] = std::string(1, r.proc_state);
@@ -99,6 +103,7 @@ json ProcessJson(const ProcessReport& r) {
 json VehicleJson(const VehicleReport& v) {
   json j = {{"vehicle", v.vehicle}, {"level", LevelName(v.level)}, {"reasons", v.reasons},
             {"mode", v.mode},       {"tick", v.tick},              {"t", v.t}};
+  if (v.fleet_vehicles > 0) j["fleet"] = {{"vehicles", v.fleet_vehicles}, {"shards", v.fleet_shards}};
   j["rtf"] = v.rtf >= 0 ? json(v.rtf) : json(nullptr);
   j["rate_hz"] = v.rate_hz >= 0 ? json(v.rate_hz) : json(nullptr);
   j["last_tick"] = v.last_tick >= 0 ? json(v.last_tick) : json(nullptr);
@@ -141,7 +146,11 @@ std::string VehicleLine(const VehicleReport& v) {
             "  t " + Fmt("%.3f", v.t) + " s";
   }
   if (v.rtf >= 0) line += "  RTF " + Fmt("%.3g", v.rtf) + " (" + Fmt("%.0f", v.rate_hz) + " steps/s)";
-  if (v.active_pid >= 0) {
+  if (v.fleet_vehicles > 0) {
+    line += "  fleet of " + std::to_string(v.fleet_vehicles) + " vehicles (ids " + std::to_string(v.vehicle) + ".." +
+            std::to_string(v.vehicle + v.fleet_vehicles - 1) + "), " + std::to_string(v.fleet_shards) +
+            " controller shard(s)";
+  } else if (v.active_pid >= 0) {
     line += "  controller" + (v.active_variant >= 0 ? " " + config::VariantNameOfId(v.active_variant) : std::string()) +
             " (pid " + std::to_string(v.active_pid) + ")";
   } else {
@@ -157,6 +166,17 @@ std::string ConvergenceLine(const Convergence& c) {
 }
 
 }  // namespace
+
+std::string RoleText(const ProcessReport& p) {
+  const bool controller = std::get<1>(p.key) == 3;  // a controller
+  if (p.fleet_vehicles > 0) {
+    if (controller && p.shards > 0) {
+      return p.role + "[shard " + std::to_string(p.shard) + "/" + std::to_string(p.shards) + "]";
+    }
+    return p.role + "[fleet of " + std::to_string(p.fleet_vehicles) + "]";
+  }
+  return controller ? p.role + "[" + config::VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]" : p.role;
+}
 
 std::string ShadowLine(std::int32_t variant, const ShadowTrack& t) {
   return "shadow " + config::VariantNameOfId(variant) + ": |du1| " + Fmt("%.3g", t.du1) +
@@ -263,16 +283,17 @@ int StatusMain(const CommonArgs& a, double window_s) {
               "STEP", "LAG", "AGE", "UPTIME", "REASON");
   for (const ProcessReport& p : r.processes) {
     const std::string lag = p.lag_steps ? std::to_string(*p.lag_steps) : "-";
-    const std::string role = std::get<1>(p.key) == 3
-                                 ? p.role + "[" + config::VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
-                                 : p.role;
+    const std::string role = RoleText(p);
     std::printf("%-6s %-25s %-8d %-10s %-9s %-9lld %-7s %-8s %-8s %s\n", LevelName(p.level), role.c_str(),
                 std::get<2>(p.key), p.host.c_str(), StateLabel(p.state).c_str(),
                 static_cast<long long>(p.tick), lag.c_str(), Seconds(p.age_s).c_str(),
                 Seconds(p.uptime_s).c_str(), Join(p.reasons, "; ").c_str());
   }
   for (const VehicleReport& v : r.vehicles) {
-    std::printf("%s\n  %s\n", VehicleLine(v).c_str(), ConvergenceLine(v.convergence).c_str());
+    std::printf("%s\n  %s\n", VehicleLine(v).c_str(),
+                v.fleet_vehicles > 0 ? "sliding variables: per vehicle in the monitor's summary.json (a fleet's "
+                                       "Telemetry chunks are not tapped)"
+                                     : ConvergenceLine(v.convergence).c_str());
     for (const auto& [variant, t] : v.shadow) std::printf("  %s\n", ShadowLine(variant, t).c_str());
     for (const std::string& why : v.reasons) std::printf("  %s\n", why.c_str());
   }

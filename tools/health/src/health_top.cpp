@@ -202,9 +202,7 @@ std::string Render(const Snapshot& s, const Report& rep, double period, bool wit
     for (const std::string& x : p.reasons) reason += (reason.empty() ? "" : "; ") + x;
     if (reason.size() > 90) reason = reason.substr(0, 87) + "...";
     const std::string lag = p.lag_steps ? std::to_string(*p.lag_steps) : "-";
-    const std::string role = std::get<1>(p.key) == 3
-                                 ? p.role + "[" + config::VariantNameOfId(p.variant) + (p.active ? "*" : "") + "]"
-                                 : p.role;
+    const std::string role = RoleText(p);
     out += Fmt("%-6s %-25s %-8d %-10s %-8s %9lld %7s %8s  %s\n", LevelName(p.level), role.c_str(),
                std::get<2>(p.key), p.host.substr(0, 10).c_str(), StateLabel(p.state).c_str(),
                static_cast<long long>(p.tick), lag.c_str(), Seconds(p.age_s).c_str(), reason.c_str());

@@ -353,6 +353,9 @@ struct ProcessReport {
   std::int32_t state{0};
   std::int32_t variant{-1};
   bool active{false};
+  std::int32_t fleet_vehicles{0};  // a fleet's role (docs/fleet.md): the vehicles it serves
+  std::int32_t shard{-1};          // a fleet's controller: its shard of `shards`
+  std::int32_t shards{0};
   std::int64_t tick{-1};
   double t{0};
   double uptime_s{0};
@@ -366,8 +369,14 @@ struct ProcessReport {
   std::vector<std::string> reasons;
 };
 
+/// The role as the tables show it: "plant", "controller[amsmc-ssosm*]" (* the applied one); a
+/// fleet's (docs/fleet.md) "plant[fleet of 100]", "controller[shard 0/2]".
+std::string RoleText(const ProcessReport& p);
+
 struct VehicleReport {
   std::int32_t vehicle{0};
+  std::int32_t fleet_vehicles{0};  // a fleet (docs/fleet.md): its vehicles, from vehicle on
+  std::int32_t fleet_shards{0};    // its controller shards
   Level level{Level::kOk};
   std::vector<std::string> reasons;
   std::int32_t active_variant{-1};

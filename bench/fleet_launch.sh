@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Distributed fleets (docs/fleet.md): the wall time per step and per vehicle-step of `quadsmc
+# launch` of configs/fleet.yaml in lockstep for N vehicles (N = 1 is configs/paper.yaml, a
+# one-vehicle run), against ddsperf's loopback round trip (ping/pong, default listener mode)
+# measured in the same run. Fleets run with --no-telemetry (verdicts and summaries, no CSV:
+# the closed loop, not the disk) unless FLEET_TELEMETRY=1. Prints a table and one JSON object.
+# Usage: bench/fleet_launch.sh BUILD_DIR [N...]   (default N: 1 10 100; FLEET_SECONDS=30)
+set -euo pipefail
+BUILD="${1:?usage: bench/fleet_launch.sh BUILD_DIR [N...]}"
+shift
+SIZES=("$@")
+[ ${#SIZES[@]} -gt 0 ] || SIZES=(1 10 100)
+SECONDS_SIM="${FLEET_SECONDS:-30}"
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+TAG="quadsmc-fleetbench-$$"
+cat > "$TMP/lo.xml" <<XML
+<CycloneDDS xmlns="https://cdds.io/config"><Domain id="any">
+ <General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General>
+ <Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
+  <Peers><Peer address="127.0.0.1"/></Peers><Tag>$TAG</Tag></Discovery></Domain></CycloneDDS>
+XML
+echo "bench: ddsperf ping/pong, listener mode (5 s)..." >&2
+export CYCLONEDDS_URI="file://$TMP/lo.xml"
+timeout 8 ddsperf -D 7 pong >/dev/null 2>&1 &
+PONG=$!
+sleep 0.5
+timeout 6 ddsperf -D 5 ping > "$TMP/ping.txt" 2>&1 || true
+kill "$PONG" 2>/dev/null || true
+wait "$PONG" 2>/dev/null || true
+unset CYCLONEDDS_URI
+RTT=$(grep -oE ' 50% [0-9.]+us' "$TMP/ping.txt" | tail -n +2 | grep -oE '[0-9.]+' | sort -n |
+  awk '{a[NR]=$1} END {if (NR==0) print "null"; else print a[int((NR+1)/2)]}')
+echo "bench: ddsperf round trip p50 ${RTT} us" >&2
+rows=""
+printf '%8s %14s %22s %14s %16s %8s\n' N "us/step" "us/vehicle-step" "x ddsperf" "x real time" verdict >&2
+for n in "${SIZES[@]}"; do
+  log="$TMP/n$n.log"
+  if [ "$n" -le 1 ]; then
+    "$BUILD/bin/quadsmc" launch "$ROOT/configs/paper.yaml" --no-mcap --set scenario.duration_s="$SECONDS_SIM" \
+      --out "$TMP/n$n" > "$log" 2>&1 && rc=0 || rc=$?
+    rate=$(grep -oE 'stepping rate [0-9]+ steps/s' "$log" | grep -oE '[0-9]+' | head -1)
+  else
+    extra=()
+    [ "${FLEET_TELEMETRY:-0}" = 1 ] || extra=(--no-telemetry)
+    "$BUILD/bin/quadsmc" launch "$ROOT/configs/fleet.yaml" "${extra[@]}" --set fleet.count="$n" \
+      --set scenario.duration_s="$SECONDS_SIM" --out "$TMP/n$n" > "$log" 2>&1 && rc=0 || rc=$?
+    rate=$(grep -oE 'of stepping \([0-9]+ steps/s' "$log" | grep -oE '[0-9]+' | head -1)
+  fi
+  [ -n "$rate" ] || { echo "bench: N=$n: no stepping rate (exit $rc); log:" >&2; tail -20 "$log" >&2; exit 1; }
+  verdict=$([ "$rc" = 0 ] && echo PASS || echo "FAIL($rc)")
+  awk -v n="$n" -v r="$rate" -v d="$RTT" -v v="$verdict" 'BEGIN {
+    us = 1e6 / r; printf "%8d %14.1f %22.2f %14.2f %16.2f %8s\n", n, us, us / n, us / d, r / 1000.0, v }' >&2
+  rows="${rows}${rows:+, }$(awk -v n="$n" -v r="$rate" -v d="$RTT" -v v="$verdict" 'BEGIN {
+    us = 1e6 / r; printf "{\"n\": %d, \"us_per_step\": %.1f, \"us_per_vehicle_step\": %.3f, \"ratio_to_ddsperf\": %.2f, \"realtime_factor\": %.3f, \"verdict\": \"%s\"}", n, us, us / n, us / d, r / 1000.0, v }')"
+done
+echo "{\"ddsperf_rtt_p50_us\": ${RTT}, \"seconds\": ${SECONDS_SIM}, \"runs\": [${rows}]}"
