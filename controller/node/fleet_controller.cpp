@@ -21,11 +21,11 @@ namespace {
 
 /// One vehicle of the shard: its law, state, sensor, and the inputs that wait for their step.
 struct Vehicle {
-  Vehicle(const config::Scenario& s, std::int32_t vehicle_id)
+  Vehicle(const config::Scenario& s, std::int32_t vehicle_id, std::int32_t variant_id)
       : sc(&s),
         id(vehicle_id),
-        variant(controller::VariantId(s.variants.initial)),
-        law(s.variants.initial, s.controller, s.variants.params, s.vehicle()),
+        variant(variant_id),
+        law(*controller::VariantFromId(variant_id), s.controller, s.variants.params, s.vehicle()),
         sensor(s.uncertainty.sensor, s.scenario.random_seed),
         references(s.dds.window + 64) {}
   const config::Scenario* sc;
@@ -44,12 +44,24 @@ struct Vehicle {
 int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   const sim::DistributedFleet fleet = sim::LoadDistributedFleet(base, args.sets, args.shards);
   const auto [first, end] = sim::ShardRange(fleet.vehicles.size(), args.shard, args.shards);
-  runtime::Bus bus(base, args, runtime::kController);
-  bus.set_fleet(static_cast<std::int32_t>(end - first), args.shard, args.shards);
+  const auto place = static_cast<std::size_t>(args.lineup);
+  if (place >= fleet.lineups.front().size()) {
+    throw ConfigError("--lineup " + std::to_string(args.lineup) + ": the vehicles' lineup has " +
+                      std::to_string(fleet.lineups.front().size()) + " variant(s) (0 .. " +
+                      std::to_string(fleet.lineups.front().size() - 1) + ")\n");
+  }
+  // Status.variant: the variant this process runs for the slice's first vehicle.
+  runtime::NodeArgs named = args;
+  named.variant = fleet.lineups[first][place];
+  runtime::Bus bus(base, named, runtime::kController);
+  bus.set_fleet(static_cast<std::int32_t>(end - first), args.shard, args.shards, args.lineup);
   std::deque<Vehicle> mine;  // stable addresses: a VariantController is not movable
-  for (std::size_t i = first; i < end; ++i) mine.emplace_back(fleet.vehicles[i].scenario, fleet.vehicles[i].plan.id);
-  std::fprintf(stderr, "quadsmc-controller: fleet shard %d/%d: vehicles %zu..%zu of %zu (ids %d..%d)\n",
-               args.shard, args.shards, first, end - 1, fleet.vehicles.size(), mine.front().id, mine.back().id);
+  for (std::size_t i = first; i < end; ++i) {
+    mine.emplace_back(fleet.vehicles[i].scenario, fleet.vehicles[i].plan.id, fleet.lineups[i][place]);
+  }
+  std::fprintf(stderr, "quadsmc-controller: fleet shard %d/%d, lineup %d (%s): vehicles %zu..%zu of %zu (ids %d..%d)\n",
+               args.shard, args.shards, args.lineup, config::VariantNameOfId(named.variant, base).c_str(), first,
+               end - 1, fleet.vehicles.size(), mine.front().id, mine.back().id);
   dds::Reader<quadsmc_msg_FleetPlantState> states(bus.participant, bus.fleet_state_topic(), runtime::Bus::DataQos());
   dds::Reader<quadsmc_msg_FleetReference> refs(bus.participant, bus.fleet_reference_topic(),
                                                runtime::Bus::ReferenceQos(base.dds.window));
@@ -75,8 +87,10 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   std::vector<quadsmc_msg_FleetReference> ref_buf;
   std::vector<dds::SampleMeta> meta;
   meta.reserve(64);
-  runtime::ChunkWriter<quadsmc_msg_FleetTelemetry, quadsmc_msg_Telemetry> tel_out(&telemetry, args.shard);
-  runtime::ChunkWriter<quadsmc_msg_FleetCommand, quadsmc_msg_Command> cmd_out(&commands, args.shard);
+  // Each process's chunks are instances of their own: source = lineup place x 64 + shard.
+  const std::int32_t source = args.lineup * 64 + args.shard;
+  runtime::ChunkWriter<quadsmc_msg_FleetTelemetry, quadsmc_msg_Telemetry> tel_out(&telemetry, source);
+  runtime::ChunkWriter<quadsmc_msg_FleetCommand, quadsmc_msg_Command> cmd_out(&commands, source);
   std::int64_t rejected = 0;
   std::string why;
   auto mine_of = [&](std::int32_t id) -> Vehicle* {

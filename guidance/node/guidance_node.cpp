@@ -81,7 +81,9 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   dds::Writer<quadsmc_msg_FleetReference> out(bus.participant, bus.fleet_reference_topic(),
                                               runtime::Bus::ReferenceQos(base.dds.window));
   runtime::ChunkWriter<quadsmc_msg_FleetReference, quadsmc_msg_Reference> chunks(&out, 0);
-  return runtime::RunFeederLoop(&bus, runtime::kGuidance, &out, static_cast<std::uint32_t>(args.shards),
+  // Read by one controller process per shard and place in the lineup.
+  const auto readers = static_cast<std::uint32_t>(args.shards * static_cast<std::int32_t>(fleet.lineups.front().size()));
+  return runtime::RunFeederLoop(&bus, runtime::kGuidance, &out, readers,
                                 [&](Tick k) {
                                   chunks.Begin(k);
                                   for (std::size_t i = 0; i < laws.size(); ++i) {

@@ -29,6 +29,7 @@ Status ViewOf(const quadsmc_msg_Status& in) {
   s.fleet_vehicles = in.fleet_vehicles;
   s.shard = in.shard;
   s.shards = in.shards;
+  s.lineup = in.lineup;
   s.host = GetText(in.host);
   s.version = GetText(in.version);
   s.config_hash = GetText(in.config_hash);

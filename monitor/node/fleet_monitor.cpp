@@ -64,7 +64,8 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   bus.Watch(states);
   bus.Watch(tel);
   bus.Watch(dist);
-  const auto shards = static_cast<std::uint32_t>(args.shards);
+  // Telemetry from one controller process per shard and place in the lineup.
+  const auto shards = static_cast<std::uint32_t>(args.shards * static_cast<std::int32_t>(fleet.lineups.front().size()));
   bus.PublishStatus({runtime::kStarting, -1, "waiting for discovery"});
   runtime::WaitUntil([&] {
     return states.MatchedCount() >= 1 && tel.MatchedCount() >= shards && dist.MatchedCount() >= 1;

@@ -5,6 +5,7 @@
 // each item validated and handed to its vehicle's inbox, until every vehicle has integrated k.
 #include "fleet_plant.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -39,8 +40,10 @@ struct Shared {
 /// by the fleet loop, into its inbox.
 class VehicleLink final : public sim::PlantTransport {
  public:
-  VehicleLink(Shared* shared, const config::Scenario& sc, std::int32_t id)
-      : shared_(*shared), sc_(sc), id_(id), variants_(sim::LineupOf(sc).known()) {}
+  VehicleLink(Shared* shared, const config::Scenario& sc, std::int32_t id, std::int32_t shard,
+              std::vector<std::int32_t> lineup)
+      : shared_(*shared), sc_(sc), id_(id), shard_(shard), lineup_(std::move(lineup)),
+        variants_(sim::LineupOf(sc).known()) {}
   double Now() override { return shared_.clock.seconds(); }
   void SleepUntil(double t_s) override { std::this_thread::sleep_until(shared_.clock.At(t_s)); }
   void Publish(Tick k, const PlantState& ps, std::int32_t active, const AppliedCommand& applied_prev) override {
@@ -52,8 +55,9 @@ class VehicleLink final : public sim::PlantTransport {
   }
   void TakeSwapRequests(std::vector<sim::SwapRequestIn>* /*out*/) override {}
   void Announce(const plant::SwapEvent& e, bool ok, const std::string& what) override {
-    std::fprintf(stderr, "quadsmc-plant: vehicle %d: %s %s %d -> %d at step %lld\n", id_, what.c_str(),
-                 ok ? "done" : "refused", e.from, e.to, static_cast<long long>(e.step));
+    std::fprintf(stderr, "quadsmc-plant: vehicle %d (shard %d): %s %s %s -> %s at step %lld (detection %.1f ms)\n", id_,
+                 shard_, what.c_str(), ok ? "done" : "refused", config::VariantNameOfId(e.from, sc_).c_str(),
+                 config::VariantNameOfId(e.to, sc_).c_str(), static_cast<long long>(e.step), 1e3 * e.detection_s);
   }
   /// An item of a Command chunk for this vehicle.
   void Command(Tick k, const quadsmc_msg_Command& m, sim::Inbox* inbox) {
@@ -82,10 +86,18 @@ class VehicleLink final : public sim::PlantTransport {
   }
   void Poll(sim::Inbox* /*inbox*/) override {}  // the fleet loop hands the inputs over
   void Wait(Tick /*k*/, double /*max_s*/) override {}
-  double HeartbeatAge(std::int32_t /*variant*/) override {
+  /// The age of the Status of the process that serves `variant` for this vehicle: the controller
+  /// of this vehicle's shard at the variant's place in its lineup (the fleet loop refreshes the
+  /// Status cache while a step waits).
+  double HeartbeatAge(std::int32_t variant) override {
+    const auto place = std::find(lineup_.begin(), lineup_.end(), variant);
+    const auto lineup = static_cast<std::int32_t>(place - lineup_.begin());
     double age = std::numeric_limits<double>::infinity();
     for (const auto& [key, st] : shared_.bus->cached_peers()) {
-      if (key.first == runtime::kController) age = std::min(age, shared_.bus->AgeOf(key));
+      if (key.first == runtime::kController && st.shard == shard_ && st.lineup == lineup &&
+          !shared_.bus->Gone(key)) {
+        age = std::min(age, shared_.bus->AgeOf(key));
+      }
     }
     return age;
   }
@@ -116,13 +128,16 @@ class VehicleLink final : public sim::PlantTransport {
   Shared& shared_;
   const config::Scenario& sc_;
   std::int32_t id_;
+  std::int32_t shard_;
+  std::vector<std::int32_t> lineup_;
   std::vector<std::int32_t> variants_;
 };
 
 struct Vehicle {
-  Vehicle(Shared* shared, const config::Scenario& sc, std::int32_t id)
+  Vehicle(Shared* shared, const config::Scenario& sc, std::int32_t id, std::int32_t shard,
+          std::vector<std::int32_t> lineup)
       : model(sc.plant), stepper(model, sim::StepperConfigOf(sc, sc.scenario.mode == config::RunMode::kRealtime)),
-        link(shared, sc, id) {}
+        link(shared, sc, id, shard, std::move(lineup)) {}
   plant::Plant model;
   sim::PlantStepper stepper;
   VehicleLink link;
@@ -144,8 +159,13 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   runtime::ChunkWriter<quadsmc_msg_FleetPlantState, quadsmc_msg_PlantState> out(&writer, 0);
   Shared shared{&bus, {}, {}, &out};
   std::deque<Vehicle> vehicles;  // stable addresses (the links point at the shared state)
-  for (const sim::FleetVehicleRun& v : fleet.vehicles) vehicles.emplace_back(&shared, v.scenario, v.plan.id);
-  const auto shards = static_cast<std::uint32_t>(args.shards);
+  for (std::size_t i = 0; i < fleet.vehicles.size(); ++i) {
+    std::int32_t shard = 0;
+    while (sim::ShardRange(fleet.vehicles.size(), shard, args.shards).second <= i) ++shard;
+    vehicles.emplace_back(&shared, fleet.vehicles[i].scenario, fleet.vehicles[i].plan.id, shard, fleet.lineups[i]);
+  }
+  // One controller process per shard and place in the lineup (the initial variants, each standby).
+  const auto shards = static_cast<std::uint32_t>(args.shards * static_cast<std::int32_t>(fleet.lineups.front().size()));
   const bool realtime = base.scenario.mode == config::RunMode::kRealtime;
   dds::WaitSet ws;
   ws.AttachReadCondition(commands);
@@ -204,8 +224,12 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     if (!more) break;
     waiting.clear();
     for (Vehicle& v : vehicles) waiting.push_back(&v);
+    runtime::Stopwatch waited;
     while (!waiting.empty()) {
       drain();
+      // A step that waits: the Status cache is refreshed, so that a silent controller's age
+      // (HeartbeatAge, failover) is that of its last Status and the live ones' are fresh.
+      if (waited.seconds() > 0.05) bus.Peers();
       std::size_t kept = 0;
       for (Vehicle* v : waiting) {
         if (!v->stepper.TryIntegrate()) waiting[kept++] = v;

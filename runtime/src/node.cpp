@@ -173,7 +173,7 @@ void Bus::CheckClaim() {
   for (const auto& [key, s] : Peers()) {
     if (key.first != role_ || key.second == self_pid || Gone(key) || s.state >= kDone) continue;
     if (role_ == kController && s.variant != variant_) continue;
-    if (s.shard != shard_) continue;  // a fleet's controller shards: each holds its own slice
+    if (s.shard != shard_ || s.lineup != lineup_) continue;  // a fleet's shards: each its own slice
     const std::string host = msg::GetText(s.host);
     if (host == self_host && ::kill(key.second, 0) != 0 && errno == ESRCH) continue;
     const double their_age = s.uptime_s + AgeOf(key);
@@ -209,6 +209,7 @@ void Bus::PublishStatus(const StatusReport& report) {
   s.fleet_vehicles = fleet_vehicles_;
   s.shard = shard_;
   s.shards = shards_;
+  s.lineup = lineup_;
   s.active = active_ ? 1 : 0;
   s.uptime_s = uptime_.seconds();
   s.t = report.tick >= 0 ? sc.TimeOf(report.tick) : 0.0;
@@ -369,7 +370,11 @@ int Main(int argc, char** argv, Role role, const char* description,
     app.add_option("--shard", shard_text,
                    "a fleet (docs/fleet.md): I/N, this controller serves the I-th of N slices of the "
                    "fleet's vehicles (default 0/1: all of them)");
-  } else if (role == kPlant || role == kMonitor) {
+    app.add_option("--lineup", a.lineup,
+                   "a fleet (docs/fleet.md): which variant of each vehicle's lineup this controller "
+                   "runs: 0 its initial variant (default), 1.. its standbys in order")
+        ->check(CLI::Range(0, 16));
+  } else if (role == kPlant || role == kMonitor || role == kGuidance) {
     app.add_option("--shards", a.shards, "a fleet (docs/fleet.md): the number of controller shards")
         ->check(CLI::Range(1, 64));
   }
@@ -440,8 +445,8 @@ int Main(int argc, char** argv, Role role, const char* description,
                 << ": guidance.law follow: a follower flies only in its fleet (quadsmc sim runs it)\n";
       return 2;
     }
-    if (sc.fleet.count <= 1 && (a.shards != 1 || a.shard != 0 || a.no_telemetry)) {
-      std::cerr << name << ": --shard/--shards/--no-telemetry: " << a.config << " is not a fleet (fleet.count = 1)\n";
+    if (sc.fleet.count <= 1 && (a.shards != 1 || a.shard != 0 || a.no_telemetry || a.lineup != 0)) {
+      std::cerr << name << ": --shard/--shards/--lineup/--no-telemetry: " << a.config << " is not a fleet (fleet.count = 1)\n";
       return 2;
     }
     if (role == kController && !builtin) {

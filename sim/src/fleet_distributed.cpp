@@ -2,6 +2,7 @@
 
 #include "quadsmc/controller/variants.hpp"
 #include "quadsmc/guidance/guidance.hpp"
+#include "quadsmc/sim/lineup.hpp"
 
 namespace quadsmc::sim {
 
@@ -37,6 +38,11 @@ DistributedFleet LoadDistributedFleet(const config::Scenario& base, const std::v
         s.scenario.mode != first.scenario.mode || s.scenario.speed_factor != first.scenario.speed_factor ||
         s.dds.window != first.dds.window) {
       refuse("scenario", "every vehicle of a distributed fleet has the first one's duration, step, mode, speed and dds.window");
+    }
+    f.lineups.push_back(LineupOf(s).variants);
+    if (f.lineups.back().size() != f.lineups.front().size()) {
+      refuse("variants.standbys", "every vehicle of a distributed fleet has as many standbys as the first (" +
+                                      std::to_string(f.lineups.front().size() - 1) + ")");
     }
     if (f.index_of.count(v.plan.id) != 0) refuse("scenario.vehicle_id", "two vehicles have id " + std::to_string(v.plan.id));
     f.index_of[v.plan.id] = f.vehicles.size() > 0 ? static_cast<std::size_t>(&v - f.vehicles.data()) : 0;

@@ -4,8 +4,14 @@
 // separation; what a distributed fleet does not run is refused before anything starts.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <algorithm>
+#include <chrono>
 #include <regex>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -17,6 +23,7 @@ namespace {
 const std::string kBin = std::string(QUADSMC_BINARY_DIR) + "/bin/quadsmc";
 const std::string kFleet = std::string(QUADSMC_SOURCE_DIR) + "/configs/fleet.yaml";
 
+using quadsmc::testing::KillOnExit;
 using quadsmc::testing::Shell;
 using quadsmc::testing::Slurp;
 
@@ -33,7 +40,7 @@ int Count(const std::string& text, const std::string& needle) {
   return n;
 }
 
-TEST(FleetLaunch, ShardedLockstepGivesEveryVehicleItsSimTelemetryWithOneProcessPerRole) {
+TEST(FleetLaunch, ShardedLockstepGivesEveryVehicleItsSimTelemetryWithProcessesIndependentOfItsSize) {
   const std::string dir = ::testing::TempDir() + "/fleet_launch";
   ASSERT_EQ(Shell("rm -rf " + dir + " && mkdir -p " + dir).code, 0);
   // Five vehicles of the paper scenario, 2 s, one of them with a stronger disturbance: three controller
@@ -44,9 +51,11 @@ TEST(FleetLaunch, ShardedLockstepGivesEveryVehicleItsSimTelemetryWithOneProcessP
   ASSERT_EQ(sim.code, 0) << sim.out;
   const auto launch = Shell("timeout 150 " + kBin + " launch " + kFleet + " --out " + dir + "/dist --shards 3" + Sets(sets));
   ASSERT_EQ(launch.code, 0) << launch.out;
-  // One process per role: monitor, 3 controller shards, guidance, disturbance, plant.
-  EXPECT_EQ(Count(launch.out, "launch: started "), 7) << launch.out;
-  EXPECT_NE(launch.out.find("fleet shard 2/3: vehicles 3..4 of 5 (ids 4..5)"), std::string::npos) << launch.out;
+  // Processes independent of the fleet's size: monitor, guidance, disturbance, plant, and per
+  // shard one controller for the initial variants and one for the hover standby.
+  EXPECT_EQ(Count(launch.out, "launch: started "), 10) << launch.out;
+  EXPECT_NE(launch.out.find("fleet shard 2/3, lineup 0 (amsmc-ssosm): vehicles 3..4 of 5 (ids 4..5)"),
+            std::string::npos) << launch.out;
   for (int id = 1; id <= 5; ++id) {
     const std::string a = Slurp(dir + "/sim/vehicles/" + std::to_string(id) + "/telemetry.csv");
     const std::string b = Slurp(dir + "/dist/vehicles/" + std::to_string(id) + "/telemetry.csv");
@@ -65,6 +74,98 @@ TEST(FleetLaunch, ShardedLockstepGivesEveryVehicleItsSimTelemetryWithOneProcessP
   ASSERT_EQ(jd["vehicles"].size(), 5u);
   for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(jd["vehicles"][i]["metrics"], js["vehicles"][i]["metrics"]) << i;
   EXPECT_NE(launch.out.find("fleet verdict: PASS (5 of 5"), std::string::npos) << launch.out;
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string line; std::getline(ss, line);) out.push_back(line);
+  return out;
+}
+
+/// The cells of one CSV line.
+std::vector<std::string> Cells(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) out.push_back(c);
+  return out;
+}
+
+/// The first match of `re`'s group 1 in `text`, or "".
+std::string Find(const std::string& text, const std::string& re) {
+  std::smatch m;
+  return std::regex_search(text, m, std::regex(re)) ? m[1].str() : std::string();
+}
+
+TEST(FleetLaunch, LosingOneControllerShardFailsOverOnlyItsVehiclesAndLosesNoStep) {
+  const std::string dir = ::testing::TempDir() + "/fleet_failover";
+  ASSERT_EQ(Shell("rm -rf " + dir + " && mkdir -p " + dir).code, 0);
+  // Four vehicles, two shards; each vehicle's lineup is amsmc-ssosm with the hover standby, so
+  // the launch runs four controller processes: amsmc-ssosm and hover, shard 0 and shard 1.
+  const std::vector<std::string> sets = {"fleet.count=4", "scenario.duration_s=6"};
+  const auto sim = Shell("timeout 120 " + kBin + " sim " + kFleet + " --out " + dir + "/sim --no-figures" + Sets(sets));
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const std::string log = dir + "/launch.log";
+  std::vector<std::string> argv = {kBin, "launch", kFleet, "--out", dir + "/dist", "--shards", "2", "--no-mcap"};
+  for (const std::string& x : sets) {
+    argv.push_back("--set");
+    argv.push_back(x);
+  }
+  pid_t launch = quadsmc::testing::StartLogged(argv, log);
+  KillOnExit guard{launch};
+  ASSERT_TRUE(quadsmc::testing::WaitForText(log, "launch: started quadsmc-plant", 60)) << Slurp(log);
+  const std::string text = Slurp(log);
+  EXPECT_EQ(Count(text, "launch: started quadsmc-controller["), 4) << text;
+  const std::string victim = Find(text, R"(started quadsmc-controller\[amsmc-ssosm shard 0/2\] pid (\d+))");
+  const std::string tag = Find(text, R"(--tag (quadsmc-[0-9a-f-]+))");
+  ASSERT_FALSE(victim.empty()) << text;
+  ASSERT_FALSE(tag.empty()) << text;
+  // Kill shard 0's amsmc-ssosm process once the fleet is past step 1500 (its status says so).
+  bool past = false;
+  for (int i = 0; i < 600 && !past; ++i) {
+    const auto st = Shell(kBin + " status --tag " + tag + " --json --timeout 5");
+    const std::string step = Find(st.out, R"("role": "plant"[^}]*"tick": (\d+))");
+    past = !step.empty() && std::stoll(step) > 1500;
+    if (!past) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(past) << Slurp(log);
+  ASSERT_EQ(::kill(std::stoi(victim), SIGKILL), 0);
+  const int code = quadsmc::testing::WaitExit(&launch, 150);
+  const std::string out = Slurp(log);
+  // The hover standby keeps the vehicles of shard 0 in the air; the verdict is theirs to fail.
+  ASSERT_TRUE(code == 0 || code == 1) << code << "\n" << out;
+  EXPECT_NE(out.find("the plant fails its vehicles over to their standby"), std::string::npos) << out;
+  // Only the vehicles of shard 0 (ids 1, 2) failed over.
+  EXPECT_NE(out.find("vehicle 1 (shard 0): failover done amsmc-ssosm -> hover"), std::string::npos) << out;
+  EXPECT_NE(out.find("vehicle 2 (shard 0): failover done amsmc-ssosm -> hover"), std::string::npos) << out;
+  EXPECT_EQ(out.find("vehicle 3 (shard 1): failover"), std::string::npos) << out;
+  EXPECT_EQ(out.find("vehicle 4 (shard 1): failover"), std::string::npos) << out;
+  // Shard 1's vehicles: exactly their sim run.
+  for (int id : {3, 4}) {
+    EXPECT_TRUE(Slurp(dir + "/sim/vehicles/" + std::to_string(id) + "/telemetry.csv") ==
+                Slurp(dir + "/dist/vehicles/" + std::to_string(id) + "/telemetry.csv")) << "vehicle " << id;
+  }
+  // Shard 0's vehicles: every step logged (no step lost), their sim run up to the failover, then
+  // the hover standby's commands (variant 4) from one step on.
+  for (int id : {1, 2}) {
+    const std::vector<std::string> a = Lines(Slurp(dir + "/sim/vehicles/" + std::to_string(id) + "/telemetry.csv"));
+    const std::vector<std::string> b = Lines(Slurp(dir + "/dist/vehicles/" + std::to_string(id) + "/telemetry.csv"));
+    ASSERT_EQ(b.size(), a.size()) << "vehicle " << id << ": steps lost";
+    const std::vector<std::string> header = Cells(b[0]);
+    const auto col = static_cast<std::size_t>(std::find(header.begin(), header.end(), "variant") - header.begin());
+    ASSERT_LT(col, header.size());
+    std::size_t first_hover = 0;
+    for (std::size_t i = 1; i < b.size(); ++i) {
+      ASSERT_EQ(Cells(b[i])[0], std::to_string(i - 1)) << "vehicle " << id << ": row " << i;
+      const std::string v = Cells(b[i])[col];
+      if (first_hover == 0 && v == "4") first_hover = i;
+      if (first_hover != 0) {
+        EXPECT_EQ(v, "4") << "vehicle " << id << ": row " << i;
+      }
+    }
+    ASSERT_GT(first_hover, 1500u) << "vehicle " << id;
+    for (std::size_t i = 0; i + 1 < first_hover; ++i) ASSERT_EQ(a[i], b[i]) << "vehicle " << id << ": row " << i;
+  }
 }
 
 TEST(FleetLaunch, WhatADistributedFleetDoesNotRunIsRefusedBeforeAnythingStarts) {

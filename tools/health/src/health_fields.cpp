@@ -77,7 +77,7 @@ std::vector<Field> Build(TopicId id) {
               F(S, waiting_tick), F(S, waiting_role), F(S, verdict), F(S, misses),
               F(S, rejected), F(S, wall_rate_hz), F(S, variant), F(S, active), F(S, uptime_s),
               F(S, t), F(S, incompatible_qos), F(S, lost_samples), F(S, deadline_misses), F(S, waiting_s),
-              F(S, param_changes), F(S, fleet_vehicles), F(S, shard), F(S, shards),
+              F(S, param_changes), F(S, fleet_vehicles), F(S, shard), F(S, shards), F(S, lineup),
               F(S, host), F(S, version), F(S, config_hash), F(S, detail)};
     }
   }

@@ -171,7 +171,8 @@ std::string RoleText(const ProcessReport& p) {
   const bool controller = std::get<1>(p.key) == 3;  // a controller
   if (p.fleet_vehicles > 0) {
     if (controller && p.shards > 0) {
-      return p.role + "[shard " + std::to_string(p.shard) + "/" + std::to_string(p.shards) + "]";
+      return p.role + "[" + config::VariantNameOfId(p.variant) + " " + std::to_string(p.shard) + "/" +
+           std::to_string(p.shards) + "]";
     }
     return p.role + "[fleet of " + std::to_string(p.fleet_vehicles) + "]";
   }

@@ -223,11 +223,16 @@ int LaunchFleet(const LaunchArgs& a, const config::Scenario& sc) {
   std::vector<std::string> monitor_args = {"--out", a.out, "--shards", shards};
   if (a.no_telemetry) monitor_args.push_back("--no-telemetry");
   start(runtime::kMonitor, monitor_args, "quadsmc-monitor");
-  for (int i = 0; i < a.shards; ++i) {
-    start(runtime::kController, {"--shard", std::to_string(i) + "/" + shards},
-          "quadsmc-controller[shard " + std::to_string(i) + "/" + shards + "]");
+  // One controller process per shard and place in the vehicles' lineup: the initial variants,
+  // then each standby (named by vehicle 0's), so that losing one fails over only its vehicles.
+  const sim::ControllerLineup lineup = sim::LineupOf(fleet.vehicles.front().scenario);
+  for (std::size_t p = 0; p < lineup.variants.size(); ++p) {
+    for (int i = 0; i < a.shards; ++i) {
+      start(runtime::kController, {"--shard", std::to_string(i) + "/" + shards, "--lineup", std::to_string(p)},
+            "quadsmc-controller[" + lineup.names[p] + " shard " + std::to_string(i) + "/" + shards + "]");
+    }
   }
-  start(runtime::kGuidance, {}, "quadsmc-guidance");
+  start(runtime::kGuidance, {"--shards", shards}, "quadsmc-guidance");
   start(runtime::kDisturbance, {}, "quadsmc-disturbance");
   start(runtime::kPlant, {"--shards", shards}, "quadsmc-plant");
   std::fprintf(stderr, "launch: watch it: quadsmc status %s %s (or top, doctor, hz)\n", join[0].c_str(), join[1].c_str());
@@ -253,6 +258,16 @@ int LaunchFleet(const LaunchArgs& a, const config::Scenario& sc) {
         return WEXITSTATUS(status);
       }
       if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // done, after the plant
+      if (c.reported) continue;
+      if (c.role == runtime::kController && lineup.variants.size() > 1) {
+        // Its vehicles fail over to their standby's process (the plant decides, per vehicle).
+        const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
+        std::fprintf(stderr, "launch: %s (pid %d) %s%s; the plant fails its vehicles over to their standby\n",
+                     c.name.c_str(), static_cast<int>(c.process.pid()), c.process.Describe().c_str(),
+                     plant ? (" at step " + std::to_string(plant->tick)).c_str() : "");
+        c.reported = true;
+        continue;
+      }
       const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
       std::fprintf(stderr, "launch: error: %s (pid %d) %s%s%s\n", c.name.c_str(), static_cast<int>(c.process.pid()),
                    c.process.Describe().c_str(), plant ? (" at step " + std::to_string(plant->tick)).c_str() : "",

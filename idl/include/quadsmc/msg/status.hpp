@@ -33,6 +33,7 @@ struct Status {
   std::int32_t fleet_vehicles{0};  // a fleet's role: the vehicles it serves (0: not a fleet)
   std::int32_t shard{-1};          // a fleet's controller: its shard
   std::int32_t shards{0};
+  std::int32_t lineup{-1};         // a fleet's controller: 0 initial variants, 1.. standbys
   std::string host;
   std::string version;
   std::string config_hash;

@@ -72,6 +72,7 @@ struct NodeArgs {
   /// --shard I/N), and this controller's shard.
   std::int32_t shard{0};
   std::int32_t shards{1};
+  std::int32_t lineup{0};    // a fleet's controller: 0 the vehicles' initial variants, 1.. standbys
   bool no_telemetry{false};  // a fleet's monitor: judge every row, write no telemetry.csv
 };
 
@@ -144,10 +145,11 @@ class Bus {
   void set_param_changes(std::int32_t n) { param_changes_ = n; }
   /// A fleet's role (docs/fleet.md): the vehicles it serves, and a controller's shard of
   /// `shards` (Status.fleet_vehicles, shard, shards). Before the first PublishStatus.
-  void set_fleet(std::int32_t vehicles, std::int32_t shard = -1, std::int32_t shards = 0) {
+  void set_fleet(std::int32_t vehicles, std::int32_t shard = -1, std::int32_t shards = 0, std::int32_t lineup = -1) {
     fleet_vehicles_ = vehicles;
     shard_ = shard;
     shards_ = shards;
+    lineup_ = lineup;
   }
   [[nodiscard]] Role role() const { return role_; }
   /// Endpoints whose DDS statuses (incompatible QoS, lost samples, missed deadlines) are summed
@@ -243,6 +245,7 @@ class Bus {
   std::int32_t fleet_vehicles_{0};
   std::int32_t shard_{-1};
   std::int32_t shards_{0};
+  std::int32_t lineup_{-1};
   Stopwatch uptime_;
   dds::Writer<quadsmc_msg_Status> status_writer_;
   dds::Reader<quadsmc_msg_Status> status_reader_;

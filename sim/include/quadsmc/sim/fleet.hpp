@@ -86,6 +86,9 @@ std::string RenderFleetTopView(const std::string& out, const FleetResult& r);
 struct DistributedFleet {
   std::vector<FleetVehicleRun> vehicles;  // in index order
   std::map<std::int32_t, std::size_t> index_of;  // vehicle id -> index
+  /// Every vehicle's lineup (sim/lineup.hpp, variant ids: initial, then the standbys), one per
+  /// vehicle; all of the same length (the controller processes per shard).
+  std::vector<std::vector<std::int32_t>> lineups;
   /// The index of vehicle `id`, or -1 if it is not in the fleet.
   [[nodiscard]] std::int64_t IndexOf(std::int32_t id) const {
     const auto it = index_of.find(id);

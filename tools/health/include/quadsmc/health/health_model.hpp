@@ -370,7 +370,8 @@ struct ProcessReport {
 };
 
 /// The role as the tables show it: "plant", "controller[amsmc-ssosm*]" (* the applied one); a
-/// fleet's (docs/fleet.md) "plant[fleet of 100]", "controller[shard 0/2]".
+/// fleet's (docs/fleet.md) "plant[fleet of 100]", "controller[hover 0/2]" (the variant it runs
+/// for its slice's first vehicle, its shard of the shards).
 std::string RoleText(const ProcessReport& p);
 
 struct VehicleReport {
