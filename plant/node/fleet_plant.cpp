@@ -26,6 +26,7 @@ namespace {
 /// What the vehicles share: the bus, the clock, the chunk writer of PlantState.
 struct Shared {
   runtime::Bus* bus;
+  dds::Writer<quadsmc_msg_SwapResult>* swap_results;
   runtime::Stopwatch clock;
   runtime::Stopwatch heartbeat;
   runtime::ChunkWriter<quadsmc_msg_FleetPlantState, quadsmc_msg_PlantState>* out;
@@ -35,6 +36,20 @@ struct Shared {
     if (++rejected <= 5) std::fprintf(stderr, "quadsmc-plant: vehicle %d: rejected %s\n", vehicle, why.c_str());
   }
 };
+
+quadsmc_msg_SwapResult SwapResultOf(std::int32_t vehicle, const plant::SwapEvent& e, bool ok,
+                                    const std::string& reason) {
+  quadsmc_msg_SwapResult r{};
+  r.vehicle_id = vehicle;
+  r.request_id = e.request_id;
+  r.ok = ok ? 1 : 0;
+  r.from_variant = e.from;
+  r.to_variant = e.to;
+  r.effective_step = ok ? e.step : -1;
+  r.detection_s = e.detection_s;
+  msg::SetText(r.reason, reason);
+  return r;
+}
 
 /// One vehicle's transport: PlantState into the step's chunks; its validated inputs, handed over
 /// by the fleet loop, into its inbox.
@@ -53,11 +68,23 @@ class VehicleLink final : public sim::PlantTransport {
     m.param_epoch = 0;
     shared_.out->Add(m);
   }
-  void TakeSwapRequests(std::vector<sim::SwapRequestIn>* /*out*/) override {}
+  /// A `quadsmc swap VARIANT --vehicle ID` for this vehicle, handed over by the fleet loop.
+  void Request(const quadsmc_msg_SwapRequest& r) { requests_.push_back({r.request_id, r.variant, r.at_step}); }
+  void TakeSwapRequests(std::vector<sim::SwapRequestIn>* out) override {
+    out->insert(out->end(), requests_.begin(), requests_.end());
+    requests_.clear();
+  }
   void Announce(const plant::SwapEvent& e, bool ok, const std::string& what) override {
-    std::fprintf(stderr, "quadsmc-plant: vehicle %d (shard %d): %s %s %s -> %s at step %lld (detection %.1f ms)\n", id_,
-                 shard_, what.c_str(), ok ? "done" : "refused", config::VariantNameOfId(e.from, sc_).c_str(),
-                 config::VariantNameOfId(e.to, sc_).c_str(), static_cast<long long>(e.step), 1e3 * e.detection_s);
+    if (!ok) {  // `what` is the refusal
+      shared_.swap_results->Write(SwapResultOf(id_, e, false, what));
+      std::fprintf(stderr, "quadsmc-plant: vehicle %d (shard %d): swap refused: %s\n", id_, shard_, what.c_str());
+      return;
+    }
+    const std::string change = config::VariantNameOfId(e.from, sc_) + " -> " + config::VariantNameOfId(e.to, sc_) +
+                               " at step " + std::to_string(e.step);
+    shared_.swap_results->Write(SwapResultOf(id_, e, true, what + " " + change));
+    std::fprintf(stderr, "quadsmc-plant: vehicle %d (shard %d): %s done %s (detection %.1f ms)\n", id_, shard_,
+                 what.c_str(), change.c_str(), 1e3 * e.detection_s);
   }
   /// An item of a Command chunk for this vehicle.
   void Command(Tick k, const quadsmc_msg_Command& m, sim::Inbox* inbox) {
@@ -131,6 +158,7 @@ class VehicleLink final : public sim::PlantTransport {
   std::int32_t shard_;
   std::vector<std::int32_t> lineup_;
   std::vector<std::int32_t> variants_;
+  std::vector<sim::SwapRequestIn> requests_;
 };
 
 struct Vehicle {
@@ -153,11 +181,18 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   dds::Reader<quadsmc_msg_FleetCommand> commands(bus.participant, bus.fleet_command_topic(), runtime::Bus::DataQos());
   dds::Reader<quadsmc_msg_FleetDisturbance> disturbances(bus.participant, bus.fleet_disturbance_topic(),
                                                          runtime::Bus::DataQos());
+  // Swaps per vehicle (`quadsmc swap VARIANT --vehicle ID`); results transient-local, as the
+  // one-vehicle plant's.
+  dds::Reader<quadsmc_msg_SwapRequest> swap_requests(bus.participant, bus.swap_request_topic(), runtime::Bus::DataQos());
+  dds::Writer<quadsmc_msg_SwapResult> swap_results(bus.participant, bus.swap_result_topic(),
+                                                   runtime::Bus::DataQos().TransientLocal(1));
   bus.Watch(writer);
   bus.Watch(commands);
   bus.Watch(disturbances);
+  bus.Watch(swap_requests);
   runtime::ChunkWriter<quadsmc_msg_FleetPlantState, quadsmc_msg_PlantState> out(&writer, 0);
-  Shared shared{&bus, {}, {}, &out};
+  Shared shared{&bus, &swap_results, {}, {}, &out};
+  std::vector<quadsmc_msg_SwapRequest> swap_buf;
   std::deque<Vehicle> vehicles;  // stable addresses (the links point at the shared state)
   for (std::size_t i = 0; i < fleet.vehicles.size(); ++i) {
     std::int32_t shard = 0;
@@ -217,6 +252,23 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   waiting.reserve(vehicles.size());
   runtime::Stopwatch progress;
   for (k = 0;; ++k) {
+    // Swap requests go to their vehicle's stepper (it takes them after PlantState(k) is out).
+    while (swap_requests.Take(&swap_buf, 16) > 0) {
+      for (const quadsmc_msg_SwapRequest& r : swap_buf) {
+        const std::int64_t i = fleet.IndexOf(r.vehicle_id);
+        if (i >= 0) {
+          vehicles[static_cast<std::size_t>(i)].link.Request(r);
+          continue;
+        }
+        plant::SwapEvent e;
+        e.request_id = r.request_id;
+        e.to = r.variant;
+        swap_results.Write(SwapResultOf(r.vehicle_id, e, false,
+                                        "vehicle " + std::to_string(r.vehicle_id) + " is not in the fleet (ids " +
+                                            std::to_string(fleet.vehicles.front().plan.id) + ".." +
+                                            std::to_string(fleet.vehicles.back().plan.id) + ")"));
+      }
+    }
     out.Begin(k);
     bool more = true;
     for (Vehicle& v : vehicles) more = v.stepper.Begin() && more;

@@ -168,6 +168,48 @@ TEST(FleetLaunch, LosingOneControllerShardFailsOverOnlyItsVehiclesAndLosesNoStep
   }
 }
 
+TEST(FleetLaunch, ASwapOfOneVehicleIsItsScheduledSwapInSimAndLeavesTheOthersAlone) {
+  const std::string dir = ::testing::TempDir() + "/fleet_swap";
+  ASSERT_EQ(Shell("rm -rf " + dir + " && mkdir -p " + dir).code, 0);
+  const std::vector<std::string> sets = {"fleet.count=3", "scenario.duration_s=5"};
+  // In process: vehicle 2 (index 1) swaps to its hover standby at t = 4 s, an event of its own.
+  std::vector<std::string> sim_sets = sets;
+  sim_sets.push_back("fleet.vehicles=[{index: 1, set: [\"events=[{t_s: 4.0, action: swap hover}]\"]}]");
+  const auto sim = Shell("timeout 120 " + kBin + " sim " + kFleet + " --out " + dir + "/sim --no-figures" + Sets(sim_sets));
+  ASSERT_TRUE(sim.code == 0 || sim.code == 1) << sim.out;
+  // Distributed: the same swap asked live, for vehicle 2 only, effective at step 4000.
+  const std::string log = dir + "/launch.log";
+  std::vector<std::string> argv = {kBin, "launch", kFleet, "--out", dir + "/dist", "--no-mcap"};
+  for (const std::string& x : sets) {
+    argv.push_back("--set");
+    argv.push_back(x);
+  }
+  pid_t launch = quadsmc::testing::StartLogged(argv, log);
+  KillOnExit guard{launch};
+  ASSERT_TRUE(quadsmc::testing::WaitForText(log, "launch: started quadsmc-plant", 60)) << Slurp(log);
+  const std::string tag = Find(Slurp(log), R"(--tag (quadsmc-[0-9a-f-]+))");
+  ASSERT_FALSE(tag.empty()) << Slurp(log);
+  // A vehicle outside the fleet is refused, naming the fleet's ids.
+  const auto bad = Shell("timeout 60 " + kBin + " swap hover --vehicle 9 --tag " + tag + " --timeout 30");
+  EXPECT_EQ(bad.code, 1) << bad.out;
+  EXPECT_NE(bad.out.find("vehicle 9 is not in the fleet (ids 1..3)"), std::string::npos) << bad.out;
+  const auto swap = Shell("timeout 60 " + kBin + " swap hover --vehicle 2 --at-step 4000 --tag " + tag + " --timeout 30");
+  EXPECT_EQ(swap.code, 0) << swap.out;
+  EXPECT_NE(swap.out.find("swap: done: amsmc-ssosm -> hover effective at step 4000"), std::string::npos) << swap.out;
+  const int code = quadsmc::testing::WaitExit(&launch, 150);
+  EXPECT_EQ(code, sim.code) << Slurp(log);
+  for (int id = 1; id <= 3; ++id) {
+    const std::string a = Slurp(dir + "/sim/vehicles/" + std::to_string(id) + "/telemetry.csv");
+    ASSERT_GT(a.size(), 1000u) << id;
+    EXPECT_TRUE(a == Slurp(dir + "/dist/vehicles/" + std::to_string(id) + "/telemetry.csv"))
+        << "vehicle " << id << ": the distributed telemetry differs from sim's";
+  }
+  // The swap happened (vehicle 2's run is not vehicle 1's beyond step 4000).
+  const std::vector<std::string> v2 = Lines(Slurp(dir + "/dist/vehicles/2/telemetry.csv"));
+  ASSERT_EQ(v2.size(), 5002u);
+  EXPECT_EQ(Cells(v2[4001]).back(), "1") << v2[4001];  // the swap column of row 4000
+}
+
 TEST(FleetLaunch, WhatADistributedFleetDoesNotRunIsRefusedBeforeAnythingStarts) {
   const std::string dir = ::testing::TempDir() + "/fleet_refused";
   ASSERT_EQ(Shell("rm -rf " + dir + " && mkdir -p " + dir).code, 0);
