@@ -29,6 +29,8 @@ if [ -x "$BUILD/bench/dds/bench_dds_roundtrip" ]; then
   target "health tools: status latency, hz accuracy, STALE detection, doctor on a stall" \
     "$HERE/health_latency.sh" "$BUILD" 5
   target "MCAP writer rate and the sim's recording cost (3 rounds; more: bench/mcap.sh BUILD N)" "$HERE/mcap.sh" "$BUILD" 3
+  target "distributed fleets: lockstep per step and per vehicle-step, N = 1, 10, 100, vs ddsperf (docs/fleet.md)" \
+    "$HERE/fleet_launch.sh" "$BUILD"
   target "failover and real-time pacing (3 trials; more: bench/failover.sh BUILD N)" "$HERE/failover.sh" "$BUILD" 3
   target "real time on 2 cores: misses alone and with top attached (3 pairs; more: bench/realtime.sh BUILD N)" \
     "$HERE/realtime.sh" "$BUILD" 3
