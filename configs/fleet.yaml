@@ -2,7 +2,8 @@
 # the paper's scenario from its own start (N = fleet.count, default 10; `--set fleet.count=100`).
 # Everything below but scenario.name and the fleet block is configs/paper.yaml. In process:
 # `quadsmc sim configs/fleet.yaml --out DIR` (per vehicle DIR/vehicles/ID/, the fleet's
-# summary.json, separation.csv and fleet_top.png); one vehicle: `--vehicle ID`.
+# summary.json, separation.csv and fleet_top.png); one vehicle: `--vehicle ID`. Distributed:
+# `quadsmc launch configs/fleet.yaml --out DIR [--shards S]` (the same outputs, byte for byte).
 scenario:
   name: fleet
   random_seed: 1             # [R randomness] seeds the disturbance phases when random_phases is on

@@ -301,7 +301,8 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--tag", launch.tag, "discovery tag (default: a fresh one per launch; "
                          "with hosts: the agents' tag, \"quadsmc\")");
   launch_cmd->add_option("--shards", launch.shards,
-                         "a fleet (docs/fleet.md): controller processes, each serving a slice of the vehicles")
+                         "a fleet (docs/fleet.md): controller shards, each a slice of the vehicles with one "
+                         "controller process per variant of their lineup (initial, standbys)")
       ->check(CLI::Range(1, 64));
   launch_cmd->add_flag("--no-telemetry", launch.no_telemetry,
                        "a fleet: judge every vehicle but write no per-vehicle telemetry.csv (a 100-vehicle, "
