@@ -44,6 +44,26 @@ struct Vehicle {
   std::vector<double> track;
 };
 
+/// "fleet verdict so far (step K): P pass, F fail; failing: 7, 12, ...": each vehicle's verdict on
+/// the rows logged until now, for the health tools (Status.detail, 127 characters). Early in a
+/// run the criteria that need time (the reaching times) fail every vehicle: "so far".
+std::string VerdictSoFar(const std::deque<Vehicle>& vehicles, Tick logged) {
+  int pass = 0;
+  std::string failing;
+  for (const Vehicle& v : vehicles) {
+    if (v.judge.Judge(v.res.monitor).pass) {
+      ++pass;
+    } else if (failing.size() < 60) {
+      failing += (failing.empty() ? "" : ", ") + std::to_string(v.id);
+    }
+  }
+  const auto fail = static_cast<int>(vehicles.size()) - pass;
+  std::string s = "fleet verdict so far (step " + std::to_string(logged) + "): " + std::to_string(pass) + " pass, " +
+                  std::to_string(fail) + " fail";
+  if (fail > 0) s += "; failing: " + failing + (failing.size() >= 60 ? ", ..." : "");
+  return s;
+}
+
 }  // namespace
 
 int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
@@ -153,7 +173,7 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     if (heartbeat.seconds() > liveness::kHeartbeatS) {
       heartbeat.Reset();
       bus.set_rejected(rejected);
-      bus.PublishStatus({runtime::kRunning, logged});
+      bus.PublishStatus({runtime::kRunning, logged, VerdictSoFar(vehicles, logged)});
       const quadsmc_msg_Status* plant = bus.PeerOf(runtime::kPlant);
       if (plant != nullptr && plant->state == runtime::kFailed) {
         throw std::runtime_error("the plant failed at step " + std::to_string(plant->tick) + ": " +

@@ -122,13 +122,18 @@ TEST(FleetLaunch, LosingOneControllerShardFailsOverOnlyItsVehiclesAndLosesNoStep
   ASSERT_FALSE(tag.empty()) << text;
   // Kill shard 0's amsmc-ssosm process once the fleet is past step 1500 (its status says so).
   bool past = false;
+  std::string status;
   for (int i = 0; i < 600 && !past; ++i) {
-    const auto st = Shell(kBin + " status --tag " + tag + " --json --timeout 5");
-    const std::string step = Find(st.out, R"("role": "plant"[^}]*"tick": (\d+))");
+    status = Shell(kBin + " status --tag " + tag + " --json --timeout 5").out;
+    const std::string step = Find(status, R"("role": "plant"[^}]*"tick": (\d+))");
     past = !step.empty() && std::stoll(step) > 1500;
     if (!past) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_TRUE(past) << Slurp(log);
+  // The health tools see the fleet: its size, the shards, the monitor's verdict so far.
+  EXPECT_NE(status.find("\"fleet_vehicles\": 4"), std::string::npos) << status;
+  EXPECT_NE(status.find("\"shard\": ["), std::string::npos) << status;
+  EXPECT_NE(status.find("fleet verdict so far (step "), std::string::npos) << status;
   ASSERT_EQ(::kill(std::stoi(victim), SIGKILL), 0);
   const int code = quadsmc::testing::WaitExit(&launch, 150);
   const std::string out = Slurp(log);

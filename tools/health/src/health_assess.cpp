@@ -544,6 +544,11 @@ Report Assess(const Snapshot& s, bool deep) {
       Add(&r, Level::kWarn, "rejected " + std::to_string(p.last.rejected) + " samples" +
                                 (at != std::string::npos ? " (" + r.detail.substr(at) + ")" : ""));
     }
+    // A fleet's monitor says how the vehicles fare so far (docs/fleet.md).
+    if (!p.gone && r.fleet_vehicles > 0 && std::get<1>(k) == kMonitor && r.state == kRunning &&
+        r.detail.rfind("fleet verdict so far", 0) == 0) {
+      Add(&r, Level::kOk, r.detail);
+    }
     r.restart = ParseRestartNote(r.detail);
     if (!p.gone && r.restart) {
       Add(&r, Level::kOk, "restarted " + std::to_string(r.restart->count) + "/" + std::to_string(r.restart->limit) +

@@ -292,8 +292,8 @@ int StatusMain(const CommonArgs& a, double window_s) {
   }
   for (const VehicleReport& v : r.vehicles) {
     std::printf("%s\n  %s\n", VehicleLine(v).c_str(),
-                v.fleet_vehicles > 0 ? "sliding variables: per vehicle in the monitor's summary.json (a fleet's "
-                                       "Telemetry chunks are not tapped)"
+                v.fleet_vehicles > 0 ? "sliding variables: judged per vehicle by the monitor (its verdict so far "
+                                       "above; per vehicle in summary.json at the end)"
                                      : ConvergenceLine(v.convergence).c_str());
     for (const auto& [variant, t] : v.shadow) std::printf("  %s\n", ShadowLine(variant, t).c_str());
     for (const std::string& why : v.reasons) std::printf("  %s\n", why.c_str());

@@ -203,7 +203,7 @@ int LaunchFleet(const LaunchArgs& a, const config::Scenario& sc) {
   watch_args.tag = tag;
   watch_args.domain = by_domain ? domain.domain() : -1;
   runtime::Bus bus(sc, watch_args, runtime::kTool);
-  std::fprintf(stderr, "launch: fleet of %zu vehicles, %d controller shard(s), one process per role (%s %s)\n",
+  std::fprintf(stderr, "launch: fleet of %zu vehicles, %d controller shard(s): one plant, guidance, disturbance and monitor, and per shard one controller per lineup variant (%s %s)\n",
                fleet.vehicles.size(), a.shards, join[0].c_str(), join[1].c_str());
   std::vector<Child> kids;
   auto start = [&](runtime::Role r, std::vector<std::string> extra, const std::string& name) {
