@@ -5,6 +5,8 @@
 // each item validated and handed to its vehicle's inbox, until every vehicle has integrated k.
 #include "fleet_plant.hpp"
 
+#include "plant_run.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -36,20 +38,6 @@ struct Shared {
     if (++rejected <= 5) std::fprintf(stderr, "quadsmc-plant: vehicle %d: rejected %s\n", vehicle, why.c_str());
   }
 };
-
-quadsmc_msg_SwapResult SwapResultOf(std::int32_t vehicle, const plant::SwapEvent& e, bool ok,
-                                    const std::string& reason) {
-  quadsmc_msg_SwapResult r{};
-  r.vehicle_id = vehicle;
-  r.request_id = e.request_id;
-  r.ok = ok ? 1 : 0;
-  r.from_variant = e.from;
-  r.to_variant = e.to;
-  r.effective_step = ok ? e.step : -1;
-  r.detection_s = e.detection_s;
-  msg::SetText(r.reason, reason);
-  return r;
-}
 
 /// One vehicle's transport: PlantState into the step's chunks; its validated inputs, handed over
 /// by the fleet loop, into its inbox.

@@ -23,10 +23,9 @@
 #include "quadsmc/sim/stepper.hpp"
 
 namespace quadsmc::plant_node {
-namespace {
 
-quadsmc_msg_SwapResult Result(std::int32_t vehicle, const plant::SwapEvent& e, bool ok,
-                              const std::string& reason) {
+quadsmc_msg_SwapResult SwapResultOf(std::int32_t vehicle, const plant::SwapEvent& e, bool ok,
+                                    const std::string& reason) {
   quadsmc_msg_SwapResult r{};
   r.vehicle_id = vehicle;
   r.request_id = e.request_id;
@@ -38,6 +37,8 @@ quadsmc_msg_SwapResult Result(std::int32_t vehicle, const plant::SwapEvent& e, b
   msg::SetText(r.reason, reason);
   return r;
 }
+
+namespace {
 
 /// The stepper's transport over DDS: PlantState out; Command, Disturbance and SwapRequest in,
 /// each sample validated (finite, vehicle, step window, sender, ranges) and a rejected one
@@ -156,12 +157,12 @@ class DdsTransport final : public sim::PlantTransport {
   }
   void Announce(const plant::SwapEvent& e, bool ok, const std::string& what) override {
     if (!ok) {
-      results_.Write(Result(bus_.vehicle, e, false, what));
+      results_.Write(SwapResultOf(bus_.vehicle, e, false, what));
       return;
     }
     const std::string reason = what + " " + std::to_string(e.from) + " -> " +
                                std::to_string(e.to) + " at step " + std::to_string(e.step);
-    results_.Write(Result(bus_.vehicle, e, true, reason));
+    results_.Write(SwapResultOf(bus_.vehicle, e, true, reason));
     std::fprintf(stderr, "quadsmc-plant: %s (detection %.1f ms)\n", reason.c_str(),
                  1e3 * e.detection_s);
   }

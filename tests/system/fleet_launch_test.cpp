@@ -97,6 +97,19 @@ std::string Find(const std::string& text, const std::string& re) {
   return std::regex_search(text, m, std::regex(re)) ? m[1].str() : std::string();
 }
 
+/// `quadsmc launch` of configs/fleet.yaml into `out` in the background (no run.mcap), its output
+/// into `log`.
+pid_t StartFleetLaunch(const std::string& out, const std::vector<std::string>& options,
+                       const std::vector<std::string>& sets, const std::string& log) {
+  std::vector<std::string> argv = {kBin, "launch", kFleet, "--out", out, "--no-mcap"};
+  argv.insert(argv.end(), options.begin(), options.end());
+  for (const std::string& x : sets) {
+    argv.push_back("--set");
+    argv.push_back(x);
+  }
+  return quadsmc::testing::StartLogged(argv, log);
+}
+
 TEST(FleetLaunch, LosingOneControllerShardFailsOverOnlyItsVehiclesAndLosesNoStep) {
   const std::string dir = ::testing::TempDir() + "/fleet_failover";
   ASSERT_EQ(Shell("rm -rf " + dir + " && mkdir -p " + dir).code, 0);
@@ -106,12 +119,7 @@ TEST(FleetLaunch, LosingOneControllerShardFailsOverOnlyItsVehiclesAndLosesNoStep
   const auto sim = Shell("timeout 120 " + kBin + " sim " + kFleet + " --out " + dir + "/sim --no-figures" + Sets(sets));
   ASSERT_EQ(sim.code, 0) << sim.out;
   const std::string log = dir + "/launch.log";
-  std::vector<std::string> argv = {kBin, "launch", kFleet, "--out", dir + "/dist", "--shards", "2", "--no-mcap"};
-  for (const std::string& x : sets) {
-    argv.push_back("--set");
-    argv.push_back(x);
-  }
-  pid_t launch = quadsmc::testing::StartLogged(argv, log);
+  pid_t launch = StartFleetLaunch(dir + "/dist", {"--shards", "2"}, sets, log);
   KillOnExit guard{launch};
   ASSERT_TRUE(quadsmc::testing::WaitForText(log, "launch: started quadsmc-plant", 60)) << Slurp(log);
   const std::string text = Slurp(log);
@@ -184,12 +192,7 @@ TEST(FleetLaunch, ASwapOfOneVehicleIsItsScheduledSwapInSimAndLeavesTheOthersAlon
   ASSERT_TRUE(sim.code == 0 || sim.code == 1) << sim.out;
   // Distributed: the same swap asked live, for vehicle 2 only, effective at step 4000.
   const std::string log = dir + "/launch.log";
-  std::vector<std::string> argv = {kBin, "launch", kFleet, "--out", dir + "/dist", "--no-mcap"};
-  for (const std::string& x : sets) {
-    argv.push_back("--set");
-    argv.push_back(x);
-  }
-  pid_t launch = quadsmc::testing::StartLogged(argv, log);
+  pid_t launch = StartFleetLaunch(dir + "/dist", {}, sets, log);
   KillOnExit guard{launch};
   ASSERT_TRUE(quadsmc::testing::WaitForText(log, "launch: started quadsmc-plant", 60)) << Slurp(log);
   const std::string tag = Find(Slurp(log), R"(--tag (quadsmc-[0-9a-f-]+))");
