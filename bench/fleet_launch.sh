@@ -16,24 +16,8 @@ SECONDS_SIM="${FLEET_SECONDS:-30}"
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
-TAG="quadsmc-fleetbench-$$"
-cat > "$TMP/lo.xml" <<XML
-<CycloneDDS xmlns="https://cdds.io/config"><Domain id="any">
- <General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General>
- <Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
-  <Peers><Peer address="127.0.0.1"/></Peers><Tag>$TAG</Tag></Discovery></Domain></CycloneDDS>
-XML
 echo "bench: ddsperf ping/pong, listener mode (5 s)..." >&2
-export CYCLONEDDS_URI="file://$TMP/lo.xml"
-timeout 8 ddsperf -D 7 pong >/dev/null 2>&1 &
-PONG=$!
-sleep 0.5
-timeout 6 ddsperf -D 5 ping > "$TMP/ping.txt" 2>&1 || true
-kill "$PONG" 2>/dev/null || true
-wait "$PONG" 2>/dev/null || true
-unset CYCLONEDDS_URI
-RTT=$(grep -oE ' 50% [0-9.]+us' "$TMP/ping.txt" | tail -n +2 | grep -oE '[0-9.]+' | sort -n |
-  awk '{a[NR]=$1} END {if (NR==0) print "null"; else print a[int((NR+1)/2)]}')
+RTT=$("$ROOT/bench/ddsperf_rtt.sh")
 echo "bench: ddsperf round trip p50 ${RTT} us" >&2
 sets=()
 for kv in ${FLEET_SETS:-}; do sets+=(--set "$kv"); done

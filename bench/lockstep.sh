@@ -10,25 +10,8 @@ RUNS="${2:-3}"
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
-TAG="quadsmc-bench-$$"
-cat > "$TMP/lo.xml" <<XML
-<CycloneDDS xmlns="https://cdds.io/config"><Domain id="any">
- <General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General>
- <Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
-  <Peers><Peer address="127.0.0.1"/></Peers><Tag>$TAG</Tag></Discovery></Domain></CycloneDDS>
-XML
 echo "bench: ddsperf ping/pong (5 s)..." >&2
-export CYCLONEDDS_URI="file://$TMP/lo.xml"
-timeout 8 ddsperf -D 7 pong waitset >/dev/null 2>&1 &
-PONG=$!
-sleep 0.5
-timeout 6 ddsperf -D 5 ping waitset > "$TMP/ping.txt" 2>&1 || true
-kill "$PONG" 2>/dev/null || true
-wait "$PONG" 2>/dev/null || true
-unset CYCLONEDDS_URI
-# median of the per-second medians, first interval dropped
-DDSPERF_P50=$(grep -oE ' 50% [0-9.]+us' "$TMP/ping.txt" | tail -n +2 | grep -oE '[0-9.]+' | sort -n |
-  awk '{a[NR]=$1} END {if (NR==0) print "null"; else print a[int((NR+1)/2)]}')
+DDSPERF_P50=$("$ROOT/bench/ddsperf_rtt.sh" waitset)
 echo "bench: wrapper ping-pong..." >&2
 WRAP=$("$BUILD/bench/dds/bench_dds_roundtrip" --samples 20000 --topology udp 2>/dev/null | tail -1)
 WRAP_P50=$(echo "$WRAP" | grep -oE '"median_us": [0-9.]+' | tail -1 | grep -oE '[0-9.]+$')
