@@ -37,6 +37,7 @@ struct Vehicle {
   runtime::TickWindow<Reference> references;
   std::deque<quadsmc_msg_PlantState> pending;  // PlantStates that wait for their Reference
   Tick done{-1};                                // the last step answered
+  bool retired{false};                          // the plant retired it (msg::kRetiredVariant)
 };
 
 }  // namespace
@@ -158,7 +159,13 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
       for (std::int32_t j = 0; j < c.count; ++j) {
         const quadsmc_msg_PlantState& m = c.items[j];
         Vehicle* v = mine_of(m.vehicle_id);
-        if (v == nullptr || m.tick <= v->done) continue;  // another shard's, or a step answered
+        if (v == nullptr) continue;  // another shard's
+        if (m.active_variant == msg::kRetiredVariant) {  // the plant retired it: nothing more comes
+          v->retired = true;
+          v->pending.clear();
+          continue;
+        }
+        if (v->retired || m.tick <= v->done) continue;  // a step answered
         v->pending.push_back(m);
         touched.push_back(v);
       }
@@ -169,7 +176,9 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     });
     if (done < last) {
       Tick all = last;
-      for (const Vehicle& v : mine) all = std::min(all, v.done);
+      for (const Vehicle& v : mine) {
+        if (!v.retired) all = std::min(all, v.done);
+      }
       if (all != done && all == last) after_last.Reset();
       done = all;
     }

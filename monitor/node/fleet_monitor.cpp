@@ -42,6 +42,7 @@ struct Vehicle {
   std::unique_ptr<monitor::TelemetryWriter> writer;  // null: --no-telemetry
   sim::RunResult res;
   std::vector<double> track;
+  Tick retired_at{-1};  // the plant retired it at this step (its rows end before it)
 };
 
 /// "fleet verdict so far (step K): P pass, F fail; failing: 7, 12, ...": each vehicle's verdict on
@@ -110,6 +111,12 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     runtime::TakeItems(&states, &b1, &meta, &rejected, [&](const quadsmc_msg_PlantState& m) {
       Vehicle* v = vehicle_of(m.vehicle_id);
       if (v == nullptr) return;
+      if (m.active_variant == msg::kRetiredVariant) {
+        v->retired_at = m.tick;
+        std::fprintf(stderr, "quadsmc-monitor: vehicle %d retired by the plant at step %lld; its rows end there\n",
+                     v->id, static_cast<long long>(m.tick));
+        return;
+      }
       monitor::StateSample p;
       if (!msg::Decode(m, &p.state, &why)) throw std::runtime_error("invalid PlantState of vehicle " + std::to_string(v->id) + ": " + why);
       p.active_variant = m.active_variant;
@@ -163,8 +170,9 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     Tick all = last;
     for (Vehicle& v : vehicles) {
       monitor::TelemetryRow row;
-      while (v.rows.PopComplete(&row)) log_row(&v, row);
-      all = std::min(all, v.rows.next() - 1);
+      while ((v.retired_at < 0 || v.rows.next() < v.retired_at) && v.rows.PopComplete(&row)) log_row(&v, row);
+      // A retired vehicle's rows end before its retirement step (its next PlantState never came).
+      if (v.retired_at < 0 || v.rows.next() < v.retired_at) all = std::min(all, v.rows.next() - 1);
     }
     if (all != logged) {
       logged = all;
@@ -193,6 +201,12 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     Vehicle& v = vehicles[i];
     if (v.writer) v.writer->Flush();
     v.res.verdict = v.judge.Judge(v.res.monitor);
+    if (v.retired_at >= 0) {
+      v.res.verdict.pass = false;
+      v.res.verdict.failures.insert(v.res.verdict.failures.begin(),
+                                    "retired by the plant at step " + std::to_string(v.retired_at) +
+                                        ": its controller kept sending invalid commands (the plant's log says which)");
+    }
     v.res.wall_s = wall.seconds();
     sim::WriteSummary(args.out + "/vehicles/" + std::to_string(v.id) + "/summary.json", *v.sc, v.res, stats);
     r.vehicles.push_back({fleet.vehicles[i].plan, v.res});

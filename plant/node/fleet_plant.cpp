@@ -134,10 +134,18 @@ class VehicleLink final : public sim::PlantTransport {
     if (!inbox.HasDisturbance(k)) return v + "disturbance (no Disturbance(" + std::to_string(k) + "))";
     return v + "controller (no Command(" + std::to_string(k) + ") of its shard)";
   }
+  /// A stall stops the run (the whole fleet waits); a vehicle whose controller keeps sending
+  /// invalid commands is retired instead (retiring() says why), and the others fly on.
   std::string Failing(Tick k, const std::string& reason, bool stalled) override {
+    if (!stalled) {
+      retiring_ = reason;
+      return "";
+    }
     shared_.bus->PublishStatus({runtime::kFailed, k, reason});
-    return stalled ? "; seen:" + runtime::DescribePeers(shared_.bus) : std::string();
+    return "; seen:" + runtime::DescribePeers(shared_.bus);
   }
+  [[nodiscard]] const std::string& retiring() const { return retiring_; }
+  [[nodiscard]] std::int32_t id() const { return id_; }
 
  private:
   Shared& shared_;
@@ -147,6 +155,7 @@ class VehicleLink final : public sim::PlantTransport {
   std::vector<std::int32_t> lineup_;
   std::vector<std::int32_t> variants_;
   std::vector<sim::SwapRequestIn> requests_;
+  std::string retiring_;
 };
 
 struct Vehicle {
@@ -157,6 +166,7 @@ struct Vehicle {
   plant::Plant model;
   sim::PlantStepper stepper;
   VehicleLink link;
+  bool retired{false};
 };
 
 }  // namespace
@@ -238,6 +248,8 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   const Tick last = base.last_tick();
   std::vector<Vehicle*> waiting;
   waiting.reserve(vehicles.size());
+  std::vector<std::pair<std::int32_t, Tick>> retired;  // (vehicle id, step): announced in the next chunks
+  std::size_t announced = 0;
   runtime::Stopwatch progress;
   for (k = 0;; ++k) {
     // Swap requests go to their vehicle's stepper (it takes them after PlantState(k) is out).
@@ -258,12 +270,32 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
       }
     }
     out.Begin(k);
+    // A vehicle retired at step r is announced once, in PlantState chunks of the next step: an
+    // item of that vehicle for step r with active_variant kRetiredVariant (the controllers and
+    // the monitor stop waiting for it).
+    for (; announced < retired.size(); ++announced) {
+      quadsmc_msg_PlantState m{};
+      m.vehicle_id = retired[announced].first;
+      m.tick = retired[announced].second;
+      m.active_variant = msg::kRetiredVariant;
+      m.applied_variant = -1;
+      out.Add(m);
+    }
     bool more = true;
-    for (Vehicle& v : vehicles) more = v.stepper.Begin() && more;
+    for (Vehicle& v : vehicles) {
+      if (!v.retired) more = v.stepper.Begin() && more;
+    }
     out.End();
     if (!more) break;
     waiting.clear();
-    for (Vehicle& v : vehicles) waiting.push_back(&v);
+    for (Vehicle& v : vehicles) {
+      if (!v.retired) waiting.push_back(&v);
+    }
+    if (waiting.empty()) {  // every vehicle retired (announced in the chunks just written)
+      std::fprintf(stderr, "quadsmc-plant: every vehicle of the fleet was retired; the run ends at step %lld\n",
+                   static_cast<long long>(k));
+      break;
+    }
     runtime::Stopwatch waited;
     while (!waiting.empty()) {
       drain();
@@ -272,7 +304,15 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
       if (waited.seconds() > 0.05) bus.Peers();
       std::size_t kept = 0;
       for (Vehicle* v : waiting) {
-        if (!v->stepper.TryIntegrate()) waiting[kept++] = v;
+        try {
+          if (!v->stepper.TryIntegrate()) waiting[kept++] = v;
+        } catch (const std::runtime_error& e) {
+          if (v->link.retiring().empty()) throw;  // a stall or an interrupt: the run stops
+          v->retired = true;
+          retired.push_back({v->link.id(), k});
+          std::fprintf(stderr, "quadsmc-plant: vehicle %d retired at step %lld (the others fly on): %s\n",
+                       v->link.id(), static_cast<long long>(k), e.what());
+        }
       }
       waiting.resize(kept);
       if (waiting.empty()) break;
@@ -311,10 +351,10 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   const double vehicle_steps = static_cast<double>(last + 1) * static_cast<double>(vehicles.size());
   std::fprintf(stderr,
                "quadsmc-plant: fleet of %zu vehicles, %d controller shards: %lld steps in %.3f s of stepping "
-               "(%.0f steps/s, %.2f us per step, %.3f us per vehicle-step), %lld misses, %lld rejected\n",
+               "(%.0f steps/s, %.2f us per step, %.3f us per vehicle-step), %lld misses, %lld rejected, %zu retired\n",
                vehicles.size(), args.shards, static_cast<long long>(last + 1), stepping_s, rate,
                1e6 * stepping_s / static_cast<double>(last + 1), 1e6 * stepping_s / vehicle_steps,
-               static_cast<long long>(misses), static_cast<long long>(shared.rejected));
+               static_cast<long long>(misses), static_cast<long long>(shared.rejected), retired.size());
   return 0;
 }
 

@@ -220,16 +220,27 @@ void FinishFleet(const std::vector<FleetVehicleRun>& vehicles, const config::Fle
   for (const FleetVehicleResult& v : r.vehicles) r.passed += v.result.verdict.pass ? 1 : 0;
   // The separation, step by step (every vehicle has the same steps: the pattern changes only
   // positions and ids; a vehicle's own set may change its duration, then the common steps).
-  std::size_t steps = std::numeric_limits<std::size_t>::max();
-  for (const std::vector<double>& t : tracks) steps = std::min(steps, t.size() / 3);
+  // At step k the vehicles whose track reaches k count (a vehicle with a shorter run, or one a
+  // distributed fleet retired, has left): the steps where at least two vehicles fly.
+  std::vector<std::size_t> lengths;
+  for (const std::vector<double>& t : tracks) lengths.push_back(t.size() / 3);
+  std::sort(lengths.begin(), lengths.end(), std::greater<>());
+  const std::size_t steps = lengths.size() >= 2 ? lengths[1] : 0;
   r.min_separation_m = std::numeric_limits<double>::infinity();
   if (n >= 2) {
     r.separation.resize(steps);
-    std::vector<double> p(3 * n);
+    std::vector<double> p;
+    std::vector<std::size_t> who;  // p's vehicles
+    p.reserve(3 * n);
+    who.reserve(n);
     std::vector<std::size_t> order;
     for (std::size_t k = 0; k < steps; ++k) {
+      p.clear();
+      who.clear();
       for (std::size_t i = 0; i < n; ++i) {
-        for (std::size_t c = 0; c < 3; ++c) p[3 * i + c] = tracks[i][3 * k + c];
+        if (tracks[i].size() / 3 <= k) continue;
+        for (std::size_t c = 0; c < 3; ++c) p.push_back(tracks[i][3 * k + c]);
+        who.push_back(i);
       }
       double d = 0;
       std::size_t a = 0, b = 0;
@@ -238,8 +249,8 @@ void FinishFleet(const std::vector<FleetVehicleRun>& vehicles, const config::Fle
       if (d < r.min_separation_m) {
         r.min_separation_m = d;
         r.min_separation_step = static_cast<Tick>(k);
-        r.min_pair_a = vehicles[a].plan.id;
-        r.min_pair_b = vehicles[b].plan.id;
+        r.min_pair_a = vehicles[who[a]].plan.id;
+        r.min_pair_b = vehicles[who[b]].plan.id;
       }
     }
   }

@@ -218,6 +218,37 @@ TEST(FleetLaunch, ASwapOfOneVehicleIsItsScheduledSwapInSimAndLeavesTheOthersAlon
   EXPECT_EQ(Cells(v2[4001]).back(), "1") << v2[4001];  // the swap column of row 4000
 }
 
+TEST(FleetLaunch, ADivergingVehicleIsRetiredAndTheOthersFlyOn) {
+  const std::string dir = ::testing::TempDir() + "/fleet_retire";
+  ASSERT_EQ(Shell("rm -rf " + dir + " && mkdir -p " + dir).code, 0);
+  // Vehicle 2's gain drives its controller out of range at about t = 2.3 s: its commands exceed
+  // the validated bounds, the plant holds the last valid one for dds.invalid_hold_steps, then
+  // retires the vehicle (one vehicle alone: the run would stop).
+  const std::vector<std::string> sets = {"fleet.count=3", "scenario.duration_s=4",
+                                         "fleet.vehicles=[{index: 1, set: [controller.k2=2.5]}]"};
+  const auto sim = Shell("timeout 120 " + kBin + " sim " + kFleet + " --out " + dir + "/sim --no-figures" + Sets(sets));
+  ASSERT_EQ(sim.code, 1) << sim.out;  // vehicle 2 fails its verdict in process too
+  const auto launch = Shell("timeout 150 " + kBin + " launch " + kFleet + " --out " + dir + "/dist --no-mcap" + Sets(sets));
+  ASSERT_EQ(launch.code, 1) << launch.out;
+  const std::string step = Find(launch.out, R"(vehicle 2 retired at step (\d+) \(the others fly on\))");
+  ASSERT_FALSE(step.empty()) << launch.out;
+  EXPECT_NE(launch.out.find("fleet verdict: FAIL (2 of 3 vehicles pass"), std::string::npos) << launch.out;
+  for (int id : {1, 3}) {
+    EXPECT_TRUE(Slurp(dir + "/sim/vehicles/" + std::to_string(id) + "/telemetry.csv") ==
+                Slurp(dir + "/dist/vehicles/" + std::to_string(id) + "/telemetry.csv")) << "vehicle " << id;
+  }
+  // Vehicle 2: its rows end before the retirement step; its verdict says why.
+  const std::vector<std::string> rows = Lines(Slurp(dir + "/dist/vehicles/2/telemetry.csv"));
+  EXPECT_EQ(rows.size(), std::stoul(step) + 1);  // the header and steps 0 .. step-1
+  const auto summary = nlohmann::json::parse(Slurp(dir + "/dist/summary.json"));
+  ASSERT_EQ(summary["vehicles"].size(), 3u);
+  EXPECT_EQ(summary["vehicles"][1]["verdict"], "FAIL");
+  EXPECT_EQ(summary["vehicles"][1]["failures"][0].get<std::string>().rfind("retired by the plant at step " + step, 0), 0u)
+      << summary["vehicles"][1]["failures"];
+  EXPECT_EQ(summary["vehicles"][0]["verdict"], "PASS");
+  EXPECT_EQ(summary["vehicles"][2]["verdict"], "PASS");
+}
+
 TEST(FleetLaunch, WhatADistributedFleetDoesNotRunIsRefusedBeforeAnythingStarts) {
   const std::string dir = ::testing::TempDir() + "/fleet_refused";
   ASSERT_EQ(Shell("rm -rf " + dir + " && mkdir -p " + dir).code, 0);

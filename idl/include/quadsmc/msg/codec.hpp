@@ -16,6 +16,11 @@
 
 namespace quadsmc::msg {
 
+/// A fleet's PlantState item whose active_variant is this announces that the plant retired the
+/// vehicle at the item's tick (its controller kept sending invalid commands; docs/fleet.md):
+/// nothing more comes for it.
+inline constexpr std::int32_t kRetiredVariant = -2;
+
 [[nodiscard]] quadsmc_msg_PlantState Encode(const PlantState& in, std::int32_t vehicle_id,
                                             double t);
 [[nodiscard]] bool Decode(const quadsmc_msg_PlantState& in, PlantState* out,
