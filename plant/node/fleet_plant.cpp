@@ -33,7 +33,6 @@ struct Shared {
   runtime::Stopwatch heartbeat;
   runtime::ChunkWriter<quadsmc_msg_FleetPlantState, quadsmc_msg_PlantState>* out;
   std::int64_t rejected{0};
-  std::int64_t misses{0};  // summed over the vehicles at the last step
   void Reject(std::int32_t vehicle, const std::string& why) {
     if (++rejected <= 5) std::fprintf(stderr, "quadsmc-plant: vehicle %d: rejected %s\n", vehicle, why.c_str());
   }
@@ -250,7 +249,6 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
   waiting.reserve(vehicles.size());
   std::vector<std::pair<std::int32_t, Tick>> retired;  // (vehicle id, step): announced in the next chunks
   std::size_t announced = 0;
-  runtime::Stopwatch progress;
   for (k = 0;; ++k) {
     // Swap requests go to their vehicle's stepper (it takes them after PlantState(k) is out).
     while (swap_requests.Take(&swap_buf, 16) > 0) {
