@@ -7,6 +7,7 @@
 
 #include "monitor_run.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <deque>
 #include <memory>
@@ -43,6 +44,8 @@ struct Vehicle {
   sim::RunResult res;
   std::vector<double> track;
   Tick retired_at{-1};  // the plant retired it at this step (its rows end before it)
+  std::int32_t shard{0};
+  std::vector<std::int32_t> lineup;  // its variants by lineup place
 };
 
 /// "fleet verdict so far (step K): P pass, F fail; failing: 7, 12, ...": each vehicle's verdict on
@@ -77,6 +80,9 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     const std::string dir = args.out + "/vehicles/" + std::to_string(v.plan.id);
     sim::MakeDirs(dir);
     vehicles.emplace_back(v, dir, !args.no_telemetry);
+    const std::size_t i = vehicles.size() - 1;
+    while (sim::ShardRange(fleet.vehicles.size(), vehicles.back().shard, args.shards).second <= i) ++vehicles.back().shard;
+    vehicles.back().lineup = fleet.lineups[i];
   }
   dds::Reader<quadsmc_msg_FleetPlantState> states(bus.participant, bus.fleet_state_topic(), runtime::Bus::DataQos());
   dds::Reader<quadsmc_msg_FleetTelemetry> tel(bus.participant, bus.fleet_telemetry_topic(), runtime::Bus::DataQos());
@@ -158,6 +164,22 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     v->track.push_back(row.state.y);
     v->track.push_back(row.state.z);
   };
+  // Why the Telemetry that row next() of `v` waits for can no longer come ("" if it still may):
+  // the process that serves that variant for v's shard sent later steps (one writer's samples
+  // arrive in order), or it is gone (left the domain, or silent for liveness::kLostAfterS): a
+  // controller killed between its Telemetry chunk and its Command chunk, the Telemetry lost with
+  // it. As the one-vehicle monitor does, the row is then logged without it.
+  auto cannot_come = [&](const Vehicle& v, std::int32_t variant) -> std::string {
+    if (v.rows.TelemetryPassed(variant)) return "its controller already sent later steps";
+    const auto place = static_cast<std::int32_t>(std::find(v.lineup.begin(), v.lineup.end(), variant) - v.lineup.begin());
+    for (const auto& [key, st] : bus.cached_peers()) {
+      if (key.first == runtime::kController && st.shard == v.shard && st.lineup == place && !bus.Gone(key) &&
+          bus.AgeOf(key) < liveness::kLostAfterS) {
+        return "";  // alive: it may still come
+      }
+    }
+    return "the controller process of its shard is gone";
+  };
   const Tick last = base.last_tick();
   runtime::Stopwatch wall;
   runtime::Stopwatch heartbeat;
@@ -170,7 +192,20 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
     Tick all = last;
     for (Vehicle& v : vehicles) {
       monitor::TelemetryRow row;
-      while ((v.retired_at < 0 || v.rows.next() < v.retired_at) && v.rows.PopComplete(&row)) log_row(&v, row);
+      while (v.retired_at < 0 || v.rows.next() < v.retired_at) {
+        if (v.rows.PopComplete(&row)) {
+          log_row(&v, row);
+          continue;
+        }
+        std::int32_t variant = -1;
+        if (v.rows.awaiting(&variant) != monitor::Awaiting::kTelemetry || stuck.seconds() < 0.5) break;
+        const std::string gone = cannot_come(v, variant);
+        const Tick k = v.rows.next();
+        if (gone.empty() || !v.rows.PopWithoutTelemetry(&row)) break;
+        std::fprintf(stderr, "quadsmc-monitor: vehicle %d: step %lld is logged without Telemetry (%s); sliding "
+                     "variables nan, command as applied by the plant\n", v.id, static_cast<long long>(k), gone.c_str());
+        log_row(&v, row);
+      }
       // A retired vehicle's rows end before its retirement step (its next PlantState never came).
       if (v.retired_at < 0 || v.rows.next() < v.retired_at) all = std::min(all, v.rows.next() - 1);
     }
@@ -208,7 +243,10 @@ int RunFleet(const config::Scenario& base, const runtime::NodeArgs& args) {
                                         ": its controller kept sending invalid commands (the plant's log says which)");
     }
     v.res.wall_s = wall.seconds();
-    sim::WriteSummary(args.out + "/vehicles/" + std::to_string(v.id) + "/summary.json", *v.sc, v.res, stats);
+    sim::RunStats own = stats;  // with this vehicle's rows logged without Telemetry
+    own.rows_without_telemetry = v.rows.rows_without_telemetry();
+    for (const monitor::StepRange& s : v.rows.ranges_without_telemetry()) own.steps_without_telemetry.emplace_back(s.first, s.last);
+    sim::WriteSummary(args.out + "/vehicles/" + std::to_string(v.id) + "/summary.json", *v.sc, v.res, own);
     r.vehicles.push_back({fleet.vehicles[i].plan, v.res});
     tracks.push_back(std::move(v.track));
   }
