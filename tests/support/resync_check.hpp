@@ -86,10 +86,13 @@ inline void ExpectResyncedSwap(const std::string& dist, const std::string& sim, 
       << monitor_log;
   EXPECT_LE(std::stod(m[1]), 0.1) << m[0];  // the verdict's u1 continuity bound, at the swap ...
   EXPECT_LE(std::stod(m[2]), 0.1) << m[0];  // ... and in the steps after it
-  // The verdict's bound on s2 after a swap holds once the run has reached the surface (the
-  // paper run: by t = 2 s); a swap during the transient (a fast lockstep run on a quiet machine
-  // gets there early) peaks higher, in sim as here: the telemetry comparison below covers it.
-  if (step >= 2000) EXPECT_LE(std::stod(m[3]), 0.01) << m[0];
+  // The verdict's bound on s2 after a swap holds once the run has settled on the surface; a swap
+  // during the transient peaks higher, in sim as here (sim with the swap to hover as an event:
+  // peak |s2| 0.027 at step 2468, 3.2e-4 at 3000, 5e-5 at 4000), and when the swap comes depends
+  // on the machine's speed: the telemetry comparison below covers the early ones.
+  if (step >= 3000) {
+    EXPECT_LE(std::stod(m[3]), 0.01) << m[0];
+  }
   // The re-synced state is that of a process that never died: after the swap the run follows
   // the in-process one (a standby re-synced from step k/2 instead differs by 0.02 m/s^2 in u1).
   const double worst = MaxDifference(dist, sim, {"x", "y", "z", "theta", "s2", "u1"});
